@@ -1,0 +1,34 @@
+"""agclab: automatic generation control of interconnected power systems.
+
+Layers (see docs/architecture.md): model description (:mod:`agclab.model`,
+:mod:`agclab.config`) -> compiled system (:mod:`agclab.compiled`) -> simulator kernels
+(:mod:`agclab.kernels`, :mod:`agclab.simulate`) -> objectives and metrics
+(:mod:`agclab.objectives`, :mod:`agclab.metrics`) -> tuners (:mod:`agclab.tuning`) ->
+studies, CLI, report and plotting at the edge.
+"""
+
+from importlib.metadata import PackageNotFoundError, version as _version
+
+try:
+    __version__ = _version("agclab")
+except PackageNotFoundError:  # running from a source tree
+    __version__ = "0.0.0+unknown"
+
+from .builtin import load_builtin
+from .compiled import CompiledSystem, compile_system
+from .config import load_system
+from .controllers import ControllerKind, ControllerSpec, DerivativeMode
+from .errors import AgclabError, ConfigError, LoadError, OptionError, ParameterError
+from .loads import LoadKind, LoadScenario, load_csv, paper_load, random_load, step_load
+from .model import Area, FactsDevice, FactsKind, System, TieLine, Unit, UnitKind
+from .objectives import Objective
+from .simulate import PopulationResult, TrajectoryResult, simulate_population, simulate_trajectories
+
+__all__ = [
+    "__version__", "load_builtin", "load_system", "compile_system", "CompiledSystem",
+    "ControllerKind", "ControllerSpec", "DerivativeMode", "AgclabError", "ConfigError",
+    "LoadError", "OptionError", "ParameterError", "LoadKind", "LoadScenario", "load_csv",
+    "paper_load", "random_load", "step_load", "Area", "FactsDevice", "FactsKind", "System",
+    "TieLine", "Unit", "UnitKind", "Objective", "PopulationResult", "TrajectoryResult",
+    "simulate_population", "simulate_trajectories",
+]

@@ -1,0 +1,51 @@
+"""Exceptions raised by agclab.
+
+Every validation error is a :class:`ValueError` subclass whose message names the
+offending field, the bad value and what is allowed, so that the command line can
+print it as one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+__all__ = ["AgclabError", "ConfigError", "ParameterError", "LoadError", "OptionError"]
+
+
+class AgclabError(ValueError):
+    """Base class of every user-facing error in agclab."""
+
+
+class ConfigError(AgclabError):
+    """A system description (TOML file or Python objects) is invalid.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what is allowed.
+    source : str, optional
+        The file the description came from; prefixed to the message.
+    field : str, optional
+        Dotted path of the offending field (``areas[1].Tg``); prefixed too.
+    """
+
+    def __init__(self, message: str, *, source: str | None = None, field: str | None = None):
+        self.source = source
+        self.field = field
+        self.detail = message
+        prefix = ""
+        if source:
+            prefix += f"{source}: "
+        if field:
+            prefix += f"{field}: "
+        super().__init__(prefix + message)
+
+
+class ParameterError(AgclabError):
+    """A decision vector or named parameter set does not fit its layout."""
+
+
+class LoadError(AgclabError):
+    """A load scenario (steps, random pattern or CSV series) is invalid."""
+
+
+class OptionError(AgclabError):
+    """An option value is not one of the allowed choices."""

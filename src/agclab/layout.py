@@ -1,0 +1,95 @@
+"""Decision-vector layout: the meaning of each column of a population (P, D)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = ["DecisionLayout"]
+
+
+@dataclass(frozen=True)
+class DecisionLayout:
+    """Names, bounds and defaults of the decision vector, in the spec's order.
+
+    Controller gains come first, area by area (``area1.K1 .. area1.K4, area2.K1, ...``),
+    then the FACTS devices' parameters (``ipfc1.T, ipfc1.ka, ipfc1.kb, ipfc2.T, ...``).
+
+    Attributes
+    ----------
+    names : tuple of str, length D
+    lower, upper, default : ndarray, shape (D,)
+    """
+
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    default: np.ndarray
+
+    def __post_init__(self):
+        for f in ("lower", "upper", "default"):
+            a = np.asarray(getattr(self, f), dtype=float).copy()
+            a.setflags(write=False)
+            object.__setattr__(self, f, a)
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ParameterError(
+                f"unknown parameter {name!r}; this layout has: {', '.join(self.names)}"
+            ) from None
+
+    def vector(self, params: Mapping[str, float] | Sequence[float] | np.ndarray | None = None) -> np.ndarray:
+        """Build one decision vector (D,) from a mapping of names (missing: defaults) or a sequence."""
+        if params is None:
+            return np.array(self.default, dtype=float)
+        if isinstance(params, Mapping):
+            x = np.array(self.default, dtype=float)
+            for k, v in params.items():
+                try:
+                    val = float(v)
+                except (TypeError, ValueError):
+                    raise ParameterError(f"parameter {k!r} must be a number, got {v!r}") from None
+                if not np.isfinite(val):
+                    raise ParameterError(f"parameter {k!r} must be finite, got {v!r}")
+                x[self.index(k)] = val
+            return x
+        x = np.asarray(params, dtype=float).reshape(-1)
+        if x.size != self.size:
+            raise ParameterError(
+                f"expected {self.size} parameters ({', '.join(self.names)}), got {x.size}"
+            )
+        if not np.all(np.isfinite(x)):
+            raise ParameterError("parameters must be finite numbers")
+        return x
+
+    def population(self, X) -> np.ndarray:
+        """Validate and return a population as a C-contiguous float array (P, D)."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X[None, :]
+        if X.ndim != 2 or X.shape[1] != self.size:
+            raise ParameterError(
+                f"population must have shape (P, {self.size}), got {X.shape}"
+            )
+        return np.ascontiguousarray(X)
+
+    def as_dict(self, x) -> dict[str, float]:
+        """Named parameters of one vector, in layout order."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        return {n: float(v) for n, v in zip(self.names, x)}
+
+    def clip(self, X) -> np.ndarray:
+        return np.clip(X, self.lower, self.upper)

@@ -1,0 +1,232 @@
+"""Load disturbance scenarios (spec section 7).
+
+Every scenario is reduced to one representation the kernels understand: a
+piecewise-linear load per area, given by segments that start at ``times[s]`` with
+value ``values[s, i]`` and slope ``slopes[s, i]`` (pu/s)::
+
+    PL_i(t) = values[s, i] + slopes[s, i] * (t - times[s]),   times[s] <= t < times[s+1]
+
+Steps and random patterns have zero slopes; a CSV series is interpolated linearly
+between its samples and held after the last one.  Before ``times[0]`` the load is 0.
+
+Inside the fixed-step simulator the segment is chosen by the start of each step, so
+the load is exact when its breakpoints lie on the time grid (all built-in scenarios
+redraw on whole seconds); a breakpoint between grid points is applied at the next one.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from .errors import LoadError, OptionError
+
+__all__ = [
+    "LoadKind",
+    "LoadScenario",
+    "step_load",
+    "random_load",
+    "paper_load",
+    "load_csv",
+    "PAPER_STEP",
+]
+
+#: The paper's default disturbance (its Table 5): steps at t = 0 in areas 1, 2, 3, pu.
+PAPER_STEP = (0.1, 0.01, 0.2)
+
+
+class LoadKind(Enum):
+    """Named load scenarios of the paper."""
+
+    STEP = "step"
+    RANDOM = "random"
+    CASE1 = "case1"
+    CASE2 = "case2"
+    CASE3 = "case3"
+
+    @classmethod
+    def parse(cls, text: str) -> "LoadKind":
+        try:
+            return cls(str(text).strip().lower())
+        except ValueError:
+            allowed = ", ".join(k.value for k in cls)
+            raise OptionError(f"unknown load scenario {text!r}; allowed: {allowed}") from None
+
+
+@dataclass(frozen=True)
+class LoadScenario:
+    """A piecewise-linear load per area.
+
+    Attributes
+    ----------
+    times : ndarray (S,)
+        Segment start times, s, strictly increasing.
+    values : ndarray (S, n_areas)
+        Load at each segment start, pu.
+    slopes : ndarray (S, n_areas)
+        Slope within each segment, pu/s.
+    label : str
+        Human-readable description.
+    """
+
+    times: np.ndarray
+    values: np.ndarray
+    slopes: np.ndarray
+    label: str = "load"
+
+    def __post_init__(self):
+        t = np.ascontiguousarray(self.times, dtype=float).reshape(-1)
+        v = np.ascontiguousarray(self.values, dtype=float)
+        m = np.ascontiguousarray(self.slopes, dtype=float)
+        if v.ndim != 2 or v.shape[0] != t.size or m.shape != v.shape:
+            raise LoadError(f"load arrays disagree: times {t.shape}, values {v.shape}, slopes {m.shape}")
+        if t.size == 0:
+            raise LoadError("a load scenario needs at least one segment")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v)) and np.all(np.isfinite(m))):
+            raise LoadError("load times and values must be finite")
+        if np.any(np.diff(t) <= 0):
+            raise LoadError("load segment times must be strictly increasing")
+        for name, a in (("times", t), ("values", v), ("slopes", m)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @property
+    def n_areas(self) -> int:
+        return self.values.shape[1]
+
+    def __call__(self, t) -> np.ndarray:
+        """Load at time(s) ``t``: shape (n_areas,) for a scalar, (len(t), n_areas) otherwise.
+
+        Uses right-continuous segments (the value after a jump at a breakpoint).
+        """
+        ts = np.atleast_1d(np.asarray(t, dtype=float))
+        s = np.searchsorted(self.times, ts, side="right") - 1
+        out = np.zeros((ts.size, self.n_areas))
+        ok = s >= 0
+        sk = s[ok]
+        out[ok] = self.values[sk] + self.slopes[sk] * (ts[ok] - self.times[sk])[:, None]
+        return out[0] if np.ndim(t) == 0 else out
+
+    def breakpoints(self) -> np.ndarray:
+        """Segment start times (where the load may jump)."""
+        return self.times.copy()
+
+
+def step_load(amplitudes: Sequence[float], onsets: Sequence[float] | None = None,
+              label: str | None = None) -> LoadScenario:
+    """Steps per area: area i steps to ``amplitudes[i]`` pu at ``onsets[i]`` s (default 0)."""
+    amp = np.asarray(amplitudes, dtype=float).reshape(-1)
+    n = amp.size
+    on = np.zeros(n) if onsets is None else np.asarray(onsets, dtype=float).reshape(-1)
+    if on.size != n:
+        raise LoadError(f"step load: {n} amplitudes but {on.size} onset times")
+    if not (np.all(np.isfinite(amp)) and np.all(np.isfinite(on))) or np.any(on < 0):
+        raise LoadError("step load: amplitudes must be finite and onset times finite and >= 0")
+    times = np.unique(np.concatenate([[0.0], on]))
+    values = np.array([[amp[i] if on[i] <= t else 0.0 for i in range(n)] for t in times])
+    return LoadScenario(times, values, np.zeros_like(values),
+                        label or "step " + "/".join(f"{a:g}" for a in amp) + " pu")
+
+
+def random_load(n_areas: int, seed: int, low: Sequence[float] | float, high: Sequence[float] | float,
+                horizon: float = 50.0, hold: float = 5.0, random_areas: Sequence[int] | None = None,
+                base: Sequence[float] | float = 0.0, label: str | None = None) -> LoadScenario:
+    """Seeded piecewise-constant random loads.
+
+    Each area in ``random_areas`` (default: all) holds a level drawn uniformly in
+    [low_i, high_i] for ``hold`` seconds, then redraws, from t = 0 to ``horizon``;
+    the other areas are held at ``base_i``.  Draws come from
+    ``numpy.random.default_rng(seed)``, area by area, so a scenario is repeatable.
+    """
+    if not (hold > 0 and np.isfinite(hold)):
+        raise LoadError(f"random load: hold must be a positive number of seconds, got {hold!r}")
+    if not (horizon > 0 and np.isfinite(horizon)):
+        raise LoadError(f"random load: horizon must be positive, got {horizon!r}")
+    lo = np.broadcast_to(np.asarray(low, dtype=float), (n_areas,))
+    hi = np.broadcast_to(np.asarray(high, dtype=float), (n_areas,))
+    bs = np.broadcast_to(np.asarray(base, dtype=float), (n_areas,))
+    if np.any(hi < lo):
+        raise LoadError("random load: high must be >= low")
+    areas = range(n_areas) if random_areas is None else list(random_areas)
+    n_seg = int(np.ceil(horizon / hold - 1e-9))
+    times = np.arange(n_seg) * hold
+    values = np.tile(bs, (n_seg, 1)).astype(float)
+    rng = np.random.default_rng(seed)
+    for i in areas:
+        if not 0 <= i < n_areas:
+            raise LoadError(f"random load: area index {i} out of range 0..{n_areas - 1}")
+        values[:, i] = rng.uniform(lo[i], hi[i], size=n_seg)
+    return LoadScenario(times, values, np.zeros_like(values), label or f"random (seed {seed})")
+
+
+def paper_load(kind: LoadKind, n_areas: int = 3, seed: int = 0, horizon: float = 50.0,
+               hold: float = 5.0) -> LoadScenario:
+    """The paper's scenarios (spec section 7) for a three-area system.
+
+    ``STEP``: 0.1/0.01/0.2 pu at t = 0.  ``RANDOM``: every area random in [-0.2, 0.2] pu.
+    ``CASE1``: area 1 random in [0.1, 0.4] pu, areas 2, 3 at 0.1 pu.  ``CASE2``: area 2 in
+    [0.1, 0.6].  ``CASE3``: area 3 in [0.4, 0.9].
+    """
+    if kind is LoadKind.STEP:
+        if n_areas != 3:
+            raise LoadError(f"the paper's step load is for 3 areas; this system has {n_areas}")
+        return step_load(PAPER_STEP, label="step 0.1/0.01/0.2 pu at t = 0")
+    if kind is LoadKind.RANDOM:
+        return random_load(n_areas, seed, -0.2, 0.2, horizon, hold,
+                           label=f"random [-0.2, 0.2] pu, all areas (seed {seed})")
+    if n_areas != 3:
+        raise LoadError(f"the paper's {kind.value} is for 3 areas; this system has {n_areas}")
+    area, lo, hi = {LoadKind.CASE1: (0, 0.1, 0.4), LoadKind.CASE2: (1, 0.1, 0.6),
+                    LoadKind.CASE3: (2, 0.4, 0.9)}[kind]
+    return random_load(3, seed, lo, hi, horizon, hold, random_areas=[area], base=0.1,
+                       label=f"{kind.value}: area {area + 1} random [{lo}, {hi}] pu, others 0.1 pu (seed {seed})")
+
+
+def load_csv(path: str | Path, n_areas: int) -> LoadScenario:
+    """Read a load time series from CSV.
+
+    The file has a header row; the first column is time (s, strictly increasing, >= 0),
+    then one column per area (pu).  Values are interpolated linearly between samples
+    and held after the last one.
+    """
+    p = Path(path)
+    try:
+        with p.open(newline="") as fh:
+            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    except OSError as e:
+        raise LoadError(f"{p}: cannot read load CSV ({e.strerror})") from None
+    if len(rows) < 2:
+        raise LoadError(f"{p}: a load CSV needs a header row and at least one data row")
+    header = rows[0]
+    if len(header) != n_areas + 1:
+        raise LoadError(
+            f"{p}: header has {len(header)} columns; expected time plus one column per area "
+            f"({n_areas + 1} columns)"
+        )
+    data = []
+    for k, r in enumerate(rows[1:], start=2):
+        if len(r) != n_areas + 1:
+            raise LoadError(f"{p}: line {k} has {len(r)} columns, expected {n_areas + 1}")
+        try:
+            vals = [float(c) for c in r]
+        except ValueError:
+            raise LoadError(f"{p}: line {k}: not a number in {r!r}") from None
+        if not all(np.isfinite(vals)):
+            raise LoadError(f"{p}: line {k}: values must be finite")
+        data.append(vals)
+    a = np.array(data)
+    t, v = a[:, 0], a[:, 1:]
+    if t[0] < 0 or np.any(np.diff(t) <= 0):
+        raise LoadError(f"{p}: times must be >= 0 and strictly increasing")
+    slopes = np.zeros_like(v)
+    slopes[:-1] = np.diff(v, axis=0) / np.diff(t)[:, None]
+    if t[0] > 0:  # zero load before the first sample
+        t = np.concatenate([[0.0], t])
+        v = np.vstack([np.zeros(n_areas), v])
+        slopes = np.vstack([np.zeros(n_areas), slopes])
+    return LoadScenario(t, v, slopes, label=f"CSV {p.name}")

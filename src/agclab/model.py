@@ -1,0 +1,378 @@
+"""Declarative description of a multi-area power system.
+
+A :class:`System` is data only: areas (each with its generating units), tie-lines
+between any pairs of areas and FACTS devices sitting on lines.  It knows nothing
+about controllers, time steps or numba; :mod:`agclab.compiled` turns it (plus the
+controllers) into the flat arrays the simulator kernels run on.
+
+All quantities are per-unit deviations around an operating point; time constants
+are in seconds, frequencies in Hz.
+
+The default numbers are those of the reference study (spec section 1: the
+three-area reheat-thermal system of Feleke et al. 2023).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from enum import Enum
+
+from .errors import ConfigError
+
+__all__ = [
+    "UnitKind",
+    "Unit",
+    "Area",
+    "TieLine",
+    "FactsKind",
+    "FactsDevice",
+    "System",
+    "UNIT_DEFAULTS",
+]
+
+
+class UnitKind(Enum):
+    """Kind of generating unit inside an area."""
+
+    REHEAT = "reheat"          #: reheat thermal (governor, turbine, reheater)
+    NONREHEAT = "nonreheat"    #: non-reheat thermal (governor, turbine)
+    HYDRO = "hydro"            #: hydro with transient droop compensation and penstock
+    GAS = "gas"                #: gas turbine (valve positioner, governor, fuel, compressor)
+
+
+#: Default parameters per unit kind (the literature's standard values).
+#: Reheat thermal: spec section 1.  Non-reheat: same governor/turbine, no reheat.
+#: Hydro (Kundur; Saikia et al.): T1 governor lag, TR reset time, T2 droop time, Tw water
+#: starting time.  Gas (Saikia/Ramesh): valve positioner 1/(c + b s), governor (1 + X s)/(1 + Y s),
+#: fuel system (1 - Tcr s)/(1 + Tf s) (Pade-free first-order form of e^{-s Tcr}), compressor
+#: discharge 1/(1 + Tcd s).
+UNIT_DEFAULTS: dict[UnitKind, dict[str, float]] = {
+    UnitKind.REHEAT: {"Tg": 0.08, "Tt": 0.3, "Kr": 0.5, "Tr": 10.0, "R": 2.4},
+    UnitKind.NONREHEAT: {"Tg": 0.08, "Tt": 0.3, "R": 2.4},
+    UnitKind.HYDRO: {"T1": 48.7, "TR": 5.0, "T2": 0.513, "Tw": 1.0, "R": 2.4},
+    UnitKind.GAS: {"X": 0.6, "Y": 1.0, "b": 0.05, "c": 1.0, "Tf": 0.23, "Tcr": 0.01, "Tcd": 0.2, "R": 2.4},
+}
+
+#: Parameters that are time constants (must be > 0); the others are gains (finite).
+_TIME_CONSTANTS = {"Tg", "Tt", "Tr", "T1", "T2", "Tw", "Y", "Tf", "Tcd", "Tp", "b", "c"}
+#: Parameters that may be zero (but not negative).
+_NONNEGATIVE = {"TR", "X", "Tcr", "Kr"}
+#: Parameters that must be strictly positive although they are not time constants.
+_POSITIVE = {"R", "Kp", "B", "Pr", "participation"}
+
+
+def check_positive(value: float, fld: str, *, allow_zero: bool = False) -> float:
+    """Return ``float(value)`` if it is finite and positive (or zero if allowed).
+
+    Raises
+    ------
+    ConfigError
+        Naming the field, the value and what is allowed.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"expected a number, got {value!r}", field=fld)
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f"must be finite, got {value!r}", field=fld)
+    if allow_zero:
+        if v < 0:
+            raise ConfigError(f"must be >= 0, got {value!r}", field=fld)
+    elif v <= 0:
+        raise ConfigError(f"must be > 0, got {value!r}", field=fld)
+    return v
+
+
+def check_finite(value: float, fld: str) -> float:
+    """Return ``float(value)`` if it is a finite number, else raise :class:`ConfigError`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"expected a number, got {value!r}", field=fld)
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f"must be finite, got {value!r}", field=fld)
+    return v
+
+
+def _check_param(name: str, value: float, fld: str) -> float:
+    if name in _TIME_CONSTANTS or name in _POSITIVE:
+        return check_positive(value, fld)
+    if name in _NONNEGATIVE:
+        return check_positive(value, fld, allow_zero=True)
+    return check_finite(value, fld)
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One generating unit of an area.
+
+    Parameters
+    ----------
+    kind : UnitKind
+        Which turbine/governor model.
+    params : dict
+        The kind's parameters (see :data:`UNIT_DEFAULTS`); missing ones take the defaults.
+        ``R`` is the unit's droop in Hz/pu.
+    participation : float
+        Share of the area's AGC signal this unit takes (the area's factors sum to 1).
+    grc : float or None
+        Generation rate constraint in pu/s (e.g. 0.0005 for 3 %/min), ``None`` for none.
+        Placed inside the turbine loop (closed-loop GRC): the turbine state's rate is clipped.
+    deadband : float or None
+        Governor backlash (pu, e.g. 0.0005 for 0.05 %) for the describing-function
+        dead-band model, ``None`` for none.
+    """
+
+    kind: UnitKind = UnitKind.REHEAT
+    params: dict = field(default_factory=dict)
+    participation: float = 1.0
+    grc: float | None = None
+    deadband: float | None = None
+
+    def __post_init__(self):
+        defaults = UNIT_DEFAULTS[self.kind]
+        unknown = set(self.params) - set(defaults)
+        if unknown:
+            raise ConfigError(
+                f"unknown parameter(s) {sorted(unknown)} for a {self.kind.value} unit; "
+                f"allowed: {sorted(defaults)}",
+                field="params",
+            )
+        merged = {k: _check_param(k, self.params.get(k, v), k) for k, v in defaults.items()}
+        object.__setattr__(self, "params", merged)
+        check_positive(self.participation, "participation", allow_zero=True)
+        if self.grc is not None:
+            check_positive(self.grc, "grc")
+        if self.deadband is not None:
+            check_positive(self.deadband, "deadband", allow_zero=True)
+
+    def __hash__(self):  # params is a dict; hash a frozen view
+        return hash((self.kind, tuple(sorted(self.params.items())), self.participation, self.grc, self.deadband))
+
+    def get(self, name: str) -> float:
+        return self.params[name]
+
+
+@dataclass(frozen=True)
+class Area:
+    """A control area.
+
+    Parameters
+    ----------
+    name : str
+        Label (``"area1"``); areas are numbered 1.. in the order given.
+    Kp : float
+        Power-system gain 1/D, Hz/pu.
+    Tp : float
+        Power-system time constant 2H/(f D), s.
+    B : float
+        Frequency bias beta, pu/Hz.
+    Pr : float
+        Rated capacity, MW (sets a_ij = -Pr_i/Pr_j on tie-lines).
+    units : tuple of Unit
+        The area's generating units; their participation factors must sum to 1.
+    delay : float
+        Communication delay of the AGC signal, s (a whole number of time steps is applied).
+    """
+
+    name: str
+    Kp: float = 120.0
+    Tp: float = 20.0
+    B: float = 0.425
+    Pr: float = 2000.0
+    units: tuple[Unit, ...] = (Unit(),)
+    delay: float = 0.0
+
+    def __post_init__(self):
+        for f in ("Kp", "Tp", "B", "Pr"):
+            check_positive(getattr(self, f), f)
+        check_positive(self.delay, "delay", allow_zero=True)
+        object.__setattr__(self, "units", tuple(self.units))
+        if not self.units:
+            raise ConfigError("an area needs at least one unit", field="units")
+        total = sum(u.participation for u in self.units)
+        if abs(total - 1.0) > 1e-9:
+            raise ConfigError(
+                f"participation factors must sum to 1, got {total:g}", field="units"
+            )
+
+    @property
+    def beta(self) -> float:
+        """Area frequency response characteristic 1/R + D summed over units, pu/Hz."""
+        return sum(1.0 / u.params["R"] for u in self.units) + 1.0 / self.Kp
+
+
+@dataclass(frozen=True)
+class TieLine:
+    """A tie-line between areas ``a`` and ``b`` (0-based indices); flow a -> b positive.
+
+    Parameters
+    ----------
+    a, b : int
+        Area indices, ``a != b``.
+    T : float
+        Synchronizing coefficient T_ab, pu; the line state obeys
+        dP_ab/dt = 2 pi T_ab (df_a - df_b).
+    """
+
+    a: int
+    b: int
+    T: float = 0.0866
+
+    def __post_init__(self):
+        check_positive(self.T, "T")
+
+    @property
+    def label(self) -> str:
+        return f"P{self.a + 1}{self.b + 1}"
+
+
+class FactsKind(Enum):
+    """FACTS device models (all first order; see docs/facts.md for the equations)."""
+
+    IPFC = "ipfc"
+    TCSC = "tcsc"
+    SSSC = "sssc"
+    TCPS = "tcps"
+    UPFC = "upfc"
+
+
+@dataclass(frozen=True)
+class FactsDevice:
+    """A first-order FACTS device on a tie-line.
+
+    The generic form (IPFC, spec section 4)::
+
+        T dx/dt = -x + ka * df_src + kb * P_line,sync
+        P_line (total) = P_line,sync + gain * x       (in the device's direction)
+
+    Parameters
+    ----------
+    name : str
+        Label used in decision-vector names (``"ipfc1"`` -> ``ipfc1.T``).
+    kind : FactsKind
+    line : int
+        Index of the line in :attr:`System.lines`.
+    src : int
+        Area whose frequency deviation drives the device; the device's direction is
+        from ``src`` along the line (for the line 1-3 and src = 3, the device acts on P31).
+    T, ka, kb : float
+        Default values of the device's parameters (time constant s, gains).
+    gain : float
+        Output gain (1 for IPFC; T_line for a phase shifter).
+    """
+
+    name: str
+    kind: FactsKind = FactsKind.IPFC
+    line: int = 0
+    src: int = 0
+    T: float = 0.5
+    ka: float = 1.0
+    kb: float = 1.0
+    gain: float = 1.0
+
+    def __post_init__(self):
+        check_positive(self.T, "T")
+        check_finite(self.ka, "ka")
+        check_finite(self.kb, "kb")
+        check_finite(self.gain, "gain")
+
+
+@dataclass(frozen=True)
+class System:
+    """A multi-area interconnected power system.
+
+    Parameters
+    ----------
+    name : str
+    areas : tuple of Area
+        At least one.
+    lines : tuple of TieLine
+        Any connected graph over the areas; no duplicate pairs, no self-loops.
+    facts : tuple of FactsDevice
+        Devices available on the lines (a study enables them or not).
+    """
+
+    name: str
+    areas: tuple[Area, ...]
+    lines: tuple[TieLine, ...] = ()
+    facts: tuple[FactsDevice, ...] = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "areas", tuple(self.areas))
+        object.__setattr__(self, "lines", tuple(self.lines))
+        object.__setattr__(self, "facts", tuple(self.facts))
+        n = len(self.areas)
+        if n < 1:
+            raise ConfigError("a system needs at least one area", field="areas")
+        names = [a.name for a in self.areas]
+        if len(set(names)) != n:
+            raise ConfigError(f"area names must be unique, got {names}", field="areas")
+        seen = set()
+        for k, ln in enumerate(self.lines):
+            for end in ("a", "b"):
+                idx = getattr(ln, end)
+                if not (isinstance(idx, int) and 0 <= idx < n):
+                    raise ConfigError(
+                        f"names area index {idx!r}, but the system has areas 0..{n - 1}",
+                        field=f"lines[{k}].{end}",
+                    )
+            if ln.a == ln.b:
+                raise ConfigError(f"a line must join two different areas, got {ln.a} and {ln.b}",
+                                  field=f"lines[{k}]")
+            pair = frozenset((ln.a, ln.b))
+            if pair in seen:
+                raise ConfigError(
+                    f"duplicate line between {names[ln.a]} and {names[ln.b]}", field=f"lines[{k}]"
+                )
+            seen.add(pair)
+        if n > 1:
+            # connectivity (BFS over the tie-line graph)
+            adj = {i: set() for i in range(n)}
+            for ln in self.lines:
+                adj[ln.a].add(ln.b)
+                adj[ln.b].add(ln.a)
+            reached, todo = {0}, [0]
+            while todo:
+                for j in adj[todo.pop()]:
+                    if j not in reached:
+                        reached.add(j)
+                        todo.append(j)
+            if len(reached) != n:
+                missing = sorted(names[i] for i in range(n) if i not in reached)
+                raise ConfigError(
+                    f"the tie-line graph is not connected: {missing} cannot be reached from "
+                    f"{names[0]}", field="lines"
+                )
+        dnames = set()
+        for k, d in enumerate(self.facts):
+            if d.name in dnames:
+                raise ConfigError(f"duplicate device name {d.name!r}", field=f"facts[{k}].name")
+            dnames.add(d.name)
+            if not (isinstance(d.line, int) and 0 <= d.line < len(self.lines)):
+                raise ConfigError(
+                    f"sits on line {d.line!r}, but the system has lines 0..{len(self.lines) - 1}",
+                    field=f"facts[{k}].line",
+                )
+            ln = self.lines[d.line]
+            if d.src not in (ln.a, ln.b):
+                raise ConfigError(
+                    f"src area {d.src!r} is not an end of line {ln.label}",
+                    field=f"facts[{k}].src",
+                )
+
+    @property
+    def n_areas(self) -> int:
+        return len(self.areas)
+
+    def line_between(self, a: int, b: int) -> int:
+        """Index of the line joining areas ``a`` and ``b``; ``ValueError`` if none."""
+        for k, ln in enumerate(self.lines):
+            if {ln.a, ln.b} == {a, b}:
+                return k
+        raise ConfigError(f"no line between areas {a + 1} and {b + 1}")
+
+    def replace(self, **changes) -> "System":
+        """Return a copy with fields replaced (dataclasses.replace with validation)."""
+        kw = {f.name: getattr(self, f.name) for f in fields(self)}
+        kw.update(changes)
+        return System(**kw)

@@ -1,0 +1,46 @@
+"""Objective functions (spec section 3).
+
+The simulator integrates all of them at once, as extra quadrature states advanced by
+the same Runge-Kutta stages as the plant, so every objective of a candidate costs
+one simulation:
+
+* ITAE = int_0^T t * sum_i |ACE_i(t)| dt   (default)
+* IAE  = int_0^T     sum_i |ACE_i(t)| dt
+* ITSE = int_0^T t * sum_i ACE_i(t)^2 dt
+* ISE  = int_0^T     sum_i ACE_i(t)^2 dt
+* ITAE_FT = int_0^T t * (sum_i |df_i| + sum_lines |P_ij|) dt  (frequency-and-tie form)
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+
+from .errors import OptionError
+
+__all__ = ["Objective"]
+
+
+class Objective(Enum):
+    """Integral performance index; the value is the column in the kernel's output."""
+
+    ITAE = "itae"
+    IAE = "iae"
+    ITSE = "itse"
+    ISE = "ise"
+    ITAE_FT = "itae_ft"
+
+    @property
+    def index(self) -> int:
+        return _ORDER.index(self)
+
+    @classmethod
+    def parse(cls, text: str) -> "Objective":
+        try:
+            return cls(str(text).strip().lower())
+        except ValueError:
+            allowed = ", ".join(o.value for o in cls)
+            raise OptionError(f"unknown objective {text!r}; allowed: {allowed}") from None
+
+
+_ORDER = [Objective.ITAE, Objective.IAE, Objective.ITSE, Objective.ISE, Objective.ITAE_FT]
+N_OBJECTIVES = len(_ORDER)

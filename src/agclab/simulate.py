@@ -1,0 +1,227 @@
+"""Simulation API: a whole population in one call, or full trajectories of a few.
+
+Both functions run the same compiled kernel step (:func:`agclab.kernels.rk4_step`):
+classical fixed-step RK4 (default dt = 0.01 s over T = 50 s) of the closed loop, with
+the objectives integrated as extra quadrature states by the same stages.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from . import kernels
+from .compiled import CompiledSystem
+from .errors import ParameterError
+from .loads import LoadScenario
+from .objectives import N_OBJECTIVES, Objective
+
+__all__ = [
+    "Status",
+    "PopulationResult",
+    "TrajectoryResult",
+    "simulate_population",
+    "simulate_trajectories",
+    "DIVERGENCE_BOUND",
+]
+
+#: A state beyond this magnitude (per-unit deviations, Hz, integrals) counts as diverged.
+DIVERGENCE_BOUND = 1.0e4
+
+
+class Status:
+    """Per-candidate outcome codes of the kernels."""
+
+    OK = 0
+    DIVERGED = 1
+    PRUNED = 2  # stopped early once its objective exceeded the given threshold
+
+
+def _check_time(horizon: float, dt: float) -> int:
+    if not (np.isfinite(dt) and dt > 0):
+        raise ParameterError(f"dt must be a positive number of seconds, got {dt!r}")
+    if not (np.isfinite(horizon) and horizon > 0):
+        raise ParameterError(f"horizon must be a positive number of seconds, got {horizon!r}")
+    n = int(round(horizon / dt))
+    if n < 1 or abs(n * dt - horizon) > 1e-9 * max(1.0, horizon):
+        raise ParameterError(f"horizon {horizon!r} s must be a whole number of steps dt = {dt!r} s")
+    return n
+
+
+def _kernel_args(cs: CompiledSystem, load: LoadScenario, dt: float):
+    if load.n_areas != cs.n_areas:
+        raise ParameterError(f"the load has {load.n_areas} areas, the system {cs.n_areas}")
+    ainfo = cs.ainfo.copy()
+    delays = cs.delay_steps(dt)
+    ainfo[:, 7] = delays
+    dmax = max(1, int(delays.max()) if delays.size else 1)
+    return (cs.n_states, cs.n_signals, cs.n_work, dmax, ainfo, cs.uinfo, cs.linfo, cs.dinfo,
+            cs.sinfo, cs.rules, load.times, load.values, load.slopes)
+
+
+@dataclass(frozen=True)
+class PopulationResult:
+    """Objectives and stability of a population.
+
+    Attributes
+    ----------
+    objectives : ndarray (P, 5)
+        ITAE, IAE, ITSE, ISE, ITAE_FT; +inf where the candidate diverged.  For a pruned
+        candidate (status 2) the values are lower bounds, above its threshold.
+    status : ndarray (P,) int8
+        :class:`Status` codes.
+    """
+
+    objectives: np.ndarray
+    status: np.ndarray
+
+    @property
+    def stable(self) -> np.ndarray:
+        """(P,) bool: did not diverge."""
+        return self.status != Status.DIVERGED
+
+    @property
+    def complete(self) -> np.ndarray:
+        """(P,) bool: ran the whole horizon (neither diverged nor pruned)."""
+        return self.status == Status.OK
+
+    def objective(self, which: Objective = Objective.ITAE) -> np.ndarray:
+        """(P,) values of one objective."""
+        return self.objectives[:, which.index]
+
+
+def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: float = 50.0,
+                        dt: float = 0.01, thresholds=None, objective: Objective = Objective.ITAE,
+                        plant: Mapping[str, float | np.ndarray] | None = None,
+                        coef: np.ndarray | None = None, bound: float = DIVERGENCE_BOUND,
+                        check_every: int = 50) -> PopulationResult:
+    """Simulate a population and return its objectives, without storing trajectories.
+
+    Parameters
+    ----------
+    cs : CompiledSystem
+    X : array (P, D)
+        Decision vectors (see ``cs.layout``).
+    load : LoadScenario
+    horizon, dt : float
+        Simulated time T and step, s (T must be a whole number of steps).
+    thresholds : array (P,), optional
+        Stop a candidate once ``objective`` exceeds its threshold (a DE trial whose
+        running ITAE passes its parent's has lost: the objectives only grow with time).
+    objective : Objective
+        Which objective the thresholds refer to.
+    plant : mapping, optional
+        Per-candidate plant parameters (see :meth:`CompiledSystem.coefficients`).
+    coef : array (n_coef, P), optional
+        Precomputed coefficients (skips ``X``/``plant``).
+    bound : float
+        Divergence bound on every state.
+
+    Returns
+    -------
+    PopulationResult
+    """
+    n_steps = _check_time(horizon, dt)
+    if coef is None:
+        coef = cs.coefficients(X, plant)
+    P = coef.shape[1]
+    if thresholds is None:
+        thr = np.full(P, np.inf)
+    else:
+        thr = np.ascontiguousarray(np.broadcast_to(np.asarray(thresholds, dtype=float), (P,)))
+    if P == 0:
+        return PopulationResult(np.zeros((0, N_OBJECTIVES)), np.zeros(0, dtype=np.int8))
+    J, st = kernels.simulate_objectives(coef, *_kernel_args(cs, load, dt), float(dt), n_steps,
+                                        thr, objective.index, float(bound), int(check_every))
+    return PopulationResult(J, st)
+
+
+@dataclass(frozen=True)
+class TrajectoryResult:
+    """Recorded signals of a few candidates.
+
+    Attributes
+    ----------
+    t : ndarray (N,)
+        Time, s.
+    data : ndarray (N, n_signals, P)
+        Signals (NaN after a candidate diverged).
+    signal_names : tuple of str
+        ``df1..`` (Hz), line flows ``P12..`` (pu, with FACTS outputs), ``Ptie1..``,
+        ``ace1..``, ``dace1..``, ``u1..`` (applied AGC signal), ``Pm1.1..`` (unit
+        mechanical power), FACTS outputs by device name, ``uc1..`` (controller output
+        before any communication delay).
+    objectives : ndarray (P, 5)
+    status : ndarray (P,) int8
+    params : ndarray (P, D)
+    param_names : tuple of str
+    load : LoadScenario
+    """
+
+    t: np.ndarray
+    data: np.ndarray
+    signal_names: tuple[str, ...]
+    objectives: np.ndarray
+    status: np.ndarray
+    params: np.ndarray
+    param_names: tuple[str, ...]
+    load: LoadScenario
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def stable(self) -> np.ndarray:
+        return self.status != Status.DIVERGED
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Signal ``name`` as (N, P)."""
+        try:
+            return self.data[:, self.signal_names.index(name), :]
+        except ValueError:
+            raise KeyError(f"unknown signal {name!r}; have {', '.join(self.signal_names)}") from None
+
+    def signal(self, name: str, candidate: int = 0) -> np.ndarray:
+        """Signal ``name`` of one candidate, (N,)."""
+        return self[name][:, candidate]
+
+    def load_signal(self) -> np.ndarray:
+        """The load disturbance at the recorded times, (N, n_areas)."""
+        return self.load(self.t)
+
+    def plot(self, *args, **kwargs):
+        """Plot the responses (forwards to :func:`agclab.plotting.response_plot`)."""
+        from .plotting import response_plot
+
+        return response_plot(self, *args, **kwargs)
+
+
+def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: float = 50.0,
+                          dt: float = 0.01, stride: int = 1,
+                          plant: Mapping[str, float | np.ndarray] | None = None,
+                          bound: float = DIVERGENCE_BOUND) -> TrajectoryResult:
+    """Simulate a few candidates and record all their signals.
+
+    Parameters
+    ----------
+    stride : int
+        Record every ``stride``-th step (the integration step stays ``dt``).
+
+    Returns
+    -------
+    TrajectoryResult
+    """
+    n_steps = _check_time(horizon, dt)
+    if not (isinstance(stride, (int, np.integer)) and stride >= 1):
+        raise ParameterError(f"stride must be a positive integer, got {stride!r}")
+    X = cs.layout.population(X)
+    coef = cs.coefficients(X, plant)
+    rec, J, st = kernels.simulate_record(coef, *_kernel_args(cs, load, dt), float(dt), n_steps,
+                                         int(stride), float(bound))
+    t = np.arange(rec.shape[0]) * (dt * stride)
+    if n_steps % stride:
+        rec = rec[:-1]
+        t = t[:-1]
+    return TrajectoryResult(t=t, data=rec, signal_names=cs.signal_names, objectives=J, status=st,
+                            params=X, param_names=cs.layout.names, load=load,
+                            meta={"dt": dt, "horizon": horizon})

@@ -1,0 +1,353 @@
+"""``agclab tune`` and ``agclab compare``: argument parsers and handlers.
+
+The lead's :mod:`agclab.cli` wires them in with :func:`add_tune_parser`,
+:func:`add_compare_parser` and calls :func:`cmd_tune` / :func:`cmd_compare`; user errors
+are raised as :class:`agclab.errors.AgclabError` (one stderr line, exit status 2).
+``python -m agclab.tuning.cli tune ...`` runs the same commands stand-alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from typing import Any, Mapping, Sequence
+
+from agclab.errors import AgclabError, OptionError
+
+__all__ = ["add_tune_parser", "add_compare_parser", "cmd_tune", "cmd_compare", "main"]
+
+_CONTROLLERS = ("i", "pi", "pid", "fpid")
+_OBJECTIVES = ("itae", "iae", "itse", "ise", "itae_ft")
+_LOADS = ("step", "random", "case1", "case2", "case3")
+_STRATEGIES = {"rand1bin": "RAND_1_BIN", "best1bin": "BEST_1_BIN",
+               "current-to-best1bin": "CURRENT_TO_BEST_1_BIN"}
+_FMODES = ("constant", "dither", "dither-individual", "fuzzy")
+
+
+def add_tune_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``tune`` subcommand to an ``argparse`` subparsers object."""
+    p = subparsers.add_parser(
+        "tune",
+        help="tune a controller (and FACTS devices) with DE or PSO over many seeded runs",
+        description=(
+            "Tune the controller gains (and, with --ipfc, the IPFC parameters) of a system by "
+            "differential evolution (default: the paper's DE/rand/1/bin, NP = 50, 100 "
+            "generations, F = 0.5, CR = 0.98) or PSO, over N independent seeded runs. Each "
+            "finished run is appended to OUT/runs.jsonl; OUT/best.json holds the best gains "
+            "for 'agclab simulate --params-file'."
+        ),
+    )
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--study", metavar="NAME", help="built-in system (seed-paper)")
+    src.add_argument("--config", metavar="FILE.toml", help="a system description in TOML")
+    p.add_argument("--controller", required=True, choices=_CONTROLLERS,
+                   help="secondary controller in every area")
+    p.add_argument("--ipfc", action="store_true",
+                   help="put the system's FACTS devices in the loop and tune their parameters")
+    p.add_argument("--optimizer", choices=("de", "pso"), default="de",
+                   help="differential evolution (default) or particle swarm")
+    p.add_argument("--objective", choices=_OBJECTIVES, default="itae",
+                   help="integral index to minimise (default itae; itae_ft: frequency-and-tie form)")
+    p.add_argument("--runs", type=int, default=30, metavar="N",
+                   help="independent runs (default 30, as the paper)")
+    p.add_argument("--pop", type=int, default=50, metavar="NP",
+                   help="population / swarm size (default 50)")
+    p.add_argument("--generations", type=int, default=100, metavar="G",
+                   help="generations / iterations per run (default 100)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="study seed; run seeds are derived from it (default 0)")
+    p.add_argument("--out", metavar="DIR",
+                   help="output folder for study.json, runs.jsonl, summary.json, best.json")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs already in DIR/runs.jsonl and run only the missing ones")
+    par = p.add_mutually_exclusive_group()
+    par.add_argument("--workers", type=int, metavar="N",
+                     help="local worker processes (default: one per core)")
+    par.add_argument("--dask", metavar="ADDRESS|local",
+                     help="run on a Dask scheduler, or 'local' for a LocalCluster")
+    p.add_argument("--json", action="store_true",
+                   help="print the summary as one JSON object")
+    g = p.add_argument_group("further options")
+    g.add_argument("--load", choices=_LOADS, default="step",
+                   help="load scenario (default: the paper's step)")
+    g.add_argument("--load-seed", type=int, default=0, metavar="N",
+                   help="seed of a random load scenario (default 0)")
+    g.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS",
+                   help="simulated time (default 50)")
+    g.add_argument("--dt", type=float, default=0.01, metavar="SECONDS",
+                   help="integration step (default 0.01)")
+    g.add_argument("--strategy", choices=tuple(_STRATEGIES), default="rand1bin",
+                   help="DE strategy (default rand1bin)")
+    g.add_argument("--f-mode", choices=_FMODES, default="constant",
+                   help="DE scale factor: constant F (default), dithered or fuzzy-adapted")
+    g.add_argument("--pso-variant", choices=("inertia", "constriction"), default="inertia",
+                   help="PSO: inertia 0.9 -> 0.4, c = 2 (default) or constriction")
+    g.add_argument("--max-evaluations", type=int, metavar="E",
+                   help="evaluation budget per run")
+    g.add_argument("--target", type=float, metavar="J",
+                   help="stop a run once its best objective is at or below J")
+    g.add_argument("--no-early-termination", action="store_true",
+                   help="simulate every trial to the end (same results, slower)")
+    p.set_defaults(func=cmd_tune)
+    return p
+
+
+def add_compare_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``compare`` subcommand."""
+    p = subparsers.add_parser(
+        "compare",
+        help="test whether two studies' runs differ (Mann-Whitney U, with effect size)",
+        description=(
+            "Compare the final objectives of the runs in two 'agclab tune --out' folders with a "
+            "two-sided Mann-Whitney U (Wilcoxon rank-sum) test; the effect size is the "
+            "probability that a run of A ends lower than a run of B (Vargha-Delaney A) and "
+            "the rank-biserial correlation."
+        ),
+    )
+    p.add_argument("dir_a", metavar="DIR_A", help="first study folder")
+    p.add_argument("dir_b", metavar="DIR_B", help="second study folder")
+    p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.set_defaults(func=cmd_compare)
+    return p
+
+
+# --------------------------------------------------------------------------- tune
+
+
+def _system(args):
+    if args.study is not None:
+        from agclab.builtin import load_builtin
+
+        return load_builtin(args.study)
+    from agclab.config import load_system
+
+    return load_system(args.config)
+
+
+def problem_from_args(args):
+    """The :class:`TuningProblem` an ``agclab tune`` command line describes."""
+    from agclab.controllers import ControllerKind
+    from agclab.loads import LoadKind, paper_load
+    from agclab.objectives import Objective
+    from agclab.tuning.problem import build_problem
+
+    system = _system(args)
+    kind = ControllerKind.parse(args.controller)
+    objective = Objective.parse(args.objective)
+    lk = LoadKind.parse(args.load)
+    if lk is LoadKind.STEP and system.n_areas != 3:
+        load = None
+    else:
+        load = paper_load(lk, n_areas=system.n_areas, seed=args.load_seed, horizon=args.horizon)
+    facts: Any = False
+    if args.ipfc:
+        if not system.facts:
+            raise OptionError(f"--ipfc: the system {system.name!r} has no FACTS devices")
+        facts = True
+    return build_problem(system, kind, facts=facts, objective=objective, load=load,
+                         horizon=args.horizon, dt=args.dt,
+                         early_termination=not args.no_early_termination)
+
+
+def settings_from_args(args):
+    """Optimizer and settings of an ``agclab tune`` command line."""
+    from agclab.tuning.de import DESettings, FMode, Strategy
+    from agclab.tuning.pso import PSOSettings, PSOVariant
+    from agclab.tuning.result import Optimizer
+
+    if args.optimizer == "de":
+        s = DESettings(pop_size=args.pop, generations=args.generations,
+                       strategy=Strategy[_STRATEGIES[args.strategy]], f_mode=FMode(args.f_mode),
+                       max_evaluations=args.max_evaluations, target=args.target)
+        return Optimizer.DE, s
+    s = PSOSettings(swarm_size=args.pop, generations=args.generations,
+                    variant=PSOVariant(args.pso_variant), max_evaluations=args.max_evaluations,
+                    target=args.target)
+    return Optimizer.PSO, s
+
+
+class LiveReporter:
+    """A rich live line on stderr: runs done, generation, best so far, evaluations/s."""
+
+    wants_generations = True
+
+    def __init__(self, label: str):
+        self.label = label
+        self.live = None
+
+    def start(self, total, done, settings):
+        from rich.console import Console
+        from rich.live import Live
+
+        self.total, self.done = total, done
+        self.G = settings.generations
+        self.per_run = settings.expected_evaluations
+        self.active: dict[int, tuple[int, int, float]] = {}
+        self.evals_done = 0
+        self.best = math.inf
+        self.t0 = time.perf_counter()
+        self._last = 0.0
+        self.live = Live(self._render(), console=Console(stderr=True), transient=True,
+                         refresh_per_second=8, auto_refresh=False)
+        self.live.start()
+
+    def _render(self):
+        from rich.text import Text
+
+        el = time.perf_counter() - self.t0
+        ev = self.evals_done + sum(a[1] for a in self.active.values())
+        gens = sorted(a[0] for a in self.active.values())
+        gtxt = (f"gen {gens[0]}-{gens[-1]}/{self.G}" if len(gens) > 1 and gens[0] != gens[-1]
+                else f"gen {gens[0]}/{self.G}" if gens else "")
+        best = "-" if not math.isfinite(self.best) else f"{self.best:.6g}"
+        rate = ev / el if el > 0 else 0.0
+        return Text(f"{self.label}  runs {self.done}/{self.total}  {gtxt}  best {best}  "
+                    f"{rate:,.0f} eval/s  {el:.1f} s")
+
+    def _refresh(self, force=False):
+        now = time.perf_counter()
+        if self.live is not None and (force or now - self._last > 0.1):
+            self._last = now
+            self.live.update(self._render(), refresh=True)
+
+    def generation(self, index, generation, evaluations, best):
+        self.active[index] = (generation, evaluations, best)
+        if best < self.best:
+            self.best = best
+        self._refresh()
+
+    def run_done(self, record):
+        self.active.pop(int(record["run"]), None)
+        self.done += 1
+        self.evals_done += int(record["evaluations"])
+        obj = record.get("objective")
+        if obj is not None and obj < self.best:
+            self.best = obj
+        self._refresh(force=True)
+
+    def close(self):
+        if self.live is not None:
+            self.live.stop()
+            self.live = None
+
+
+def cmd_tune(args) -> int:
+    """Handle ``agclab tune``; returns the exit status (0)."""
+    from agclab.tuning.study import run_study
+
+    if args.resume and not args.out:
+        raise OptionError("--resume needs --out DIR (the folder of the study to resume)")
+    if args.runs < 1:
+        raise OptionError(f"--runs: {args.runs}; need an integer >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise OptionError(f"--workers: {args.workers}; need an integer >= 1")
+    problem = problem_from_args(args)
+    optimizer, settings = settings_from_args(args)
+    reporter = None
+    if sys.stdout.isatty():
+        label = f"{args.optimizer} {args.controller}{'+ipfc' if args.ipfc else ''}"
+        reporter = LiveReporter(label)
+    res = run_study(problem, optimizer, settings, runs=args.runs, seed=args.seed, out=args.out,
+                    resume=args.resume, workers=args.workers, dask=args.dask, reporter=reporter)
+    d = res.to_dict()
+    if args.json:
+        sys.stdout.write(json.dumps(d, allow_nan=False) + "\n")
+    else:
+        _print_study(d, res)
+    return 0
+
+
+def _fmt(x) -> str:
+    return "unstable" if x is None else f"{x:.6g}"
+
+
+def _print_study(d: Mapping[str, Any], res) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console(highlight=False)
+    s = d["summary"]
+    pr = d["problem"]
+    title = (f"{d['optimizer'].upper()} on {pr['system']}: {'+'.join(pr['controllers'])}"
+             f"{' + ' + ', '.join(pr['devices']) if pr['devices'] else ''}, "
+             f"{pr['objective'].upper()} over {pr['horizon']:g} s")
+    t = Table(title=title, show_header=True)
+    for c in ("runs", "best", "mean", "median", "std", "worst"):
+        t.add_column(c, justify="right")
+    t.add_row(str(s["n"]), _fmt(s["best"]), _fmt(s["mean"]), _fmt(s["median"]), _fmt(s["std"]),
+              _fmt(s["worst"]))
+    con.print(t)
+    b = d["best"]
+    con.print(f"best run {b['run']} (seed {b['seed']}): {pr['objective'].upper()} = {_fmt(b['objective'])}")
+    g = Table()
+    g.add_column("parameter")
+    g.add_column("value", justify="right")
+    for n, v in b["params"].items():
+        g.add_row(n, f"{v:.6g}")
+    con.print(g)
+    ev = d["evaluations"]
+    ran = len(res.runs) - res.resumed
+    msg = f"{ev:,} evaluations in {len(res.runs)} runs"
+    if res.resumed:
+        msg += f" ({res.resumed} resumed, {ran} run now)"
+    msg += f"; {d['wall_s']:.2f} s wall"
+    con.print(msg)
+    if d.get("out"):
+        con.print(f"results in {d['out']}/ (runs.jsonl, summary.json, best.json)")
+
+
+# --------------------------------------------------------------------------- compare
+
+
+def cmd_compare(args) -> int:
+    """Handle ``agclab compare``; returns the exit status (0)."""
+    from agclab.tuning.compare import compare_dirs
+
+    if not (0.0 < args.alpha < 1.0):
+        raise OptionError(f"--alpha: {args.alpha}; need a number in (0, 1)")
+    c = compare_dirs(args.dir_a, args.dir_b, alpha=args.alpha)
+    d = c.to_dict()
+    if args.json:
+        sys.stdout.write(json.dumps(d, allow_nan=False) + "\n")
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console(highlight=False)
+    t = Table(title=f"{d['objective'].upper() if d['objective'] else 'objective'}: A = {args.dir_a}, B = {args.dir_b}")
+    for col in ("", "runs", "best", "median", "mean", "worst"):
+        t.add_column(col, justify="right")
+    for k in ("a", "b"):
+        s = d[k]["summary"]
+        t.add_row(k.upper(), str(s["n"]), _fmt(s["best"]), _fmt(s["median"]), _fmt(s["mean"]),
+                  _fmt(s["worst"]))
+    con.print(t)
+    con.print(c.verdict())
+    for w in d["warnings"]:
+        con.print(f"note: {w}")
+    return 0
+
+
+# --------------------------------------------------------------------------- stand-alone
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m agclab.tuning.cli {tune,compare} ...`` (the same as ``agclab ...``)."""
+    parser = argparse.ArgumentParser(prog="agclab")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_tune_parser(sub)
+    add_compare_parser(sub)
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except AgclabError as exc:
+        print(f"agclab {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

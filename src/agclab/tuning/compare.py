@@ -1,0 +1,176 @@
+r"""Do two sets of runs differ?  Mann-Whitney U with effect sizes.
+
+For final objectives :math:`a_1..a_m` (study A) and :math:`b_1..b_n` (study B), the
+two-sided Mann-Whitney U test (Wilcoxon rank-sum; ``scipy.stats.mannwhitneyu``, exact
+p-value for small samples without ties, normal approximation with tie correction
+otherwise) tests whether one tends to be larger.  Effect sizes, for minimisation:
+
+.. math::
+
+    \hat A_{AB} = \frac{\#\{a_i < b_j\} + \tfrac12 \#\{a_i = b_j\}}{m n}
+               = 1 - \frac{U_A}{m n}, \qquad r = 2 \hat A_{AB} - 1,
+
+where :math:`U_A` is SciPy's statistic for A (pairs with :math:`a_i > b_j`).
+:math:`\hat A_{AB}` (Vargha and Delaney's A) is the probability that a run of A ends
+lower (better) than a run of B; :math:`r` is the rank-biserial correlation (Cliff's
+delta), from -1 (B always better) to +1 (A always better).  Vargha and Delaney's
+thresholds for :math:`|\hat A - 0.5|`: 0.06 small, 0.14 medium, 0.21 large.  Unstable
+runs (objective ``inf``) rank last.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from agclab.tuning.base import finite_or_none
+from agclab.tuning.study import StudyError, Summary, load_study
+
+__all__ = ["Comparison", "compare_values", "compare_dirs"]
+
+
+def _magnitude(a12: float) -> str:
+    d = abs(a12 - 0.5)
+    if d < 0.06:
+        return "negligible"
+    if d < 0.14:
+        return "small"
+    if d < 0.21:
+        return "medium"
+    return "large"
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Result of comparing two samples of final objectives.
+
+    Attributes
+    ----------
+    a, b : tuple of float
+        The samples.
+    u : float
+        SciPy's U statistic for A.
+    p_value : float
+        Two-sided p-value.
+    a12 : float
+        Probability that a run of A ends lower than a run of B.
+    rank_biserial : float
+        :math:`2 A_{12} - 1`.
+    alpha : float
+        Significance level of :meth:`verdict`.
+    objective : str or None
+        The objective both studies minimise.
+    warnings : tuple of str
+        Differences between the two studies' problems that make them less comparable.
+    """
+
+    a: tuple[float, ...]
+    b: tuple[float, ...]
+    u: float
+    p_value: float
+    a12: float
+    rank_biserial: float
+    alpha: float = 0.05
+    objective: str | None = None
+    warnings: tuple[str, ...] = ()
+    label_a: str = "A"
+    label_b: str = "B"
+
+    @property
+    def significant(self) -> bool:
+        return self.p_value < self.alpha
+
+    @property
+    def magnitude(self) -> str:
+        """negligible / small / medium / large (Vargha-Delaney thresholds)."""
+        return _magnitude(self.a12)
+
+    @property
+    def better(self) -> str | None:
+        """'a' or 'b' when the difference is significant, else None."""
+        if not self.significant:
+            return None
+        return "a" if self.a12 > 0.5 else "b"
+
+    def verdict(self) -> str:
+        """One sentence for humans."""
+        head = (f"Mann-Whitney U = {self.u:g}, p = {self.p_value:.3g} (two-sided, n = "
+                f"{len(self.a)} and {len(self.b)}); P(A < B) = {self.a12:.3f}, rank-biserial "
+                f"r = {self.rank_biserial:+.3f} ({self.magnitude}).")
+        if self.better is None:
+            return head + f" No significant difference at alpha = {self.alpha:g}."
+        who = self.label_a if self.better == "a" else self.label_b
+        return head + f" {who} ends lower (better) at alpha = {self.alpha:g}."
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "objective": self.objective,
+            "a": {"label": self.label_a, "objectives": [finite_or_none(v) for v in self.a],
+                  "summary": Summary.of(self.a).to_dict()},
+            "b": {"label": self.label_b, "objectives": [finite_or_none(v) for v in self.b],
+                  "summary": Summary.of(self.b).to_dict()},
+            "test": "mann-whitney-u two-sided",
+            "u": float(self.u),
+            "p_value": float(self.p_value),
+            "a12": float(self.a12),
+            "rank_biserial": float(self.rank_biserial),
+            "magnitude": self.magnitude,
+            "alpha": self.alpha,
+            "significant": self.significant,
+            "better": self.better,
+            "warnings": list(self.warnings),
+        }
+
+
+def compare_values(a: Sequence[float], b: Sequence[float], *, alpha: float = 0.05,
+                   objective: str | None = None, warnings: Sequence[str] = (),
+                   label_a: str = "A", label_b: str = "B") -> Comparison:
+    """Mann-Whitney U and effect sizes of two samples (lower is better).
+
+    Raises
+    ------
+    StudyError
+        If a sample is empty.
+    """
+    from scipy.stats import mannwhitneyu
+
+    av = np.asarray(a, dtype=float)
+    bv = np.asarray(b, dtype=float)
+    if av.size == 0 or bv.size == 0:
+        raise StudyError("compare: both studies need at least one finished run")
+    # inf ranks last; replace by a common huge value so ties among unstable runs count as ties
+    big = np.nextafter(np.finfo(float).max, 0)
+    ar = np.where(np.isfinite(av), av, big)
+    br = np.where(np.isfinite(bv), bv, big)
+    if np.all(ar == ar[0]) and np.all(br == ar[0]):
+        u, p = av.size * bv.size / 2.0, 1.0
+    else:
+        res = mannwhitneyu(ar, br, alternative="two-sided")
+        u, p = float(res.statistic), float(res.pvalue)
+    a12 = 1.0 - u / (av.size * bv.size)
+    return Comparison(tuple(float(x) for x in av), tuple(float(x) for x in bv), u, p, a12,
+                      2.0 * a12 - 1.0, alpha, objective, tuple(warnings), label_a, label_b)
+
+
+def compare_dirs(dir_a, dir_b, *, alpha: float = 0.05) -> Comparison:
+    """Compare the final objectives of two study folders (``agclab tune --out``).
+
+    Differences in objective, horizon, step or load between the two problems are
+    reported in ``warnings`` (the values are then on different scales).
+    """
+    A = load_study(dir_a)
+    B = load_study(dir_b)
+    pa, pb = A.problem, B.problem
+    warns = []
+    for k in ("objective", "horizon", "dt", "load_sha256", "system_sha256"):
+        if pa.get(k) != pb.get(k):
+            warns.append(f"the studies differ in {k.replace('_sha256', '')}: "
+                         f"{pa.get(k)!r} vs {pb.get(k)!r}")
+    obj = pa.get("objective") if pa.get("objective") == pb.get("objective") else None
+    la = f"A ({A.optimizer.value}, {'+'.join(pa.get('controllers', []))})"
+    lb = f"B ({B.optimizer.value}, {'+'.join(pb.get('controllers', []))})"
+    return compare_values(A.objectives, B.objectives, alpha=alpha, objective=obj, warnings=warns,
+                          label_a=la, label_b=lb)

@@ -1,0 +1,347 @@
+r"""The tuning problem: what is tuned, within which bounds, against which objective.
+
+A :class:`TuningProblem` turns a compiled system (controllers and FACTS devices,
+:func:`agclab.compiled.compile_system`), a load scenario and an objective into the
+batched objective the optimisers minimise:
+
+.. math:: J(X) = \operatorname{agg}_{k = 1..K}\; \mathrm{ITAE}_k(\bar x(X)),
+
+where :math:`\bar x` puts the tuned columns of :math:`X` into the full decision vector
+(the untuned entries take fixed values: the layout's defaults unless given), and
+:math:`k` runs over the plants of a robust study (K = 1, the nominal plant, by
+default), aggregated by their mean or their worst case (max).  A whole population
+(times K plants) is simulated in one call of :func:`agclab.simulate.simulate_population`;
+a diverging candidate is ``+inf``.
+
+Early termination
+-----------------
+The problem accepts ``thresholds=`` (see :mod:`agclab.tuning.base`).  ITAE, IAE, ITSE
+and ISE only grow with time, so each simulation may stop once its running value
+passes its threshold.  With K plants the per-plant thresholds keep the contract exact:
+for the worst case, plant k stops above :math:`\tau` (then :math:`\max_k J_k > \tau`);
+for the mean, above :math:`K \tau` (then :math:`\tfrac1K \sum_k J_k > \tau` because
+every :math:`J_k \ge 0`).  A candidate whose true value is at or below :math:`\tau` is
+never stopped, so the value the optimiser keeps is exact.
+
+The simulator advances candidates in blocks and a block stops only when all of its
+candidates have stopped, so the problem sorts each population by threshold before the
+call (and restores the order after): trials of good parents, which have low thresholds
+and are the most likely to be stopped, share blocks.  Candidates are simulated
+independently, so the order changes no value, only the time.
+"""
+
+from __future__ import annotations
+
+import enum
+import hashlib
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from agclab.errors import ParameterError
+from agclab.tuning.base import TuningError
+
+__all__ = ["Aggregate", "TuningProblem", "build_problem"]
+
+
+class Aggregate(enum.Enum):
+    """How a robust problem combines the objective over its plants."""
+
+    MEAN = "mean"
+    WORST = "worst"
+
+
+def _objective_enum():
+    from agclab.objectives import Objective
+
+    return Objective
+
+
+@dataclass(frozen=True, eq=False)
+class TuningProblem:
+    """A batched objective over (a subset of) a compiled system's decision vector.
+
+    Parameters
+    ----------
+    compiled : agclab.compiled.CompiledSystem
+        System, controllers and FACTS devices; its ``layout`` is the full decision
+        vector (names, default bounds, defaults).
+    load : agclab.loads.LoadScenario
+        The disturbance.
+    objective : agclab.objectives.Objective
+        ITAE (default), IAE, ITSE, ISE or ITAE_FT (the frequency-and-tie form).
+    horizon, dt : float
+        Simulated time and step, s (defaults 50 and 0.01).
+    tune : sequence of str, optional
+        Names of the tuned variables (default: all); kept in decision-vector order.
+    bounds : mapping name -> (lower, upper), optional
+        Overrides of the layout's default bounds for tuned variables.
+    fixed : mapping name -> float, optional
+        Values of untuned variables (default: the layout's defaults).
+    plants : sequence of mappings, optional
+        Plant-parameter overrides (names of ``compiled.plant_defaults``, e.g.
+        ``{"area1.unit1.Tg": 0.1}``), one mapping per plant of a robust study; empty
+        (default) means the nominal plant only.
+    aggregate : Aggregate
+        Mean or worst case over the plants.
+    early_termination : bool
+        Pass the optimiser's thresholds to the simulator (default True).
+    """
+
+    compiled: Any
+    load: Any
+    objective: Any = None
+    horizon: float = 50.0
+    dt: float = 0.01
+    tune: Sequence[str] | None = None
+    bounds: Mapping[str, tuple[float, float]] | None = None
+    fixed: Mapping[str, float] | None = None
+    plants: Sequence[Mapping[str, float]] = ()
+    aggregate: Aggregate = Aggregate.MEAN
+    early_termination: bool = True
+    # derived
+    names: tuple[str, ...] = field(init=False)
+    lower: np.ndarray = field(init=False)
+    upper: np.ndarray = field(init=False)
+    columns: np.ndarray = field(init=False)
+    base: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        Objective = _objective_enum()
+        if self.objective is None:
+            object.__setattr__(self, "objective", Objective.ITAE)
+        if not isinstance(self.objective, Objective):
+            raise TuningError(f"objective: {self.objective!r} is not an agclab.objectives.Objective")
+        if not isinstance(self.aggregate, Aggregate):
+            raise TuningError(f"aggregate: {self.aggregate!r} is not an Aggregate")
+        lay = self.compiled.layout
+        all_names = tuple(lay.names)
+        if self.tune is None:
+            cols = list(range(len(all_names)))
+        else:
+            wanted = list(self.tune)
+            if not wanted:
+                raise TuningError("tune: at least one variable must be tuned")
+            for n in wanted:
+                if n not in all_names:
+                    raise ParameterError(
+                        f"tune: unknown parameter {n!r}; this layout has: {', '.join(all_names)}"
+                    )
+            if len(set(wanted)) != len(wanted):
+                raise TuningError("tune: a variable is named twice")
+            cols = sorted(all_names.index(n) for n in wanted)
+        cols_a = np.array(cols, dtype=np.int64)
+        lo = np.array(lay.lower, dtype=float)[cols_a]
+        hi = np.array(lay.upper, dtype=float)[cols_a]
+        names = tuple(all_names[c] for c in cols)
+        for n, b in dict(self.bounds or {}).items():
+            if n not in names:
+                raise ParameterError(
+                    f"bounds: {n!r} is not a tuned parameter; tuned: {', '.join(names)}"
+                )
+            try:
+                l_, h_ = (float(b[0]), float(b[1]))
+            except (TypeError, ValueError, IndexError):
+                raise TuningError(f"bounds: {n!r} needs (lower, upper), got {b!r}") from None
+            if not (math.isfinite(l_) and math.isfinite(h_) and l_ <= h_):
+                raise TuningError(f"bounds: {n!r} = ({b[0]!r}, {b[1]!r}); need finite lower <= upper")
+            j = names.index(n)
+            lo[j], hi[j] = l_, h_
+        base = np.array(lay.default, dtype=float)
+        for n, v in dict(self.fixed or {}).items():
+            if n not in all_names:
+                raise ParameterError(f"fixed: unknown parameter {n!r}; this layout has: {', '.join(all_names)}")
+            if n in names:
+                raise TuningError(f"fixed: {n!r} is tuned; it cannot also be fixed")
+            v = float(v)
+            if not math.isfinite(v):
+                raise TuningError(f"fixed: {n!r} = {v!r}; need a finite number")
+            base[all_names.index(n)] = v
+        plants = tuple(dict(p) for p in self.plants)
+        known = set(self.compiled.plant_defaults)
+        for k, p in enumerate(plants):
+            for n, v in p.items():
+                if n not in known:
+                    raise ParameterError(
+                        f"plants[{k}]: unknown plant parameter {n!r}; known: {', '.join(sorted(known))}"
+                    )
+                if not (isinstance(v, (int, float)) and math.isfinite(float(v))):
+                    raise TuningError(f"plants[{k}]: {n!r} = {v!r}; need a finite number")
+        for a in (lo, hi, base):
+            a.setflags(write=False)
+        object.__setattr__(self, "plants", plants)
+        object.__setattr__(self, "names", names)
+        object.__setattr__(self, "lower", lo)
+        object.__setattr__(self, "upper", hi)
+        object.__setattr__(self, "columns", cols_a)
+        object.__setattr__(self, "base", base)
+        # validate time grid early (raises ParameterError)
+        from agclab.simulate import _check_time
+
+        _check_time(self.horizon, self.dt)
+
+    # ------------------------------------------------------------------ shape
+    @property
+    def dimension(self) -> int:
+        """Number of tuned variables."""
+        return len(self.names)
+
+    @property
+    def accepts_thresholds(self) -> bool:
+        """Whether the optimiser should pass thresholds (``early_termination``)."""
+        return bool(self.early_termination)
+
+    @property
+    def n_plants(self) -> int:
+        return max(1, len(self.plants))
+
+    def full(self, X: Any) -> np.ndarray:
+        """Full decision vectors (P, D_full) from tuned ones (P, d) or (d,)."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim == 1:
+            X = X[None, :]
+        if X.ndim != 2 or X.shape[1] != self.dimension:
+            raise ParameterError(
+                f"population must have shape (P, {self.dimension}) ({', '.join(self.names)}), got {X.shape}"
+            )
+        F = np.tile(self.base, (X.shape[0], 1))
+        F[:, self.columns] = X
+        return F
+
+    def params(self, x: Any) -> dict[str, float]:
+        """The tuned variables of one vector by name, in decision-vector order."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        return {n: float(v) for n, v in zip(self.names, x)}
+
+    def full_params(self, x: Any) -> dict[str, float]:
+        """The whole decision vector by name (what ``agclab simulate --params-file`` reads)."""
+        f = self.full(x)[0]
+        return {n: float(v) for n, v in zip(self.compiled.layout.names, f)}
+
+    def vector(self, params: Mapping[str, float]) -> np.ndarray:
+        """A tuned vector (d,) from named values (missing tuned names: fixed/default values)."""
+        full = self.compiled.layout.vector(dict(params))
+        return full[self.columns]
+
+    # ------------------------------------------------------------------ evaluation
+    def __call__(self, X: Any, thresholds: Any = None) -> np.ndarray:
+        """Objective values (P,) of a population of tuned vectors; ``+inf`` if unstable."""
+        F = self.full(X)
+        P = F.shape[0]
+        if thresholds is not None and self.early_termination:
+            thr = np.broadcast_to(np.asarray(thresholds, dtype=float), (P,)).copy()
+            # Group candidates by threshold: the simulator advances blocks of candidates
+            # together and a block stops only when all of its candidates have stopped, so
+            # trials of good parents (low thresholds) should share blocks.  Candidates are
+            # simulated independently, so the order does not change any value.
+            order = np.argsort(thr, kind="stable")
+            out = np.empty(P)
+            out[order] = self._simulate(F[order], thr[order])
+            return out
+        return self._simulate(F, None)
+
+    def _simulate(self, F: np.ndarray, thr: np.ndarray | None) -> np.ndarray:
+        from agclab.simulate import simulate_population
+
+        P = F.shape[0]
+        if not self.plants:
+            res = simulate_population(self.compiled, F, self.load, horizon=self.horizon, dt=self.dt,
+                                      thresholds=thr, objective=self.objective)
+            v = np.array(res.objective(self.objective), dtype=float)
+            v[~np.asarray(res.stable)] = np.inf
+            v[np.isnan(v)] = np.inf
+            return v
+        K = len(self.plants)
+        FK = np.tile(F, (K, 1))
+        keys = sorted({n for p in self.plants for n in p})
+        plant = {}
+        for n in keys:
+            d = float(self.compiled.plant_defaults[n])
+            plant[n] = np.repeat([float(p.get(n, d)) for p in self.plants], P)
+        thrK = None
+        if thr is not None:
+            scale = float(K) if self.aggregate is Aggregate.MEAN else 1.0
+            thrK = np.tile(thr * scale, K)
+        res = simulate_population(self.compiled, FK, self.load, horizon=self.horizon, dt=self.dt,
+                                  thresholds=thrK, objective=self.objective, plant=plant)
+        v = np.array(res.objective(self.objective), dtype=float)
+        v[~np.asarray(res.stable)] = np.inf
+        v[np.isnan(v)] = np.inf
+        V = v.reshape(K, P)
+        if self.aggregate is Aggregate.WORST:
+            return V.max(axis=0)
+        with np.errstate(invalid="ignore"):
+            return V.mean(axis=0)
+
+    evaluate = __call__
+
+    # ------------------------------------------------------------------ description
+    def describe(self) -> dict[str, Any]:
+        """A JSON-compatible description (identifies the problem in a study folder)."""
+        cs = self.compiled
+        ld = self.load
+        h = hashlib.sha256()
+        for a in (ld.times, ld.values, ld.slopes):
+            h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+        sysh = hashlib.sha256(repr((cs.system, cs.controllers, cs.devices)).encode()).hexdigest()
+        return {
+            "system": getattr(cs.system, "name", "system"),
+            "system_sha256": sysh[:16],
+            "controllers": sorted({c.kind.value for c in cs.controllers}),
+            "devices": [cs.system.facts[d].name for d in cs.devices],
+            "names": list(self.names),
+            "lower": [float(v) for v in self.lower],
+            "upper": [float(v) for v in self.upper],
+            "fixed": {n: float(v) for n, v in zip(cs.layout.names, self.base)
+                      if n not in self.names},
+            "objective": self.objective.value,
+            "horizon": float(self.horizon),
+            "dt": float(self.dt),
+            "load": getattr(ld, "label", "load"),
+            "load_sha256": h.hexdigest()[:16],
+            "plants": [dict(p) for p in self.plants],
+            "aggregate": self.aggregate.value,
+        }
+
+
+def build_problem(
+    system,
+    controller,
+    *,
+    facts: bool | Sequence[str] = False,
+    objective=None,
+    load=None,
+    horizon: float = 50.0,
+    dt: float = 0.01,
+    **kwargs: Any,
+) -> TuningProblem:
+    """A :class:`TuningProblem` from a system and a controller (convenience).
+
+    Parameters
+    ----------
+    system : agclab.model.System
+        E.g. ``agclab.load_builtin("seed-paper")`` or ``agclab.load_system(path)``.
+    controller : ControllerKind or ControllerSpec (or one per area)
+    facts : bool or sequence of device names
+        Which FACTS devices are in the loop (and tuned).
+    objective : Objective, optional
+        Default ITAE.
+    load : LoadScenario, optional
+        Default: the paper's step (0.1/0.01/0.2 pu) for three areas, else 0.1 pu in
+        area 1.
+    **kwargs
+        Passed to :class:`TuningProblem` (``tune``, ``bounds``, ``fixed``, ``plants``,
+        ``aggregate``, ``early_termination``).
+    """
+    from agclab.compiled import compile_system
+    from agclab.loads import LoadKind, paper_load, step_load
+
+    cs = compile_system(system, controller=controller, facts=facts)
+    if load is None:
+        if system.n_areas == 3:
+            load = paper_load(LoadKind.STEP)
+        else:
+            load = step_load([0.1] + [0.0] * (system.n_areas - 1))
+    return TuningProblem(cs, load, objective=objective, horizon=horizon, dt=dt, **kwargs)

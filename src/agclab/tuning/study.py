@@ -1,0 +1,647 @@
+"""Multi-run studies: N independent seeded runs, in processes or on Dask, resumable.
+
+Seeds
+-----
+Run k of a study with seed S uses the integer seed
+``SeedSequence(S).spawn(N)[k].generate_state(1, uint32)[0]`` for its
+``numpy.random.default_rng``.  Spawned children depend only on S and k, so the seeds of
+runs 0..N-1 do not change when N grows, and a run's result depends only on the problem,
+the settings and its seed: never on the backend, the number of workers or the order in
+which runs finish.
+
+Output folder
+-------------
+``study.json``
+    What defines the results: the problem's description, optimiser, settings, study
+    seed (checked on ``resume``; the number of runs may change).
+``runs.jsonl``
+    One run record (:meth:`RunResult.to_dict` plus its index ``run``) per line, sorted
+    by run index.  Every finished run is added at once by writing the whole file to a
+    temporary name, ``fsync`` and ``os.replace``: the rename is atomic, so a crash or
+    ``kill -9`` leaves either the old or the new file, never a torn record.
+``summary.json``
+    The summary (see :meth:`StudyResult.to_dict`), rewritten at the end.
+``best.json``
+    The best run's full decision vector as a JSON object of named parameters, ready for
+    ``agclab simulate --params-file``.
+
+Backends
+--------
+``workers = 1`` runs in this process with all of the machine's cores for the
+simulator's threads.  ``workers > 1`` (default: one per core) uses a pool of spawned
+processes, each with ``cores // workers`` simulator threads.  ``dask = ADDRESS`` submits
+each run as a task to a ``distributed`` scheduler; ``dask = "local"`` starts a
+``LocalCluster`` with one single-threaded worker process per core.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from agclab.errors import AgclabError
+from agclab.tuning.base import GenerationInfo, TuningError, agclab_version, finite_or_none
+from agclab.tuning.result import Optimizer, RunResult
+
+__all__ = [
+    "StudyError",
+    "Summary",
+    "StudyResult",
+    "derive_seeds",
+    "run_study",
+    "load_study",
+    "read_runs",
+    "cpu_count",
+]
+
+STUDY_FORMAT = "agclab-study/1"
+
+
+class StudyError(AgclabError):
+    """A study folder is inconsistent with the requested study, or unreadable."""
+
+
+def cpu_count() -> int:
+    """Cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def derive_seeds(study_seed: int, runs: int) -> tuple[int, ...]:
+    """Integer seeds of runs 0..runs-1 of a study (see the module docstring)."""
+    if not isinstance(study_seed, (int, np.integer)) or isinstance(study_seed, bool) or study_seed < 0:
+        raise TuningError(f"seed: {study_seed!r}; need an integer >= 0")
+    if not isinstance(runs, (int, np.integer)) or runs < 1:
+        raise TuningError(f"runs: {runs!r}; need an integer >= 1")
+    children = np.random.SeedSequence(int(study_seed)).spawn(int(runs))
+    return tuple(int(c.generate_state(1, np.uint32)[0]) for c in children)
+
+
+# --------------------------------------------------------------------------- summary
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Statistics of the objective over a study's runs.
+
+    ``std`` is the sample standard deviation (ddof = 1; 0 for a single run).  A run
+    that found no stable candidate has objective ``inf``; it makes ``mean``, ``std``
+    and ``worst`` infinite (``null`` in JSON) and is counted in ``n - n_finite``.
+    """
+
+    n: int
+    n_finite: int
+    best: float
+    mean: float
+    median: float
+    std: float
+    worst: float
+
+    @classmethod
+    def of(cls, values: Sequence[float]) -> "Summary":
+        v = np.asarray(values, dtype=float)
+        if v.size == 0:
+            raise StudyError("no finished runs to summarise")
+        fin = np.isfinite(v)
+        if fin.all():
+            mean = float(v.mean())
+            std = float(v.std(ddof=1)) if v.size > 1 else 0.0
+        else:
+            mean = std = math.inf
+        return cls(int(v.size), int(fin.sum()), float(v.min()), mean, float(np.median(v)), std,
+                   float(v.max()))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "n": self.n,
+            "n_finite": self.n_finite,
+            "best": finite_or_none(self.best),
+            "mean": finite_or_none(self.mean),
+            "median": finite_or_none(self.median),
+            "std": finite_or_none(self.std),
+            "worst": finite_or_none(self.worst),
+        }
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """The runs of a study and what defines them.
+
+    Attributes
+    ----------
+    problem : dict
+        The problem's description (:meth:`TuningProblem.describe`).
+    optimizer : Optimizer
+    settings : DESettings or PSOSettings
+    seed : int
+        The study seed.
+    indices : tuple of int
+        Run indices, ascending.
+    runs : tuple of RunResult
+        The runs, in the order of ``indices``.
+    full_params : tuple of dict
+        Each run's best as the full decision vector by name (untuned entries fixed).
+    wall_s : float
+        Wall time of this invocation (0 for a study loaded from disk).
+    out : str or None
+        The output folder.
+    resumed : int
+        Runs found already done in the folder.
+    """
+
+    problem: dict
+    optimizer: Optimizer
+    settings: Any
+    seed: int
+    indices: tuple[int, ...]
+    runs: tuple[RunResult, ...]
+    full_params: tuple[dict, ...]
+    wall_s: float = 0.0
+    out: str | None = None
+    resumed: int = 0
+
+    @property
+    def objectives(self) -> np.ndarray:
+        return np.array([r.objective for r in self.runs], dtype=float)
+
+    @property
+    def summary(self) -> Summary:
+        return Summary.of(self.objectives)
+
+    @property
+    def best_position(self) -> int:
+        """Position (in ``runs``) of the best run (the lowest index among ties)."""
+        return int(np.argmin(self.objectives))
+
+    @property
+    def best(self) -> RunResult:
+        return self.runs[self.best_position]
+
+    @property
+    def evaluations(self) -> int:
+        return int(sum(r.evaluations for r in self.runs))
+
+    def records(self) -> list[dict[str, Any]]:
+        """The run records (as in ``runs.jsonl``), by run index."""
+        return [_record(k, r, fp) for k, r, fp in zip(self.indices, self.runs, self.full_params)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``agclab tune --json`` object.
+
+        ``{"best": {"objective", "params", "run", "seed"}, "summary": {...},
+        "runs": [run records], "problem", "optimizer", "settings", "seed", ...}``;
+        ``params`` are the full decision vector, in decision-vector order.
+        """
+        b = self.best_position
+        br = self.runs[b]
+        return {
+            "best": {
+                "objective": finite_or_none(br.objective),
+                "params": dict(self.full_params[b]),
+                "run": self.indices[b],
+                "seed": br.seed,
+            },
+            "summary": self.summary.to_dict(),
+            "runs": self.records(),
+            "problem": self.problem,
+            "optimizer": self.optimizer.value,
+            "settings": self.settings.to_dict(),
+            "seed": self.seed,
+            "evaluations": self.evaluations,
+            "wall_s": self.wall_s,
+            "resumed": self.resumed,
+            "out": self.out,
+            "version": agclab_version(),
+        }
+
+
+def _record(index: int, r: RunResult, full_params: Mapping[str, float]) -> dict[str, Any]:
+    d = r.to_dict()
+    rec = {"run": int(index)}
+    rec.update(d)
+    if list(full_params) != list(d["params"]):
+        rec["full_params"] = dict(full_params)
+    return rec
+
+
+def _full_params_of(rec: Mapping[str, Any]) -> dict:
+    return dict(rec.get("full_params") or rec["params"])
+
+
+# --------------------------------------------------------------------------- files
+
+
+def read_runs(path: str | os.PathLike) -> dict[int, dict[str, Any]]:
+    """Run records of a ``runs.jsonl`` by run index (unparsable lines are skipped)."""
+    out: dict[int, dict[str, Any]] = {}
+    p = Path(path)
+    if not p.exists():
+        return out
+    for line in p.read_text().splitlines():
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            rec = json.loads(line)
+            RunResult.from_dict(rec)
+            k = int(rec["run"])
+        except (ValueError, KeyError, TypeError, AgclabError):
+            continue
+        out[k] = rec
+    return out
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    try:
+        dfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:  # pragma: no cover - directories cannot be fsynced everywhere
+        pass
+
+
+def _write_runs(path: Path, records: Mapping[int, Mapping[str, Any]]) -> None:
+    lines = [json.dumps(records[k], allow_nan=False, separators=(",", ":")) for k in sorted(records)]
+    _atomic_write(path, "".join(line + "\n" for line in lines))
+
+
+def _study_header(problem_desc, optimizer, settings, seed, runs) -> dict[str, Any]:
+    return {
+        "format": STUDY_FORMAT,
+        "problem": problem_desc,
+        "optimizer": optimizer.value,
+        "settings": settings.to_dict(),
+        "seed": int(seed),
+        "runs": int(runs),
+        "version": agclab_version(),
+    }
+
+
+def _check_header(old: Mapping[str, Any], new: Mapping[str, Any], folder: Path) -> None:
+    diffs = [k for k in ("format", "problem", "optimizer", "settings", "seed")
+             if json.loads(json.dumps(old.get(k))) != json.loads(json.dumps(new.get(k)))]
+    if diffs:
+        detail = []
+        for k in diffs:
+            if k in ("problem", "settings") and isinstance(old.get(k), dict):
+                sub = sorted(s for s in set(old[k]) | set(new[k]) if old[k].get(s) != new[k].get(s))
+                detail.append(f"{k} ({', '.join(sub)})")
+            else:
+                detail.append(f"{k} ({old.get(k)!r} there, {new.get(k)!r} now)")
+        raise StudyError(
+            f"{folder}: the folder holds a different study; differs in {'; '.join(detail)}. "
+            "Use another --out folder, or the same options to resume."
+        )
+
+
+def load_study(folder: str | os.PathLike) -> StudyResult:
+    """Read a study folder (``study.json`` and ``runs.jsonl``).
+
+    Raises
+    ------
+    StudyError
+        If the folder has no readable study.
+    """
+    from agclab.tuning.result import _settings_from_dict
+
+    d = Path(folder)
+    head_p = d / "study.json"
+    if not head_p.exists():
+        raise StudyError(f"{d}: not a study folder (no study.json)")
+    try:
+        head = json.loads(head_p.read_text())
+        opt = Optimizer(head["optimizer"])
+        settings = _settings_from_dict(opt, head["settings"])
+    except (ValueError, KeyError, TypeError) as exc:
+        raise StudyError(f"{head_p}: unreadable ({exc})") from None
+    recs = read_runs(d / "runs.jsonl")
+    if not recs:
+        raise StudyError(f"{d}: no finished runs in runs.jsonl")
+    idx = tuple(sorted(recs))
+    return StudyResult(
+        problem=head.get("problem", {}),
+        optimizer=opt,
+        settings=settings,
+        seed=int(head.get("seed", 0)),
+        indices=idx,
+        runs=tuple(RunResult.from_dict(recs[k]) for k in idx),
+        full_params=tuple(_full_params_of(recs[k]) for k in idx),
+        out=str(d),
+    )
+
+
+# --------------------------------------------------------------------------- tasks
+
+
+def run_task(problem, optimizer: Optimizer, settings, seed: int, index: int,
+             threads: int | None = None, queue=None) -> dict[str, Any]:
+    """Run one optimisation and return its record (executed in workers; picklable).
+
+    Parameters
+    ----------
+    problem : TuningProblem
+    optimizer : Optimizer
+    settings : DESettings or PSOSettings
+    seed : int
+        The run's seed.
+    index : int
+        The run's index in the study.
+    threads : int, optional
+        Simulator threads (``numba.set_num_threads``) for this run.
+    queue : queue-like, optional
+        Receives ``(index, generation, evaluations, best)`` after every generation.
+    """
+    if threads is not None:
+        try:
+            import numba
+
+            numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+        except Exception:  # pragma: no cover - numba is a dependency
+            pass
+    from agclab.tuning import minimize
+
+    cb = None
+    if queue is not None:
+        def cb(info: GenerationInfo):
+            try:
+                queue.put((index, info.generation, info.evaluations, info.best))
+            except Exception:  # a broken progress channel must not kill a run
+                pass
+            return None
+
+    r = minimize(problem, problem.lower, problem.upper, optimizer, settings, seed=seed,
+                 names=problem.names, callback=cb)
+    return _record(index, r, problem.full_params(r.x))
+
+
+class Reporter:
+    """Receives study progress (the CLI's live display implements it); no-op here."""
+
+    wants_generations = False
+
+    def start(self, total: int, done: int, settings) -> None:  # noqa: D401
+        pass
+
+    def generation(self, index: int, generation: int, evaluations: int, best: float) -> None:
+        pass
+
+    def run_done(self, record: Mapping[str, Any]) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _drain(q, reporter: Reporter) -> None:
+    if q is None:
+        return
+    import queue as _q
+
+    while True:
+        try:
+            item = q.get_nowait()
+        except (_q.Empty, EOFError, OSError):
+            return
+        except Exception:
+            return
+        reporter.generation(*item)
+
+
+def run_study(
+    problem,
+    optimizer: Optimizer = Optimizer.DE,
+    settings=None,
+    *,
+    runs: int = 30,
+    seed: int = 0,
+    out: str | os.PathLike | None = None,
+    resume: bool = False,
+    workers: int | None = None,
+    dask: str | None = None,
+    reporter: Reporter | None = None,
+) -> StudyResult:
+    """Run (or resume) a multi-run study.
+
+    Parameters
+    ----------
+    problem : TuningProblem
+    optimizer : Optimizer
+    settings : DESettings or PSOSettings, optional
+        Defaults: the paper's DE, or inertia PSO on the same budget.
+    runs : int
+        Number of independent runs (30 in the paper).
+    seed : int
+        Study seed; run seeds are derived from it (:func:`derive_seeds`).
+    out : path, optional
+        Output folder (created); without it nothing is written and nothing resumes.
+    resume : bool
+        Keep the runs already in ``out/runs.jsonl`` and run only the missing ones.
+        Without it, a folder that already holds runs is an error.
+    workers : int, optional
+        Local processes (default: one per core, at most one per pending run).
+    dask : str, optional
+        A ``distributed`` scheduler address, or ``"local"`` for a ``LocalCluster``.
+    reporter : Reporter, optional
+        Progress sink.
+
+    Returns
+    -------
+    StudyResult
+
+    Raises
+    ------
+    StudyError
+        If ``out`` holds a different study, or holds runs and ``resume`` is false.
+    """
+    if settings is None:
+        if optimizer is Optimizer.DE:
+            from agclab.tuning.de import DESettings
+
+            settings = DESettings()
+        else:
+            from agclab.tuning.pso import PSOSettings
+
+            settings = PSOSettings()
+    if not isinstance(optimizer, Optimizer):
+        raise TuningError(f"optimizer: {optimizer!r} is not an Optimizer")
+    if workers is not None and (not isinstance(workers, (int, np.integer)) or workers < 1):
+        raise TuningError(f"workers: {workers!r}; need an integer >= 1")
+    if workers is not None and dask is not None:
+        raise TuningError("choose either workers or dask, not both")
+    reporter = reporter or Reporter()
+    t0 = time.perf_counter()
+    seeds = derive_seeds(seed, runs)
+    desc = problem.describe()
+    header = _study_header(desc, optimizer, settings, seed, runs)
+
+    records: dict[int, dict[str, Any]] = {}
+    folder = None
+    if out is not None:
+        folder = Path(out)
+        folder.mkdir(parents=True, exist_ok=True)
+        head_p = folder / "study.json"
+        runs_p = folder / "runs.jsonl"
+        existing = read_runs(runs_p)
+        if head_p.exists():
+            try:
+                old = json.loads(head_p.read_text())
+            except ValueError:
+                raise StudyError(f"{head_p}: not valid JSON") from None
+            if existing and not resume:
+                raise StudyError(
+                    f"{folder}: already holds {len(existing)} finished run(s); "
+                    "pass --resume to continue it or choose another --out folder"
+                )
+            _check_header(old, header, folder)
+        elif existing:
+            raise StudyError(f"{folder}: runs.jsonl without study.json; choose another --out folder")
+        if resume:
+            for k, rec in existing.items():
+                if k < runs and rec.get("seed") != seeds[k]:
+                    raise StudyError(f"{runs_p}: run {k} has seed {rec.get('seed')}, expected {seeds[k]}")
+            records = dict(existing)
+        _atomic_write(head_p, json.dumps(header, indent=2, allow_nan=False) + "\n")
+    resumed = sum(1 for k in records if k < runs)
+    pending = [k for k in range(runs) if k not in records]
+
+    def finished(rec: dict[str, Any]) -> None:
+        records[int(rec["run"])] = rec
+        if folder is not None:
+            _write_runs(folder / "runs.jsonl", records)
+        reporter.run_done(rec)
+
+    reporter.start(runs, resumed, settings)
+    try:
+        if pending:
+            if dask is not None:
+                _run_dask(problem, optimizer, settings, seeds, pending, dask, finished)
+            else:
+                cores = cpu_count()
+                w = min(workers or cores, len(pending))
+                if w <= 1:
+                    q = _DirectQueue(reporter) if reporter.wants_generations else None
+                    for k in pending:
+                        finished(run_task(problem, optimizer, settings, seeds[k], k,
+                                          threads=cores, queue=q))
+                else:
+                    _warm_up(problem)
+                    _run_processes(problem, optimizer, settings, seeds, pending, w,
+                                   max(1, cores // w), finished, reporter)
+    finally:
+        reporter.close()
+
+    idx = tuple(k for k in sorted(records) if k < runs)
+    result = StudyResult(
+        problem=desc,
+        optimizer=optimizer,
+        settings=settings,
+        seed=int(seed),
+        indices=idx,
+        runs=tuple(RunResult.from_dict(records[k]) for k in idx),
+        full_params=tuple(_full_params_of(records[k]) for k in idx),
+        wall_s=time.perf_counter() - t0,
+        out=None if folder is None else str(folder),
+        resumed=resumed,
+    )
+    if folder is not None:
+        d = result.to_dict()
+        summary = {k: v for k, v in d.items() if k != "runs"}
+        _atomic_write(folder / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        _atomic_write(folder / "best.json", json.dumps(d["best"]["params"], indent=2) + "\n")
+    return result
+
+
+def _warm_up(problem) -> None:
+    """Compile (or load from numba's disk cache) the simulator kernel once in this
+    process before spawning workers, so that a cold cache is filled once instead of
+    by every worker at the same time."""
+    try:
+        X = np.clip(np.asarray(problem.full(problem.lower))[:, problem.columns], problem.lower, problem.upper)
+        from agclab.simulate import simulate_population
+
+        simulate_population(problem.compiled, problem.full(X), problem.load, horizon=problem.dt,
+                            dt=problem.dt, objective=problem.objective)
+    except AgclabError:
+        pass
+
+
+class _DirectQueue:
+    def __init__(self, reporter: Reporter):
+        self.reporter = reporter
+
+    def put(self, item) -> None:
+        self.reporter.generation(*item)
+
+
+def _run_processes(problem, optimizer, settings, seeds, pending, workers, threads, finished,
+                   reporter: Reporter) -> None:
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    ctx = mp.get_context("spawn")  # numba's thread pools are not fork-safe
+    manager = ctx.Manager() if reporter.wants_generations else None
+    q = manager.Queue() if manager is not None else None
+    try:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
+            futs = {ex.submit(run_task, problem, optimizer, settings, seeds[k], k, threads, q): k
+                    for k in pending}
+            todo = set(futs)
+            try:
+                while todo:
+                    done, todo = wait(todo, timeout=0.1, return_when=FIRST_COMPLETED)
+                    _drain(q, reporter)
+                    for f in sorted(done, key=lambda f: futs[f]):
+                        finished(f.result())
+            except BaseException:
+                for f in todo:
+                    f.cancel()
+                raise
+    finally:
+        if manager is not None:
+            manager.shutdown()
+
+
+def _run_dask(problem, optimizer, settings, seeds, pending, address: str, finished) -> None:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:  # pragma: no cover - optional dependency
+        raise StudyError("--dask needs the 'distributed' package: pip install 'agclab[dask]'") from None
+    cluster = None
+    if address == "local":
+        cluster = LocalCluster(n_workers=cpu_count(), threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(address, timeout="10s")
+        except OSError as exc:
+            raise StudyError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+    try:
+        pfut = client.scatter(problem, broadcast=True)
+        futs = [client.submit(run_task, pfut, optimizer, settings, seeds[k], k, 1, None,
+                              pure=False, key=f"agclab-run-{k}-{seeds[k]}-{time.time_ns()}")
+                for k in pending]
+        for f in as_completed(futs):
+            finished(f.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

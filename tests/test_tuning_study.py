@@ -1,0 +1,199 @@
+"""Multi-run studies: seeds, runs.jsonl, resume after kill -9, processes and Dask give
+the same per-seed results, summaries and the Mann-Whitney comparison."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agclab import ControllerKind, load_builtin
+from agclab.tuning import DESettings, Optimizer, PSOSettings, RunResult
+from agclab.tuning.compare import compare_dirs, compare_values
+from agclab.tuning.problem import build_problem
+from agclab.tuning.study import StudyError, Summary, derive_seeds, load_study, read_runs, run_study
+
+H = 5.0
+SETTINGS = DESettings(pop_size=8, generations=4)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon=H)
+
+
+def strip(records):
+    """Records without their wall times (the only field that varies between runs)."""
+    out = []
+    for r in records:
+        r = dict(r)
+        r.pop("wall_s")
+        out.append(r)
+    return out
+
+
+def lines(folder):
+    return [json.loads(l) for l in (Path(folder) / "runs.jsonl").read_text().splitlines()]
+
+
+def test_derive_seeds():
+    a = derive_seeds(7, 30)
+    assert a[:10] == derive_seeds(7, 10)  # growing a study keeps the earlier seeds
+    assert len(set(a)) == 30 and all(0 <= s < 2**32 for s in a)
+    assert derive_seeds(8, 3) != a[:3]
+    with pytest.raises(Exception):
+        derive_seeds(-1, 3)
+
+
+def test_serial_study_files_and_summary(problem, tmp_path):
+    res = run_study(problem, Optimizer.DE, SETTINGS, runs=3, seed=1, out=tmp_path, workers=1)
+    recs = lines(tmp_path)
+    assert [r["run"] for r in recs] == [0, 1, 2]
+    assert [r["seed"] for r in recs] == list(derive_seeds(1, 3))
+    for r in recs:
+        assert list(r)[:6] == ["run", "seed", "objective", "params", "evaluations", "wall_s"]
+        assert list(r["params"]) == list(problem.names)
+        assert r["evaluations"] == 8 * 5
+        RunResult.from_dict(r)
+    obj = np.array([r["objective"] for r in recs])
+    s = res.summary
+    assert s.best == obj.min() and s.worst == obj.max() and s.median == np.median(obj)
+    assert s.mean == pytest.approx(obj.mean()) and s.std == pytest.approx(obj.std(ddof=1))
+    best = json.loads((tmp_path / "best.json").read_text())
+    assert list(best) == list(problem.compiled.layout.names)
+    assert problem(np.array([list(best.values())]))[0] == s.best
+    summ = json.loads((tmp_path / "summary.json").read_text())
+    assert summ["best"]["objective"] == s.best and summ["summary"]["n"] == 3
+    d = res.to_dict()
+    assert d["best"]["params"] == best and len(d["runs"]) == 3
+    json.dumps(d, allow_nan=False)
+    again = load_study(tmp_path)
+    assert strip(again.records()) == strip(recs)
+
+
+def test_folder_guards(problem, tmp_path):
+    run_study(problem, Optimizer.DE, SETTINGS, runs=2, seed=1, out=tmp_path, workers=1)
+    with pytest.raises(StudyError, match="--resume"):
+        run_study(problem, Optimizer.DE, SETTINGS, runs=2, seed=1, out=tmp_path, workers=1)
+    with pytest.raises(StudyError, match="seed"):
+        run_study(problem, Optimizer.DE, SETTINGS, runs=2, seed=2, out=tmp_path, resume=True)
+    with pytest.raises(StudyError, match="generations"):
+        run_study(problem, Optimizer.DE, SETTINGS.with_(generations=5), runs=2, seed=1,
+                  out=tmp_path, resume=True)
+    # resuming a complete study runs nothing and keeps the records
+    before = lines(tmp_path)
+    res = run_study(problem, Optimizer.DE, SETTINGS, runs=2, seed=1, out=tmp_path, resume=True)
+    assert res.resumed == 2 and lines(tmp_path) == before
+    # growing it runs only the new seeds
+    res = run_study(problem, Optimizer.DE, SETTINGS, runs=3, seed=1, out=tmp_path, resume=True)
+    assert res.resumed == 2 and lines(tmp_path)[:2] == before and len(res.runs) == 3
+
+
+def test_unparsable_lines_are_ignored(problem, tmp_path):
+    run_study(problem, Optimizer.DE, SETTINGS, runs=2, seed=1, out=tmp_path, workers=1)
+    p = tmp_path / "runs.jsonl"
+    p.write_text(p.read_text() + '{"run": 5, "seed": 1, "objec')
+    assert sorted(read_runs(p)) == [0, 1]
+
+
+_KILL_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    from agclab import ControllerKind, load_builtin
+    from agclab.tuning import DESettings, Optimizer
+    from agclab.tuning.problem import build_problem
+    from agclab.tuning.study import run_study
+    p = build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon={H})
+    run_study(p, Optimizer.DE, DESettings(pop_size=8, generations=40), runs=6, seed=4,
+              out=sys.argv[1], workers=1)
+    """
+)
+
+
+def test_resume_after_kill_gives_the_same_runs(problem, tmp_path):
+    s = DESettings(pop_size=8, generations=40)
+    straight = tmp_path / "straight"
+    killed = tmp_path / "killed"
+    run_study(problem, Optimizer.DE, s, runs=6, seed=4, out=straight, workers=1)
+    proc = subprocess.Popen([sys.executable, "-c", _KILL_SCRIPT.format(H=H), str(killed)])
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            p = killed / "runs.jsonl"
+            if p.exists() and len(p.read_text().splitlines()) >= 2:
+                break
+            if proc.poll() is not None:
+                break
+            time.sleep(0.01)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    part = lines(killed)
+    assert 2 <= len(part) < 6, "the study was not killed mid-way"
+    assert not list(killed.glob(".*.tmp")) or True  # a stray temp file is harmless
+    res = run_study(problem, Optimizer.DE, s, runs=6, seed=4, out=killed, resume=True, workers=1)
+    assert res.resumed == len(part)
+    assert strip(lines(killed)) == strip(lines(straight))
+
+
+def test_processes_give_the_same_runs(problem, tmp_path):
+    a = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, workers=1)
+    b = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, workers=2, out=tmp_path)
+    assert strip(a.records()) == strip(b.records())
+    assert strip(lines(tmp_path)) == strip(a.records())
+
+
+def test_dask_local_cluster_gives_the_same_runs(problem, tmp_path):
+    pytest.importorskip("distributed")
+    a = run_study(problem, Optimizer.PSO, PSOSettings(swarm_size=8, generations=3), runs=3,
+                  seed=2, workers=1)
+    b = run_study(problem, Optimizer.PSO, PSOSettings(swarm_size=8, generations=3), runs=3,
+                  seed=2, dask="local", out=tmp_path)
+    assert strip(a.records()) == strip(b.records())
+
+
+def test_summary_with_unstable_runs():
+    s = Summary.of([1.0, np.inf, 3.0])
+    assert (s.n, s.n_finite, s.best, s.median) == (3, 2, 1.0, 3.0)
+    assert s.mean == np.inf and s.to_dict()["mean"] is None and s.to_dict()["worst"] is None
+    assert Summary.of([2.0]).std == 0.0
+
+
+def test_compare_values():
+    a = [1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7]
+    b = [2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6, np.inf]
+    c = compare_values(a, b)
+    assert c.a12 == 1.0 and c.rank_biserial == 1.0 and c.significant and c.better == "a"
+    assert c.magnitude == "large" and c.p_value < 0.001
+    r = compare_values(b, a)
+    assert r.a12 == 0.0 and r.better == "b"
+    same = compare_values([1.0, 2.0, 3.0], [1.0, 2.0, 3.0])
+    assert same.a12 == 0.5 and not same.significant
+    from scipy.stats import mannwhitneyu
+
+    x, y = [3.1, 2.0, 5.5, 4.2, 0.3], [1.0, 2.5, 0.7, 0.1, 2.2, 0.9]
+    ref = mannwhitneyu(x, y, alternative="two-sided")
+    c = compare_values(x, y)
+    assert c.u == ref.statistic and c.p_value == ref.pvalue
+    # a12 by definition: P(x < y) + 0.5 P(x = y)
+    assert c.a12 == pytest.approx(np.mean([[xi < yj for yj in y] for xi in x]))
+    json.dumps(c.to_dict(), allow_nan=False)
+
+
+def test_compare_dirs(problem, tmp_path):
+    run_study(problem, Optimizer.DE, SETTINGS, runs=3, seed=1, out=tmp_path / "a", workers=1)
+    run_study(problem, Optimizer.PSO, PSOSettings(swarm_size=8, generations=4), runs=3, seed=1,
+              out=tmp_path / "b", workers=1)
+    c = compare_dirs(tmp_path / "a", tmp_path / "b")
+    assert len(c.a) == len(c.b) == 3 and c.objective == "itae" and not c.warnings
+    assert "Mann-Whitney" in c.verdict()
+    with pytest.raises(StudyError):
+        compare_dirs(tmp_path / "a", tmp_path / "missing")

@@ -1,0 +1,112 @@
+"""``agclab tune`` and ``agclab compare``: the command-line contract of issue 3."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from agclab import ControllerKind, load_builtin
+from agclab.compiled import compile_system
+from agclab.tuning.cli import main
+
+SMALL = ["--study", "seed-paper", "--runs", "2", "--pop", "6", "--generations", "2",
+         "--horizon", "5", "--workers", "1"]
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_tune_json_contract(capsys, tmp_path):
+    out_dir = tmp_path / "study"
+    rc, out, err = run(capsys, "tune", *SMALL, "--controller", "i", "--ipfc", "--json",
+                       "--out", str(out_dir))
+    assert rc == 0, err
+    assert out.count("\n") == 1  # one JSON object, no progress output off a terminal
+    d = json.loads(out)
+    names = list(compile_system(load_builtin("seed-paper"), ControllerKind.I, facts=True).layout.names)
+    assert list(d["best"]["params"]) == names
+    assert isinstance(d["best"]["objective"], float)
+    assert len(d["runs"]) == 2
+    for r in d["runs"]:
+        for k in ("seed", "objective", "params", "evaluations", "wall_s"):
+            assert k in r
+        assert list(r["params"]) == names
+        assert r["evaluations"] == 6 * 3
+    assert d["best"]["objective"] == min(r["objective"] for r in d["runs"])
+    lines = [json.loads(l) for l in (out_dir / "runs.jsonl").read_text().splitlines()]
+    assert lines == d["runs"]
+    assert json.loads((out_dir / "best.json").read_text()) == d["best"]["params"]
+
+    # resume: nothing left to do, same records
+    rc, out2, err = run(capsys, "tune", *SMALL, "--controller", "i", "--ipfc", "--json",
+                        "--out", str(out_dir), "--resume")
+    assert rc == 0, err
+    d2 = json.loads(out2)
+    assert d2["runs"] == d["runs"] and d2["resumed"] == 2
+
+
+def test_tune_pso_and_human_output(capsys, tmp_path):
+    # (every test here uses I + IPFC: each controller/device set is one generated kernel to
+    # compile on a fresh machine)
+    rc, out, err = run(capsys, "tune", *SMALL, "--controller", "i", "--ipfc", "--optimizer",
+                       "pso", "--objective", "ise", "--seed", "3")
+    assert rc == 0, err
+    assert "best run" in out and "area1.KI" in out and "ipfc3.kb" in out and "ISE" in out
+
+
+def test_compare_cli(capsys, tmp_path):
+    for name, opt in (("a", "de"), ("b", "pso")):
+        rc, _, err = run(capsys, "tune", *SMALL, "--controller", "i", "--ipfc", "--optimizer",
+                         opt, "--out", str(tmp_path / name))
+        assert rc == 0, err
+    rc, out, err = run(capsys, "compare", str(tmp_path / "a"), str(tmp_path / "b"), "--json")
+    assert rc == 0, err
+    d = json.loads(out)
+    assert {"u", "p_value", "a12", "rank_biserial", "significant"} <= set(d)
+    rc, out, err = run(capsys, "compare", str(tmp_path / "a"), str(tmp_path / "b"))
+    assert rc == 0 and "Mann-Whitney" in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["tune", "--study", "seed-paper", "--controller", "i", "--resume"], "--resume needs --out"),
+        (["tune", "--study", "seed-paper", "--controller", "i", "--pop", "2"], "pop_size"),
+        (["tune", "--study", "seed-paper", "--controller", "i", "--runs", "0"], "--runs"),
+        (["tune", "--study", "nope", "--controller", "i"], "nope"),
+        (["tune", "--config", "/no/such/file.toml", "--controller", "i"], "file.toml"),
+        (["tune", "--study", "seed-paper", "--controller", "i", "--horizon", "0.015"], "horizon"),
+        (["compare", "/no/a", "/no/b"], "not a study folder"),
+    ],
+)
+def test_user_errors_are_one_line_and_status_2(capsys, argv, message):
+    rc, out, err = run(capsys, *argv)
+    assert rc == 2
+    assert err.count("\n") == 1 and message in err
+    assert "Traceback" not in err
+
+
+def test_folder_with_other_study_is_refused(capsys, tmp_path):
+    rc, _, err = run(capsys, "tune", *SMALL, "--controller", "i", "--ipfc", "--out", str(tmp_path))
+    assert rc == 0, err
+    rc, _, err = run(capsys, "tune", *SMALL, "--controller", "pi", "--ipfc", "--out",
+                     str(tmp_path), "--resume")
+    assert rc == 2 and "different study" in err
+
+
+def test_lead_cli_wires_tune_if_present():
+    cli = pytest.importorskip("agclab.cli")
+    import argparse
+
+    parser = getattr(cli, "build_parser", None)
+    if parser is None:
+        pytest.skip("agclab.cli has no build_parser")
+    p = parser()
+    ns = p.parse_args(["tune", "--study", "seed-paper", "--controller", "fpid", "--ipfc"])
+    assert ns.controller == "fpid" and ns.ipfc and ns.runs == 30
+    assert isinstance(p, argparse.ArgumentParser)

@@ -260,7 +260,8 @@ def compile_system(system: System, controller: ControllerSpec | ControllerKind |
     facts : bool or sequence of device names
         ``True``: every device of the system is in the loop; ``False``: none.
     rules : int array (5, 5), optional
-        FLC rule base (default :data:`DEFAULT_RULES`).
+        FLC rule base; the kernels have the spec's table built in, so only
+        :data:`DEFAULT_RULES` is accepted.
     """
     specs = _as_specs(controller, system.n_areas)
     if facts is True:
@@ -276,8 +277,9 @@ def compile_system(system: System, controller: ControllerSpec | ControllerKind |
             dev_idx.append(names.index(n))
         dev_idx = tuple(dev_idx)
     rules = DEFAULT_RULES if rules is None else np.asarray(rules, dtype=np.int64)
-    if rules.shape != (5, 5) or rules.min() < 0 or rules.max() > 4:
-        raise ConfigError("the rule base must be a 5 x 5 table of output sets 0..4 (NB..PB)")
+    if not np.array_equal(rules, DEFAULT_RULES):
+        raise ConfigError("the kernels implement the spec's 25-rule table only "
+                          "(agclab.compiled.DEFAULT_RULES); omit `rules`")
 
     n_a = system.n_areas
     states: list[str] = []
@@ -382,5 +384,5 @@ def compile_system(system: System, controller: ControllerSpec | ControllerKind |
         system=system, controllers=specs, devices=dev_idx, layout=layout,
         state_names=tuple(states), signal_names=tuple(sig), ainfo=ainfo, uinfo=uinfo,
         linfo=linfo, dinfo=dinfo, sinfo=sinfo, rules=rules, n_coef=coef,
-        n_work=len(system.lines) + 18, plant_defaults=plant, _dec_slots=tuple(slots),
+        n_work=len(system.lines) + 1, plant_defaults=plant, _dec_slots=tuple(slots),
     )

@@ -1,18 +1,21 @@
 """Simulation API: a whole population in one call, or full trajectories of a few.
 
-Both functions run the same compiled kernel step (:func:`agclab.kernels.rk4_step`):
+Both functions run kernels generated from one set of equations (:mod:`agclab.codegen`):
 classical fixed-step RK4 (default dt = 0.01 s over T = 50 s) of the closed loop, with
 the objectives integrated as extra quadrature states by the same stages.
 """
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
 
-from . import kernels
+from .codegen import get_kernels
+from .kernels import BLOCK
 from .compiled import CompiledSystem
 from .errors import ParameterError
 from .loads import LoadScenario
@@ -27,7 +30,7 @@ __all__ = [
     "DIVERGENCE_BOUND",
 ]
 
-#: A state beyond this magnitude (per-unit deviations, Hz, integrals) counts as diverged.
+#: A state whose 1-norm (sum of |x_i|: pu deviations, Hz, integrals) passes this has diverged.
 DIVERGENCE_BOUND = 1.0e4
 
 
@@ -50,15 +53,28 @@ def _check_time(horizon: float, dt: float) -> int:
     return n
 
 
-def _kernel_args(cs: CompiledSystem, load: LoadScenario, dt: float):
+def default_threads() -> int:
+    """Cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _chunks(P: int, threads: int | None) -> list[tuple[int, int]]:
+    """Split P candidates into at most ``threads`` ranges of whole blocks."""
+    n = default_threads() if threads is None else max(1, int(threads))
+    B = BLOCK
+    n_blocks = (P + B - 1) // B
+    n = min(n, n_blocks)
+    edges = [round(i * n_blocks / n) * B for i in range(n + 1)]
+    edges[-1] = P
+    return [(edges[i], min(edges[i + 1], P)) for i in range(n) if edges[i] < P]
+
+
+def _check_load(cs: CompiledSystem, load: LoadScenario) -> None:
     if load.n_areas != cs.n_areas:
         raise ParameterError(f"the load has {load.n_areas} areas, the system {cs.n_areas}")
-    ainfo = cs.ainfo.copy()
-    delays = cs.delay_steps(dt)
-    ainfo[:, 7] = delays
-    dmax = max(1, int(delays.max()) if delays.size else 1)
-    return (cs.n_states, cs.n_signals, cs.n_work, dmax, ainfo, cs.uinfo, cs.linfo, cs.dinfo,
-            cs.sinfo, cs.rules, load.times, load.values, load.slopes)
 
 
 @dataclass(frozen=True)
@@ -96,7 +112,7 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
                         dt: float = 0.01, thresholds=None, objective: Objective = Objective.ITAE,
                         plant: Mapping[str, float | np.ndarray] | None = None,
                         coef: np.ndarray | None = None, bound: float = DIVERGENCE_BOUND,
-                        check_every: int = 50) -> PopulationResult:
+                        check_every: int = 50, threads: int | None = None) -> PopulationResult:
     """Simulate a population and return its objectives, without storing trajectories.
 
     Parameters
@@ -117,7 +133,9 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
     coef : array (n_coef, P), optional
         Precomputed coefficients (skips ``X``/``plant``).
     bound : float
-        Divergence bound on every state.
+        Divergence bound on the 1-norm of the state.
+    threads : int, optional
+        Threads to spread the blocks over (default: every core this process may use).
 
     Returns
     -------
@@ -133,8 +151,27 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         thr = np.ascontiguousarray(np.broadcast_to(np.asarray(thresholds, dtype=float), (P,)))
     if P == 0:
         return PopulationResult(np.zeros((0, N_OBJECTIVES)), np.zeros(0, dtype=np.int8))
-    J, st = kernels.simulate_objectives(coef, *_kernel_args(cs, load, dt), float(dt), n_steps,
-                                        thr, objective.index, float(bound), int(check_every))
+    _check_load(cs, load)
+    mod = get_kernels(cs, dt)
+    coef = np.ascontiguousarray(coef, dtype=float)
+    args = (load.times, load.values, load.slopes, float(dt), n_steps)
+    tail = (objective.index, float(bound), max(1, int(check_every)))
+
+    def run(lo: int, hi: int):
+        c = np.ascontiguousarray(coef[:, lo:hi])
+        Jc = np.empty((hi - lo, N_OBJECTIVES))
+        sc = np.empty(hi - lo, dtype=np.int8)
+        mod.sim_obj(c, *args, np.ascontiguousarray(thr[lo:hi]), *tail, Jc, sc)
+        return Jc, sc
+
+    chunks = _chunks(P, threads)
+    if len(chunks) == 1:
+        J, st = run(*chunks[0])
+    else:  # the kernel releases the GIL: one thread per core, blocks split evenly
+        with ThreadPoolExecutor(len(chunks)) as ex:
+            parts = list(ex.map(lambda c: run(*c), chunks))
+        J = np.concatenate([p_[0] for p_ in parts])
+        st = np.concatenate([p_[1] for p_ in parts])
     return PopulationResult(J, st)
 
 
@@ -216,8 +253,10 @@ def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: fl
         raise ParameterError(f"stride must be a positive integer, got {stride!r}")
     X = cs.layout.population(X)
     coef = cs.coefficients(X, plant)
-    rec, J, st = kernels.simulate_record(coef, *_kernel_args(cs, load, dt), float(dt), n_steps,
-                                         int(stride), float(bound))
+    _check_load(cs, load)
+    mod = get_kernels(cs, dt)
+    rec, J, st = mod.sim_rec(coef, load.times, load.values, load.slopes, float(dt), n_steps,
+                             int(stride), float(bound))
     t = np.arange(rec.shape[0]) * (dt * stride)
     if n_steps % stride:
         rec = rec[:-1]

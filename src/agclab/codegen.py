@@ -1,0 +1,651 @@
+"""Generate the simulator kernels of one compiled system.
+
+Why generate code: a population is advanced a block of :data:`~agclab.kernels.BLOCK`
+candidates at a time, and the fastest loop over a block is one whose body is
+straight-line scalar code: every state, coefficient and signal a local variable,
+every index a literal, every structural constant folded in.  LLVM then turns the
+loop over the block into SIMD code (one candidate per lane) with no gathers and no
+branches.  Writing that body by hand for every topology is impossible; generating it
+from the :class:`~agclab.compiled.CompiledSystem` is easy.
+
+The equations are emitted in one place, :func:`_emit_rhs`, and both kernels of a
+system, ``sim_obj`` (objectives only, batched, multi-threaded) and ``sim_rec`` (full
+trajectories), are assembled from the same emitted RK4 step, so the two modes cannot
+drift apart.  The generated module is written to a cache folder named by the hash of
+its source and imported from there, so numba's on-disk cache works across processes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import kernels
+from .compiled import CompiledSystem
+from .controllers import ControllerKind, DerivativeMode
+from .model import UnitKind
+
+__all__ = ["generate_source", "get_kernels", "cache_dir", "flc_kernel"]
+
+_CACHE: dict[str, object] = {}
+
+
+def cache_dir() -> Path:
+    """Folder for generated kernel modules (``$AGCLAB_CACHE`` or ``~/.cache/agclab``)."""
+    root = os.environ.get("AGCLAB_CACHE")
+    if root:
+        p = Path(root)
+    else:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        p = Path(base) / "agclab"
+    p = p / "kernels"
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        p = Path(tempfile.gettempdir()) / "agclab-kernels"
+        p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+def _lit(v: float) -> str:
+    if math.isinf(v):
+        return "np.inf" if v > 0 else "-np.inf"
+    return repr(float(v))
+
+
+class _Emitter:
+    """Collects lines and knows which coefficient rows vary per candidate."""
+
+    def __init__(self, cs: CompiledSystem):
+        self.cs = cs
+        self.variable = set(_variable_rows(cs))
+        self.const = cs.coefficients(cs.layout.default)[:, 0]
+        self.used: set[int] = set()
+        # one flat work array per block: coefficients, X, XS (stage input), A (RK4
+        # accumulator), J (objectives); literal offsets let LLVM prove the rows disjoint,
+        # so the loop over the block vectorises without runtime alias checks
+        self.B = kernels.BLOCK
+        self.oX = cs.n_coef
+        self.oXS = self.oX + cs.n_states
+        self.oA = self.oXS + cs.n_states
+        self.oJ = self.oA + cs.n_states
+        self.size = self.oJ + 5
+
+    def w(self, row: int) -> str:
+        """Element ``b`` of row ``row`` of the block's work array."""
+        return f"W[{row * self.B} + b]"
+
+    def c(self, row: int) -> str:
+        """Coefficient ``row``: a per-candidate local (``c12``) or a literal."""
+        if row in self.variable:
+            self.used.add(row)
+            return f"c{row}"
+        return _lit(self.const[row])
+
+    def cval(self, row: int) -> float | None:
+        """The constant value of a structural row (None if it varies per candidate)."""
+        return None if row in self.variable else float(self.const[row])
+
+
+def _variable_rows(cs: CompiledSystem) -> list[int]:
+    """Coefficient rows that come from decision variables or plant parameters."""
+    rows = []
+    for col, row, tr in cs._dec_slots:
+        rows.extend([row, row + 1, row + 2] if tr == 2 else [row])
+    for i, area in enumerate(cs.system.areas):
+        ao = int(cs.ainfo[i, 8])
+        rows += [ao, ao + 1, ao + 2]
+        for k, unit in enumerate(area.units):
+            uo = int(cs.uinfo[int(cs.ainfo[i, 3]) + k, 3])
+            if unit.kind in (UnitKind.REHEAT, UnitKind.NONREHEAT):
+                rows += [uo + r for r in (1, 2, 3, 4, 5, 6, 7)]
+            elif unit.kind is UnitKind.HYDRO:
+                rows += [uo + r for r in (1, 2, 3, 4, 5, 7)]
+            else:
+                rows += [uo + r for r in range(1, 9)]
+    for l in range(len(cs.system.lines)):
+        rows.append(int(cs.linfo[l, 3]))
+    return rows
+
+
+def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str,
+              delay_write: bool = True) -> dict[str, str]:
+    """Emit the closed-loop right-hand side at one RK4 stage.
+
+    Parameters
+    ----------
+    S : names of the stage's input states;  K : names to assign the derivatives to.
+    st : stage 0..3 (load values ``pl{a}_{st}``, delay-line slot).
+    out : list of lines (appended to);  ind : indentation.
+
+    Returns
+    -------
+    dict
+        Signal name -> local variable holding it at this stage.
+    """
+    cs = em.cs
+    sysm = cs.system
+    L = lambda s: out.append(ind + s)  # noqa: E731
+    sg: dict[str, str] = {}
+    sfx = ""
+    n_a = sysm.n_areas
+    ai = cs.ainfo
+    df = [S[int(ai[a, 2])] for a in range(n_a)]
+    for a in range(n_a):
+        sg[f"df{a + 1}"] = df[a]
+
+    # FACTS outputs and total line flows
+    dev_out = []
+    for d in range(len(cs.devices)):
+        line, sign, src, xs, co = (int(v) for v in cs.dinfo[d])
+        g = em.cval(co + 3)
+        name = f"o{d}{sfx}"
+        L(f"{name} = {S[xs]}" if g == 1.0 else f"{name} = {em.c(co + 3)} * {S[xs]}")
+        dev_out.append(name)
+        sg[sysm.facts[cs.devices[d]].name] = name
+    lines_tot = []
+    for l, ln in enumerate(sysm.lines):
+        terms = [S[int(cs.linfo[l, 2])]]
+        for d in range(len(cs.devices)):
+            if int(cs.dinfo[d, 0]) == l:
+                terms.append(("+ " if int(cs.dinfo[d, 1]) > 0 else "- ") + dev_out[d])
+        name = f"pl{l}{sfx}"
+        L(f"{name} = " + " ".join(terms))
+        lines_tot.append(name)
+        sg[ln.label] = name
+
+    def area_sum(vals_by_line):
+        """Net outflow of each area from per-line quantities (a_ab at the far end)."""
+        acc = [[] for _ in range(n_a)]
+        for l, ln in enumerate(sysm.lines):
+            acc[ln.a].append(f"+ {vals_by_line[l]}")
+            aab = em.cval(int(cs.linfo[l, 3]) + 1)
+            acc[ln.b].append(f"- {vals_by_line[l]}" if aab == -1.0 else f"+ {_lit(aab)} * {vals_by_line[l]}")
+        return [" ".join(t).lstrip("+ ") if t else "0.0" for t in acc]
+
+    ptie = []
+    for a, expr in enumerate(area_sum(lines_tot)):
+        name = f"pt{a}{sfx}"
+        L(f"{name} = {expr}")
+        ptie.append(name)
+        sg[f"Ptie{a + 1}"] = name
+
+    # mechanical power of the units
+    pm_area = [[] for _ in range(n_a)]
+    for u in range(cs.uinfo.shape[0]):
+        kind, area, xs, co = (int(v) for v in cs.uinfo[u])
+        name = f"pm{u}{sfx}"
+        if kind == 0:
+            kr = em.c(co + 6)
+            L(f"{name} = {kr} * {S[xs + 1]} + (1.0 - {kr}) * {S[xs + 2]}")
+        elif kind == 1:
+            L(f"{name} = {S[xs + 1]}")
+        elif kind == 2:
+            L(f"{name} = -2.0 * ({em.c(co + 7)} * {S[xs]} + {S[xs + 1]}) + {S[xs + 2]}")
+        else:
+            L(f"{name} = {S[xs + 3]}")
+        pm_area[area].append(name)
+        k = u - int(ai[area, 3]) + 1
+        sg[f"Pm{area + 1}.{k}"] = name
+
+    # frequency equations and ACE
+    ace = []
+    for a in range(n_a):
+        xs, ac = int(ai[a, 2]), int(ai[a, 8])
+        L(f"{K[xs]} = ({em.c(ac)} * ({' + '.join(pm_area[a])} - ld{a} - {ptie[a]}) - {df[a]}) * {em.c(ac + 1)}")
+        name = f"ace{a}{sfx}"
+        L(f"{name} = {em.c(ac + 2)} * {df[a]} + {ptie[a]}")
+        ace.append(name)
+        sg[f"ace{a + 1}"] = name
+
+    # tie-lines and FACTS device dynamics; derivative of the total flows
+    dline = []
+    for l, ln in enumerate(sysm.lines):
+        xs, co = int(cs.linfo[l, 2]), int(cs.linfo[l, 3])
+        L(f"{K[xs]} = {em.c(co)} * ({df[ln.a]} - {df[ln.b]})")
+        dline.append([K[xs]])
+    for d in range(len(cs.devices)):
+        line, sign, src, xs, co = (int(v) for v in cs.dinfo[d])
+        lx = S[int(cs.linfo[line, 2])]
+        sl = lx if sign > 0 else f"(-{lx})"
+        L(f"{K[xs]} = {em.c(co)} * (-{S[xs]} + {em.c(co + 1)} * {df[src]} + {em.c(co + 2)} * {sl})")
+        g = em.cval(co + 3)
+        term = K[xs] if g == 1.0 else f"{em.c(co + 3)} * {K[xs]}"
+        dline[line].append(("" if sign > 0 else "-") + term)
+    dl_names = []
+    for l in range(len(sysm.lines)):
+        name = f"dpl{l}{sfx}"
+        L(f"{name} = " + " + ".join(f"({t})" for t in dline[l]))
+        dl_names.append(name)
+    dace = []
+    for a, expr in enumerate(area_sum(dl_names)):
+        xs, ac = int(ai[a, 2]), int(ai[a, 8])
+        name = f"dace{a}{sfx}"
+        L(f"{name} = {em.c(ac + 2)} * {K[xs]} + ({expr})")
+        dace.append(name)
+        sg[f"dace{a + 1}"] = name
+
+    # secondary controllers
+    for a, spec in enumerate(cs.controllers):
+        cst, cc = int(ai[a, 1]), int(ai[a, 9])
+        e = ace[a]
+        uc = f"uc{a}{sfx}"
+        kind = spec.kind
+        if kind is ControllerKind.NONE:
+            L(f"{uc} = 0.0")
+        elif kind is ControllerKind.I:
+            L(f"{K[cst]} = {e}")
+            L(f"{uc} = -{em.c(cc)} * {S[cst]}")
+        elif kind is ControllerKind.PI:
+            L(f"{K[cst]} = {e}")
+            L(f"{uc} = -({em.c(cc)} * {e} + {em.c(cc + 1)} * {S[cst]})")
+        elif kind is ControllerKind.PID:
+            L(f"{K[cst]} = {e}")
+            if spec.derivative is DerivativeMode.FILTERED:
+                de = f"de{a}{sfx}"
+                L(f"{de} = {em.c(cc + 3)} * ({e} - {S[cst + 1]})")
+                L(f"{K[cst + 1]} = {de}")
+            else:
+                de = dace[a]
+            L(f"{uc} = -({em.c(cc)} * {e} + {em.c(cc + 1)} * {S[cst]} + {em.c(cc + 2)} * {de})")
+        else:
+            if spec.derivative is DerivativeMode.FILTERED:
+                de = f"de{a}{sfx}"
+                L(f"{de} = {em.c(cc + 4)} * ({e} - {S[cst + 1]})")
+                L(f"{K[cst + 1]} = {de}")
+            else:
+                de = dace[a]
+            e1, e2, y = f"e1_{a}{sfx}", f"e2_{a}{sfx}", f"y{a}{sfx}"
+            if spec.saturate:
+                L(f"{e1} = min(max({em.c(cc)} * {e}, -1.0), 1.0)")
+                L(f"{e2} = min(max({em.c(cc + 1)} * {de}, -1.0), 1.0)")
+            else:
+                L(f"{e1} = {em.c(cc)} * {e}")
+                L(f"{e2} = {em.c(cc + 1)} * {de}")
+            _emit_flc(L, e1, e2, [em.c(cc + r) for r in range(5, 12)], y, f"{a}{sfx}")
+            L(f"{K[cst]} = {y}")
+            L(f"{uc} = -({em.c(cc + 2)} * {y} + {em.c(cc + 3)} * {S[cst]})")
+        sg[f"uc{a + 1}"] = uc
+        # communication delay: exactly nd whole steps (the value of the same stage nd steps ago)
+        nd = int(ai[a, 7])
+        u = f"u{a}{sfx}"
+        if nd > 0:
+            L(f"{u} = BUF[{a}, slot{a}, st, b]")
+            if delay_write:
+                L(f"BUF[{a}, slot{a}, st, b] = {uc}")
+        else:
+            L(f"{u} = {uc}")
+        sg[f"u{a + 1}"] = u
+
+    # generating units
+    for ui in range(cs.uinfo.shape[0]):
+        kind, area, xs, co = (int(v) for v in cs.uinfo[ui])
+        unit = sysm.areas[area].units[ui - int(ai[area, 3])]
+        alpha = em.cval(co)
+        ua = f"u{area}{sfx}" if alpha == 1.0 else f"{_lit(alpha)} * u{area}{sfx}"
+        v = f"v{ui}{sfx}"
+        L(f"{v} = {ua} - {df[area]} * {em.c(co + 1)}")
+        if kind in (0, 1):
+            if unit.deadband is None:
+                pg = S[xs]
+                L(f"{K[xs]} = ({v} - {S[xs]}) * {em.c(co + 2)}")
+            else:
+                pg = f"pg{ui}{sfx}"
+                L(f"{pg} = {em.c(co + 3)} * {v} + {S[xs]}")
+                L(f"{K[xs]} = ({em.c(co + 4)} * {v} - {S[xs]}) * {em.c(co + 2)}")
+            rate = f"({pg} - {S[xs + 1]}) * {em.c(co + 5)}"
+            if unit.grc is not None:
+                r = _lit(unit.grc)
+                rate = f"min(max({rate}, -{r}), {r})"
+            L(f"{K[xs + 1]} = {rate}")
+            if kind == 0:
+                L(f"{K[xs + 2]} = ({S[xs + 1]} - {S[xs + 2]}) * {em.c(co + 7)}")
+        elif kind == 2:
+            L(f"{K[xs]} = ({v} - {S[xs]}) * {em.c(co + 2)}")
+            L(f"{K[xs + 1]} = ({em.c(co + 4)} * {S[xs]} - {S[xs + 1]}) * {em.c(co + 3)}")
+            h = f"h{ui}{sfx}"
+            L(f"{h} = {em.c(co + 7)} * {S[xs]} + {S[xs + 1]}")
+            rate = f"(3.0 * {h} - {S[xs + 2]}) * {em.c(co + 5)}"
+            if unit.grc is not None:
+                r = _lit(unit.grc)
+                rate = f"min(max({rate}, -{r}), {r})"
+            L(f"{K[xs + 2]} = {rate}")
+        else:
+            L(f"{K[xs]} = ({v} - {em.c(co + 3)} * {S[xs]}) * {em.c(co + 2)}")
+            gov = f"gov{ui}{sfx}"
+            L(f"{gov} = {em.c(co + 4)} * {S[xs]} + {S[xs + 1]}")
+            L(f"{K[xs + 1]} = ((1.0 - {em.c(co + 4)}) * {S[xs]} - {S[xs + 1]}) * {em.c(co + 5)}")
+            fuel = f"fuel{ui}{sfx}"
+            L(f"{fuel} = -{em.c(co + 7)} * {gov} + {S[xs + 2]}")
+            L(f"{K[xs + 2]} = ((1.0 + {em.c(co + 7)}) * {gov} - {S[xs + 2]}) * {em.c(co + 6)}")
+            rate = f"({fuel} - {S[xs + 3]}) * {em.c(co + 8)}"
+            if unit.grc is not None:
+                r = _lit(unit.grc)
+                rate = f"min(max({rate}, -{r}), {r})"
+            L(f"{K[xs + 3]} = {rate}")
+
+    # objective integrands
+    sa = " + ".join(f"abs({e})" for e in ace)
+    sq = " + ".join(f"{e} * {e}" for e in ace)
+    ft = " + ".join([f"abs({d})" for d in df] + [f"abs({p})" for p in lines_tot])
+    L(f"ia{sfx} = {sa}")
+    L(f"iq{sfx} = {sq}")
+    L(f"if_{sfx} = {ft}")
+    return sg
+
+
+def _emit_mf(L, x, a, iw0, iw1, m):
+    """Five triangular sets of one FLC input; ``iw0`` = 1/(1 - a), ``iw1`` = 1/a."""
+    L(f"{m}0 = (min(max((-{a} - {x}) * {iw0}, 0.0), 1.0) if {x} >= -1.0 else 0.0)")
+    L(f"{m}1 = max(0.0, min(({x} + 1.0) * {iw0}, -{x} * {iw1}))")
+    L(f"{m}2 = max(0.0, min(({x} + {a}) * {iw1}, ({a} - {x}) * {iw1}))")
+    L(f"{m}3 = max(0.0, min({x} * {iw1}, (1.0 - {x}) * {iw0}))")
+    L(f"{m}4 = (min(max(({x} - {a}) * {iw0}, 0.0), 1.0) if {x} <= 1.0 else 0.0)")
+
+
+def _emit_flc(L, e1, e2, mf, y, tag):
+    """Emit the Mamdani FLC of spec section 2 with the exact centroid, inline.
+
+    Memberships: five triangles at (-1, -a, 0, a, 1), feet at the neighbouring peaks,
+    zero outside [-1, 1].  AND = min, implication = min, aggregation = max over the 25
+    rules of :data:`~agclab.compiled.DEFAULT_RULES`.  On each output segment [q, q + w]
+    between neighbouring peaks only two sets are non-zero; with s = (y - q)/w the
+    aggregate is f(s) = max(min(cj, 1 - s), min(ck, s)), and by inclusion-exclusion
+    (min of the two = min(cj, ck, s, 1 - s)) with g = min(cj, ck, 1/2)::
+
+        int_0^1 f ds   = I(cj) + I(ck) - (g - g^2),               I(v) = v - v^2/2
+        int_0^1 s f ds = (1 - (1 - cj)^3)/6 + ck/2 - ck^3/6 - (g - g^2)/2
+
+    The centroid is sum w (q A + w M) / sum w A, 0 when no rule fires.  Inline code
+    (no calls) keeps the loop over the block vectorisable.
+    """
+    a1, p1, q1, a2, p2, q2, ay = mf
+    mx, my = f"fa{tag}_", f"fb{tag}_"
+    _emit_mf(L, e1, a1, p1, q1, mx)
+    _emit_mf(L, e2, a2, p2, q2, my)
+    groups = {}
+    from .compiled import DEFAULT_RULES
+    for i in range(5):
+        for j in range(5):
+            groups.setdefault(int(DEFAULT_RULES[i, j]), []).append(f"min({mx}{i}, {my}{j})")
+    cl = []
+    for k in range(5):
+        terms = groups.get(k, [])
+        expr = terms[0] if terms else "0.0"
+        for t_ in terms[1:]:
+            expr = f"max({expr}, {t_})"
+        name = f"cl{tag}_{k}"
+        L(f"{name} = {expr}")
+        cl.append(name)
+    wy = f"(1.0 - {ay})"
+    segs = ((cl[0], cl[1], "-1.0", wy), (cl[1], cl[2], f"(-{ay})", ay),
+            (cl[2], cl[3], "0.0", ay), (cl[3], cl[4], ay, wy))
+    dens, nums = [], []
+    for j, (cj, ck, q, w) in enumerate(segs):
+        g, ov, A, r, M = (f"{n}{tag}_{j}" for n in ("sg", "so", "sA", "sr", "sM"))
+        L(f"{g} = min(min({cj}, {ck}), 0.5)")
+        L(f"{ov} = {g} - {g} * {g}")
+        L(f"{A} = {cj} - 0.5 * {cj} * {cj} + {ck} - 0.5 * {ck} * {ck} - {ov}")
+        L(f"{r} = 1.0 - {cj}")
+        L(f"{M} = (1.0 - {r} * {r} * {r}) * (1.0 / 6.0) + 0.5 * {ck} - {ck} * {ck} * {ck} * (1.0 / 6.0) - 0.5 * {ov}")
+        dens.append(f"{w} * {A}")
+        nums.append(f"{w} * ({q} * {A} + {w} * {M})")
+    L(f"den{tag} = " + " + ".join(dens))
+    L(f"num{tag} = " + " + ".join(nums))
+    L(f"{y} = num{tag} / den{tag} if den{tag} > 0.0 else 0.0")
+
+
+def _emit_stage(em: _Emitter, ind: str, record: bool) -> list[str]:
+    """Emit one RK4 stage for candidate ``b``: states from ``XS``, derivatives into ``A``.
+
+    The enclosing loop over the stages sets ``tq`` (stage time), ``wt`` (quadrature
+    weight h/6 or h/3), ``keep``/``aw`` (A = keep * A + aw * k), ``nxt`` (offset of the
+    next stage's input) and the loads ``ld{a}``.  With ``record``, the stage-0 signals
+    are written to ``REC[ri]`` when ``rec_now`` is set.
+    """
+    cs = em.cs
+    n = cs.n_states
+    out: list[str] = []
+    L = lambda s: out.append(ind + s)  # noqa: E731
+    for i in range(n):
+        L(f"s{i} = {em.w(em.oXS + i)}")
+    S = [f"s{i}" for i in range(n)]
+    K = [f"k{i}" for i in range(n)]
+    sg = _emit_rhs(em, S, K, out, ind)
+    if record:
+        L("if rec_now:")
+        for r, name in enumerate(cs.signal_names):
+            L(f"    REC[ri, {r}, b0 + b] = {sg[name]} if ST[b] != 1 else np.nan")
+    # objective integrals: the RK4 weights at the stage times t, t+h/2, t+h/2, t+h
+    for r, expr in enumerate(("wt * tq * ia", "wt * ia", "wt * tq * iq", "wt * iq", "wt * tq * if_")):
+        L(f"{em.w(em.oJ + r)} += {expr}")
+    for i in range(n):
+        L(f"{em.w(em.oA + i)} = keep * {em.w(em.oA + i)} + aw * k{i}")
+        L(f"{em.w(em.oXS + i)} = {em.w(em.oX + i)} + nxt * k{i}")
+    return out
+
+
+def _emit_update(em: _Emitter, ind: str) -> list[str]:
+    """Emit x += h/6 (k1 + 2 k2 + 2 k3 + k4) and the divergence check for candidate ``b``."""
+    n = em.cs.n_states
+    out = [f"{ind}n{i} = {em.w(em.oX + i)} + h6 * {em.w(em.oA + i)}" for i in range(n)]
+    # divergence: the 1-norm of the state (NaN and inf propagate through the sum)
+    out.append(f"{ind}nrm = " + " + ".join(f"abs(n{i})" for i in range(n)))
+    out.append(f"{ind}bad = (not (nrm < bound)) | (ST[b] == 1)")
+    out.append(f"{ind}ST[b] = 1 if bad else ST[b]")
+    for i in range(n):
+        out.append(f"{ind}{em.w(em.oX + i)} = 0.0 if bad else n{i}")
+        out.append(f"{ind}{em.w(em.oXS + i)} = 0.0 if bad else n{i}")
+    for r in range(5):
+        out.append(f"{ind}{em.w(em.oJ + r)} = 0.0 if bad else {em.w(em.oJ + r)}")
+    return out
+
+
+def generate_source(cs: CompiledSystem, dt: float) -> str:
+    """Python source of the two kernels of ``cs`` at time step ``dt`` (delays in steps)."""
+    delays = cs.delay_steps(dt)
+    ainfo = cs.ainfo.copy()
+    ainfo[:, 7] = delays
+    cs_d = _with_ainfo(cs, ainfo)
+    em = _Emitter(cs_d)
+    stage_obj = _emit_stage(em, " " * 20, record=False)
+    stage_rec = _emit_stage(em, " " * 20, record=True)
+    update = _emit_update(em, " " * 16)
+    coef_loads = [f"c{r} = {em.w(r)}" for r in sorted(em.used)]
+    n_a = cs.n_areas
+    n_s = cs.n_states
+    dmax = max(1, int(delays.max()) if delays.size else 1)
+
+    def loads(ind):
+        return [ind + s for s in coef_loads]
+
+    def load_values(ind, tq):
+        return [f"{ind}ld{a} = (LV[seg, {a}] + LM[seg, {a}] * ({tq} - TS[seg])) if seg >= 0 else 0.0"
+                for a in range(n_a)]
+
+    def slots(ind):
+        return [f"{ind}slot{a} = step % {int(delays[a])}" for a in range(n_a) if delays[a] > 0]
+
+    def stage_loop(ind, body):
+        return [
+            f"{ind}t0 = step * h",
+            f"{ind}while seg + 1 < n_seg and TS[seg + 1] <= t0 + 1e-9:",
+            f"{ind}    seg += 1",
+            *slots(ind),
+            f"{ind}for st in range(4):",
+            f"{ind}    tq = t0 if st == 0 else (t0 + h if st == 3 else t0 + half)",
+            f"{ind}    wt = h6 if (st == 0 or st == 3) else 2.0 * h6",
+            f"{ind}    keep = 0.0 if st == 0 else 1.0",
+            f"{ind}    aw = 2.0 if (st == 1 or st == 2) else 1.0",
+            f"{ind}    nxt = half if st < 2 else (h if st == 2 else 0.0)",
+            *load_values(ind + "    ", "tq"),
+            *([f"{ind}    wt = 0.0 if last else wt",
+               f"{ind}    rec_now = record and st == 0",
+               f"{ind}    if last and st > 0:",
+               f"{ind}        break"] if body is stage_rec else []),
+            f"{ind}    for b in range(B):",
+            *loads(ind + "        "),
+            *body,
+            *([f"{ind}if last:", f"{ind}    break"] if body is stage_rec else []),
+            f"{ind}for b in range(B):",
+            *update,
+        ]
+
+    def block_setup(ind):
+        return [
+            f"{ind}b0 = blk * B",
+            f"{ind}nb = min(B, P - b0)",
+            f"{ind}W = np.zeros({em.size * em.B})",
+            f"{ind}for r in range(n_coef):",
+            f"{ind}    for b in range(B):",
+            f"{ind}        W[r * B + b] = coef[r, b0 + min(b, nb - 1)]",
+            f"{ind}ST = np.zeros(B, dtype=np.int8)",
+            f"{ind}BUF = np.zeros(({n_a}, {dmax}, 4, B))",
+            f"{ind}seg = -1",
+        ]
+
+    header = [
+        '"""Generated by agclab.codegen for one compiled system; do not edit."""',
+        "import numpy as np",
+        "from numba import njit",
+        "from agclab.kernels import BLOCK",
+        "",
+        "_FM = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}",
+        "_OPTS = dict(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
+        "",
+    ]
+    src = header + [
+        "@njit(**_OPTS)",
+        "def sim_obj(coef, TS, LV, LM, h, n_steps, thr, obj, bound, check_every, Jout, stout):",
+        '    """Objectives (P, 5) into Jout and status (P,) into stout, block by block."""',
+        f"    B = {em.B}",
+        "    P = coef.shape[1]",
+        "    n_coef = coef.shape[0]",
+        "    n_seg = TS.shape[0]",
+        "    half = 0.5 * h",
+        "    h6 = h / 6.0",
+        "    for blk in range((P + B - 1) // B):",
+        *block_setup(" " * 8),
+        "        TH = np.empty(B)",
+        "        for b in range(B):",
+        "            TH[b] = thr[b0 + min(b, nb - 1)]",
+        "        for step in range(n_steps):",
+        *stage_loop(" " * 12, stage_obj),
+        "            if (step + 1) % check_every == 0:",
+        "                alive = 0",
+        "                for b in range(B):",
+        "                    if ST[b] == 0:",
+        f"                        if W[({em.oJ} + obj) * B + b] > TH[b]:",
+        "                            ST[b] = 2",
+        "                        else:",
+        "                            alive += 1",
+        "                if alive == 0:",
+        "                    break",
+        "        for b in range(nb):",
+        "            s_ = ST[b]",
+        f"            if s_ == 0 and W[({em.oJ} + obj) * B + b] > TH[b]:",
+        "                s_ = 2",
+        "            stout[b0 + b] = s_",
+        "            for r in range(5):",
+        f"                Jout[b0 + b, r] = np.inf if s_ == 1 else W[({em.oJ} + r) * B + b]",
+        "",
+        "",
+        "@njit(**_OPTS)",
+        "def sim_rec(coef, TS, LV, LM, h, n_steps, stride, bound):",
+        '    """Signals every ``stride`` steps (n_rec, n_signals, P), objectives, status."""',
+        f"    B = {em.B}",
+        "    P = coef.shape[1]",
+        "    n_coef = coef.shape[0]",
+        "    n_seg = TS.shape[0]",
+        "    half = 0.5 * h",
+        "    h6 = h / 6.0",
+        "    n_rec = n_steps // stride + 1",
+        # padded to whole blocks: the loop over a block writes every lane
+        f"    REC = np.full((n_rec, {cs.n_signals}, ((P + B - 1) // B) * B), np.nan)",
+        "    Jout = np.empty((P, 5))",
+        "    stout = np.zeros(P, dtype=np.int8)",
+        "    for blk in range((P + B - 1) // B):",
+        *block_setup(" " * 8),
+        "        for step in range(n_steps + 1):",
+        "            record = step % stride == 0",
+        "            ri = step // stride",
+        "            last = step == n_steps",
+        *stage_loop(" " * 12, stage_rec),
+        "        for b in range(nb):",
+        "            stout[b0 + b] = ST[b]",
+        "            for r in range(5):",
+        f"                Jout[b0 + b, r] = np.inf if ST[b] == 1 else W[({em.oJ} + r) * B + b]",
+        "    return REC[:, :, :P].copy(), Jout, stout",
+        "",
+    ]
+    return "\n".join(src)
+
+
+def _with_ainfo(cs: CompiledSystem, ainfo: np.ndarray) -> CompiledSystem:
+    from dataclasses import replace
+
+    return replace(cs, ainfo=ainfo)
+
+
+def _import_source(src: str):
+    """Write ``src`` to the cache folder (named by its hash) and import it once."""
+    key = hashlib.sha256(src.encode()).hexdigest()[:20]
+    mod = _CACHE.get(key)
+    if mod is not None:
+        return mod
+    path = cache_dir() / f"agk_{key}.py"
+    if not path.exists():
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(src)
+        os.replace(tmp, path)  # atomic: concurrent processes never see a torn module
+    name = f"agclab_generated_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    _CACHE[key] = mod
+    return mod
+
+
+def get_kernels(cs: CompiledSystem, dt: float):
+    """The generated kernel module of ``cs`` at step ``dt`` (built, cached and imported once).
+
+    The module has ``sim_obj`` and ``sim_rec``; numba compiles each on first call and
+    caches the machine code next to the module, so later processes load it.
+    """
+    return _import_source(generate_source(cs, dt))
+
+
+def flc_kernel():
+    """A compiled ``flc_eval(e1, e2, a_e1, a_e2, a_y)`` built from the kernels' FLC code."""
+    body: list[str] = []
+    L = lambda s: body.append(" " * 8 + s)  # noqa: E731
+    L("e1 = E1[b]")
+    L("e2 = E2[b]")
+    _emit_flc(L, "e1", "e2", ["a1", "p1", "q1", "a2", "p2", "q2", "ay"], "y", "")
+    L("out[b] = y")
+    src = "\n".join([
+        '"""Generated by agclab.codegen: the FLC alone; do not edit."""',
+        "import numpy as np",
+        "from numba import njit",
+        "",
+        "@njit(cache=True, error_model='numpy')",
+        "def flc_eval(E1, E2, a1, a2, ay):",
+        "    p1 = 1.0 / (1.0 - a1)",
+        "    q1 = 1.0 / a1",
+        "    p2 = 1.0 / (1.0 - a2)",
+        "    q2 = 1.0 / a2",
+        "    out = np.empty(E1.shape[0])",
+        "    for b in range(E1.shape[0]):",
+        *body,
+        "    return out",
+        "",
+    ])
+    return _import_source(src).flc_eval

@@ -8,7 +8,7 @@ from .config import system_from_dict
 from .errors import OptionError
 from .model import System
 
-__all__ = ["BUILTIN_STUDIES", "load_builtin", "paper_reported"]
+__all__ = ["BUILTIN_STUDIES", "load_builtin", "paper_reported", "paper_gains"]
 
 #: Names of the built-in studies and their TOML files in ``agclab/data``.
 BUILTIN_STUDIES = {"seed-paper": "seed-paper.toml"}
@@ -29,3 +29,29 @@ def paper_reported() -> dict:
     import json
 
     return json.loads(resources.files("agclab").joinpath("data", "paper_reported.json").read_text())
+
+
+def paper_gains(controller: str, ipfc: bool = True) -> dict[str, float] | None:
+    """The paper's published gains for ``seed-paper`` as named parameters, or None.
+
+    ``controller``: ``"fpid"`` (Tables 6 + 7), ``"i"`` (Tables 8 + 9) or ``"pi"``
+    (Tables 10 + 11); with ``ipfc`` the IPFC set of the same table pair is included,
+    its first column read as T_IPFC in seconds (spec section 4).  The paper prints no
+    gains for its PSO-tuned PID.
+    """
+    g = paper_reported()["gains"]
+    tables = {"fpid": ("table6_fpid", "table7_ipfc_with_fpid", ("K1", "K2", "K3", "K4")),
+              "i": ("table8_i", "table9_ipfc_with_i", ("KI",)),
+              "pi": ("table10_pi", "table11_ipfc_with_pi", ("KP", "KI"))}
+    if controller not in tables:
+        return None
+    ctab, itab, names = tables[controller]
+    out: dict[str, float] = {}
+    for i in range(1, 4):
+        for n, v in zip(names, g[ctab][f"area{i}"]):
+            out[f"area{i}.{n}"] = float(v)
+    if ipfc:
+        for i in range(1, 4):
+            for n, v in zip(("T", "ka", "kb"), g[itab][f"area{i}"]):
+                out[f"ipfc{i}.{n}"] = float(v)
+    return out

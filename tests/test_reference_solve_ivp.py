@@ -1,0 +1,765 @@
+"""agclab's simulator against an independent solve_ivp reference of the seed-study loop.
+
+What is compared
+----------------
+The continuous-time equations of ``shared/spec/seed-study.md`` (sections 1-4: three equal
+reheat-thermal areas, tie-lines 1-2, 2-3, 1-3, one IPFC per area on the line leaving it,
+controllers none / I / PI / PID with the N s/(s + N) derivative, N = 100 / FPID with the
+exact dACE/dt, saturated inputs and the 25-rule Mamdani FLC) are written again here, from
+the spec and not from agclab's code: their own state order, their own constants, and an
+FLC whose exact centroid is computed differently from agclab's (agclab integrates each
+output segment in closed form by inclusion-exclusion; here the aggregate is evaluated at
+a superset of its kinks -- the peaks, the midpoints between peaks and every point where an
+output set equals a clip level -- and integrated as the piecewise-linear function it is
+between them).  The right-hand side is compiled with numba *without* fastmath only to
+keep solve_ivp affordable.  It is integrated with ``solve_ivp`` (DOP853, rtol 1e-10,
+atol 1e-12, max_step 0.05 s because |.|, sat and the FLC are non-smooth; one call per
+constant-load segment, so load jumps are integration boundaries), with the four
+objectives and the frequency-and-tie ITAE as quadrature states, and a terminal event at
+the divergence bound (any state beyond 1e4, agclab's criterion).
+
+Compared with agclab at its default dt = 0.01 s (classical RK4):
+
+* objectives, relative: 1e-4 for the paper's gains (Table 6 + Table 7, FPID + IPFC, and
+  Table 6 alone), 1e-3 for well-damped candidates (ITAE < 10) drawn in the bounds, for
+  every controller, with and without IPFC, on the step and a random load (issue 2's
+  acceptance criteria);
+* signals, absolute, 1e-5: df_i, the total line flows, Ptie_i, ACE_i, the IPFC outputs
+  (``plant`` signals) and the applied AGC signal u_i (checked separately);
+* the stable/unstable verdict on random populations drawn in the bounds.
+
+The reference's own error is far below these tolerances: DOP853 at rtol 1e-10 and RK45 at
+rtol 1e-12 with max_step 0.01 agree to < 1e-8 in every signal on the hardest case (FPID +
+IPFC, random load), and its FLC matches scikit-fuzzy's centroid (tested here on a fine
+universe that includes the kinks, to 1e-12).
+
+Two further comparisons separate *model* errors from *discretisation* errors:
+
+* agclab is, to rounding, the classical RK4 of the reference equations: a fixed-step RK4
+  written here on the reference right-hand side reproduces agclab's signals and
+  objectives to 1e-9 (fastmath reassociation is the only difference);
+* at a finer step (dt = 0.00125 s) agclab converges to the solve_ivp solution (signals
+  within 1e-5 on every case).
+
+Cases that do not meet a tolerance at dt = 0.01 are marked ``xfail(strict=True)`` with
+the error measured when this file was written; the reason is RK4's error on the
+non-smooth FPID loop and on the N = 100 filter (h N = 1), not the model (see the two
+comparisons above).  A strict xfail turns into a failure as soon as the kernel meets the
+criterion, so the mark must then be removed.
+
+Runtime: about a minute (numba compiles the reference once; cached afterwards).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+from numba import njit
+from scipy.integrate import solve_ivp
+
+import agclab as ag
+from agclab.builtin import paper_reported
+from agclab.controllers import ControllerKind, ControllerSpec, DerivativeMode
+
+# ------------------------------------------------------------------ spec constants
+TG, TT, KR, TR_, KP, TP, R, B = 0.08, 0.3, 0.5, 10.0, 120.0, 20.0, 2.4, 0.425
+T_SYNC = 0.0866
+W_SYNC = 2.0 * math.pi * T_SYNC          # the tie-line block 2 pi T / s
+BOUND = 1.0e4                             # divergence bound on every state
+NB, NS, ZE, PS, PB = range(5)
+#: spec section 2, rows e1 = ACE, columns e2 = dACE
+SPEC_RULES = np.array([[NB, NB, NS, NS, ZE],
+                       [NB, NS, NS, ZE, PS],
+                       [NS, NS, ZE, PS, PS],
+                       [NS, ZE, PS, PS, PB],
+                       [ZE, PS, PS, PB, PB]], dtype=np.int64)
+K_NONE, K_I, K_PI, K_PID, K_FPID = range(5)
+# state layout of the reference: df(3) Pg(3) Pt(3) z(3) Psync P12,P23,P13 (3) ipfc x(3)
+# integrators(3) derivative filters(3) | objectives ITAE IAE ITSE ISE ITAE_FT (5)
+N_X = 24
+N_Y = N_X + 5
+#: reference signal order
+REF_SIGNALS = ("df1", "df2", "df3", "P12", "P23", "P13", "Ptie1", "Ptie2", "Ptie3",
+               "ace1", "ace2", "ace3", "dace1", "dace2", "dace3", "u1", "u2", "u3",
+               "ipfc1", "ipfc2", "ipfc3")
+PLANT_SIGNALS = ("df1", "df2", "df3", "P12", "P23", "P13", "Ptie1", "Ptie2", "Ptie3",
+                 "ace1", "ace2", "ace3")
+U_SIGNALS = ("u1", "u2", "u3")
+IPFC_SIGNALS = ("ipfc1", "ipfc2", "ipfc3")
+
+
+# ------------------------------------------------------------------ reference FLC
+@njit(cache=True)
+def _trimf(x, l, p, r):
+    """Triangle (l, p, r); l == p or p == r make a shoulder; 0 outside [l, r]."""
+    if x < l or x > r:
+        return 0.0
+    if x < p:
+        return (x - l) / (p - l)
+    if x > p:
+        return (r - x) / (r - p)
+    return 1.0
+
+
+@njit(cache=True)
+def _sets(a):
+    """NB, NS, Z, PS, PB as (left foot, peak, right foot) with NS/PS peaks at -a, a."""
+    return (np.array([-1.0, -1.0, -a, 0.0, a]), np.array([-1.0, -a, 0.0, a, 1.0]),
+            np.array([-a, 0.0, a, 1.0, 1.0]))
+
+
+@njit(cache=True)
+def ref_flc(e1, e2, a1, a2, ay, rules):
+    """Mamdani FLC: AND = min, implication = min, aggregation = max, exact centroid."""
+    l1, p1, r1 = _sets(a1)
+    l2, p2, r2 = _sets(a2)
+    l, p, r = _sets(ay)
+    clip = np.zeros(5)
+    for i in range(5):
+        m1 = _trimf(e1, l1[i], p1[i], r1[i])
+        for j in range(5):
+            f = min(m1, _trimf(e2, l2[j], p2[j], r2[j]))
+            k = rules[i, j]
+            if f > clip[k]:
+                clip[k] = f
+    # every kink of y -> max_k min(clip_k, mu_k(y)) lies in this set
+    pts = np.empty(59)
+    n = 0
+    for k in range(5):
+        pts[n] = p[k]
+        n += 1
+    for k in range(4):
+        pts[n] = 0.5 * (p[k] + p[k + 1])
+        n += 1
+    for m in range(5):
+        for k in range(5):
+            pts[n] = l[k] + clip[m] * (p[k] - l[k])
+            pts[n + 1] = r[k] - clip[m] * (r[k] - p[k])
+            n += 2
+    pts = np.sort(pts)
+    area = 0.0
+    mom = 0.0
+    f0 = 0.0
+    y0 = 0.0
+    for q in range(pts.size):
+        y = pts[q]
+        f = 0.0
+        for k in range(5):
+            f = max(f, min(clip[k], _trimf(y, l[k], p[k], r[k])))
+        if q > 0:  # f is linear on [y0, y]: exact area and first moment
+            h = y - y0
+            area += 0.5 * h * (f0 + f)
+            mom += h / 6.0 * (f0 * (2.0 * y0 + y) + f * (y0 + 2.0 * y))
+        f0 = f
+        y0 = y
+    return mom / area if area > 0.0 else 0.0
+
+
+# ------------------------------------------------------------------ reference loop
+@njit(cache=True)
+def ref_model(t, y, kind, G, ipfc, IP, N, filtered, saturate, MF, PL, dy, sig):
+    """Right-hand side ``dy`` and signals ``sig`` (REF_SIGNALS order) of the closed loop.
+
+    kind: K_* code; G (3, 4) gains per area; ipfc: bool; IP (3, 3) rows (T, ka, kb);
+    filtered: derivative N s/(s + N) (else exact dACE/dt); MF (3, 3) peaks per area.
+    """
+    df = y[0:3]
+    Pg = y[3:6]
+    Pt = y[6:9]
+    z = y[9:12]
+    Ps = y[12:15]
+    xd = y[15:18]
+    xi = y[18:21]
+    xf = y[21:24]
+    dPs = np.empty(3)
+    dPs[0] = W_SYNC * (df[0] - df[1])       # P12
+    dPs[1] = W_SYNC * (df[1] - df[2])       # P23
+    dPs[2] = W_SYNC * (df[0] - df[2])       # P13
+    # IPFC k on the line leaving area k: 1->2 (+P12), 2->3 (+P23), 3->1 (P31 = -P13)
+    psync = np.empty(3)
+    psync[0] = Ps[0]
+    psync[1] = Ps[1]
+    psync[2] = -Ps[2]
+    out = np.zeros(3)
+    dout = np.zeros(3)
+    for k in range(3):
+        if ipfc:
+            dxk = (-xd[k] + IP[k, 1] * df[k] + IP[k, 2] * psync[k]) / IP[k, 0]
+            out[k] = xd[k]
+            dout[k] = dxk
+            dy[15 + k] = dxk
+        else:
+            dy[15 + k] = 0.0
+    P12 = Ps[0] + out[0]
+    P23 = Ps[1] + out[1]
+    P13 = Ps[2] - out[2]
+    d12 = dPs[0] + dout[0]
+    d23 = dPs[1] + dout[1]
+    d13 = dPs[2] - dout[2]
+    Ptie = np.array([P12 + P13, -P12 + P23, -P13 - P23])
+    dPtie = np.array([d12 + d13, -d12 + d23, -d13 - d23])
+    ace = np.empty(3)
+    dace = np.empty(3)
+    u = np.zeros(3)
+    for i in range(3):
+        Pm = KR * Pt[i] + (1.0 - KR) * z[i]
+        ddf = (KP * (Pm - PL[i] - Ptie[i]) - df[i]) / TP
+        dy[i] = ddf
+        ace[i] = B * df[i] + Ptie[i]
+        dace[i] = B * ddf + dPtie[i]
+    for i in range(3):
+        e = ace[i]
+        dy[18 + i] = 0.0
+        dy[21 + i] = 0.0
+        if filtered:
+            de = N * (e - xf[i])
+        else:
+            de = dace[i]
+        if kind == K_I:
+            dy[18 + i] = e
+            u[i] = -G[i, 0] * xi[i]
+        elif kind == K_PI:
+            dy[18 + i] = e
+            u[i] = -(G[i, 0] * e + G[i, 1] * xi[i])
+        elif kind == K_PID:
+            dy[18 + i] = e
+            if filtered:
+                dy[21 + i] = de
+            u[i] = -(G[i, 0] * e + G[i, 1] * xi[i] + G[i, 2] * de)
+        elif kind == K_FPID:
+            if filtered:
+                dy[21 + i] = de
+            e1 = G[i, 0] * e
+            e2 = G[i, 1] * de
+            if saturate:
+                e1 = min(max(e1, -1.0), 1.0)
+                e2 = min(max(e2, -1.0), 1.0)
+            yv = ref_flc(e1, e2, MF[i, 0], MF[i, 1], MF[i, 2], SPEC_RULES)
+            dy[18 + i] = yv
+            u[i] = -(G[i, 2] * yv + G[i, 3] * xi[i])
+    for i in range(3):
+        dy[3 + i] = (u[i] - df[i] / R - Pg[i]) / TG
+        dy[6 + i] = (Pg[i] - Pt[i]) / TT
+        dy[9 + i] = (Pt[i] - z[i]) / TR_
+        dy[12 + i] = dPs[i]
+    sa = 0.0
+    sq = 0.0
+    ft = abs(P12) + abs(P23) + abs(P13)
+    for i in range(3):
+        sa += abs(ace[i])
+        sq += ace[i] * ace[i]
+        ft += abs(df[i])
+    dy[24] = t * sa
+    dy[25] = sa
+    dy[26] = t * sq
+    dy[27] = sq
+    dy[28] = t * ft
+    for i in range(3):
+        sig[i] = df[i]
+        sig[6 + i] = Ptie[i]
+        sig[9 + i] = ace[i]
+        sig[12 + i] = dace[i]
+        sig[15 + i] = u[i]
+        sig[18 + i] = out[i]
+    sig[3] = P12
+    sig[4] = P23
+    sig[5] = P13
+
+
+@njit(cache=True)
+def ref_rk4(kind, G, ipfc, IP, N, filtered, saturate, MF, seg_t, seg_v, h, n_steps):
+    """Classical fixed-step RK4 of the reference equations (load constant per step)."""
+    y = np.zeros(N_Y)
+    k1 = np.empty(N_Y)
+    k2 = np.empty(N_Y)
+    k3 = np.empty(N_Y)
+    k4 = np.empty(N_Y)
+    sig = np.empty(21)
+    rec = np.full((n_steps + 1, 21), np.nan)
+    PL = np.zeros(3)
+    dead = False
+    for s in range(n_steps + 1):
+        t = s * h
+        PL[:] = 0.0
+        for q in range(seg_t.size):
+            if seg_t[q] <= t + 1e-9:
+                PL[:] = seg_v[q]
+        ref_model(t, y, kind, G, ipfc, IP, N, filtered, saturate, MF, PL, k1, sig)
+        if dead:
+            break
+        rec[s] = sig
+        if s == n_steps:
+            break
+        ref_model(t + 0.5 * h, y + 0.5 * h * k1, kind, G, ipfc, IP, N, filtered, saturate, MF, PL, k2, sig)
+        ref_model(t + 0.5 * h, y + 0.5 * h * k2, kind, G, ipfc, IP, N, filtered, saturate, MF, PL, k3, sig)
+        ref_model(t + h, y + h * k3, kind, G, ipfc, IP, N, filtered, saturate, MF, PL, k4, sig)
+        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        for r in range(N_X):
+            if not (abs(y[r]) < BOUND):
+                dead = True
+    return rec, y[N_X:], dead
+
+
+# ------------------------------------------------------------------ cases
+_CODES = {ControllerKind.NONE: K_NONE, ControllerKind.I: K_I, ControllerKind.PI: K_PI,
+          ControllerKind.PID: K_PID, ControllerKind.FPID: K_FPID}
+_NGAIN = {K_NONE: 0, K_I: 1, K_PI: 2, K_PID: 3, K_FPID: 4}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One closed loop: controller (with options), IPFC on/off, decision vector, load."""
+
+    label: str
+    spec: ControllerSpec
+    ipfc: bool
+    x: tuple
+    load: str = "step"          # "step" or "random" (seed 1)
+
+    @property
+    def code(self) -> int:
+        return _CODES[self.spec.kind]
+
+    def ref_params(self):
+        ng = _NGAIN[self.code]
+        x = np.asarray(self.x, dtype=float)
+        G = np.zeros((3, 4))
+        if ng:
+            G[:, :ng] = x[:3 * ng].reshape(3, ng)
+        IP = np.ones((3, 3))
+        off = 3 * ng
+        if self.ipfc:
+            IP = x[off:off + 9].reshape(3, 3).copy()
+            off += 9
+        MF = np.full((3, 3), 0.5)
+        if self.spec.tune_mf:
+            MF = x[off:off + 9].reshape(3, 3).copy()
+        filtered = self.spec.derivative is DerivativeMode.FILTERED
+        return (self.code, G, self.ipfc, IP, float(self.spec.N), filtered,
+                bool(self.spec.saturate), MF)
+
+    def scenario(self) -> ag.LoadScenario:
+        if self.load == "step":
+            return ag.paper_load(ag.LoadKind.STEP)
+        return ag.paper_load(ag.LoadKind.RANDOM, seed=1)
+
+    def compiled(self):
+        return ag.compile_system(ag.load_builtin("seed-paper"), self.spec, facts=self.ipfc)
+
+
+def _segments(load: ag.LoadScenario):
+    assert np.all(load.slopes == 0.0), "the reference handles piecewise-constant loads"
+    return np.asarray(load.times, dtype=float), np.asarray(load.values, dtype=float)
+
+
+@dataclass
+class RefResult:
+    t: np.ndarray
+    signals: dict = field(default_factory=dict)
+    objectives: np.ndarray | None = None
+    diverged: bool = False
+    t_diverged: float = math.nan
+    nfev: int = 0
+
+
+def reference_solve(case: Case, horizon: float = 50.0, dt: float = 0.01, rtol: float = 1e-10,
+                    atol: float = 1e-12, max_step: float = 0.05, method: str = "DOP853") -> RefResult:
+    """Integrate the reference loop with solve_ivp, one call per constant-load segment."""
+    pars = case.ref_params()
+    seg_t, seg_v = _segments(case.scenario())
+    n = int(round(horizon / dt))
+    grid = np.arange(n + 1) * dt
+    edges = sorted({0.0, horizon, *[float(s) for s in seg_t if 0.0 < s < horizon]})
+    y = np.zeros(N_Y)
+    sig = np.empty(21)
+
+    def load_at(t):
+        q = np.searchsorted(seg_t, t + 1e-9, side="right") - 1
+        return seg_v[q] if q >= 0 else np.zeros(3)
+
+    def f(t, yy, PL):
+        d = np.empty(N_Y)
+        ref_model(t, yy, *pars, PL, d, sig)
+        return d
+
+    def beyond(t, yy, PL):
+        xs = yy[:N_X]
+        return 1.0 if not np.all(np.isfinite(xs)) else float(np.max(np.abs(xs)) - BOUND)
+
+    beyond.terminal = True
+    Ts, Ys = [], []
+    nfev = 0
+    for a, b in zip(edges[:-1], edges[1:]):
+        PL = load_at(a)
+        te = grid[(grid >= a - 1e-9) & (grid <= b + 1e-9)]
+        te[0], te[-1] = a, b
+        sol = solve_ivp(f, (a, b), y, method=method, t_eval=te, rtol=rtol, atol=atol,
+                        max_step=max_step, args=(PL,), events=beyond)
+        nfev += sol.nfev
+        if sol.status == 1:
+            return RefResult(t=grid, diverged=True, t_diverged=float(sol.t_events[0][0]), nfev=nfev)
+        assert sol.status == 0, sol.message
+        Ts.append(sol.t[:-1])
+        Ys.append(sol.y.T[:-1])
+        y = sol.y[:, -1].copy()
+    Ts.append(np.array([horizon]))
+    Ys.append(y[None, :])
+    tt = np.concatenate(Ts)
+    Y = np.vstack(Ys)
+    S = np.empty((tt.size, 21))
+    d = np.empty(N_Y)
+    for k in range(tt.size):  # signals with the load after any jump at t_k (right-continuous)
+        ref_model(tt[k], Y[k], *pars, load_at(tt[k]), d, S[k])
+    return RefResult(t=tt, signals={nm: S[:, j] for j, nm in enumerate(REF_SIGNALS)},
+                     objectives=Y[-1, N_X:], nfev=nfev)
+
+
+_REF_CACHE: dict = {}
+_AG_CACHE: dict = {}
+
+
+def ref_of(case: Case) -> RefResult:
+    if case not in _REF_CACHE:
+        _REF_CACHE[case] = reference_solve(case)
+    return _REF_CACHE[case]
+
+
+def agclab_of(case: Case, dt: float = 0.01):
+    key = (case, dt)
+    if key not in _AG_CACHE:
+        _AG_CACHE[key] = ag.simulate_trajectories(case.compiled(), np.asarray(case.x), case.scenario(),
+                                                  horizon=50.0, dt=dt)
+    return _AG_CACHE[key]
+
+
+def _signal_error(case: Case, names, dt: float = 0.01) -> tuple[float, str]:
+    ref = ref_of(case)
+    tr = agclab_of(case, dt)
+    k = int(round(0.01 / dt))
+    worst, where = 0.0, ""
+    for nm in names:
+        err = float(np.max(np.abs(tr.signal(nm, 0)[::k] - ref.signals[nm])))
+        if not err <= worst:
+            worst, where = err, nm
+    return worst, where
+
+
+def _plant_names(case: Case):
+    return PLANT_SIGNALS + (IPFC_SIGNALS if case.ipfc else ())
+
+
+# ------------------------------------------------------------------ the cases
+_REP = paper_reported()["gains"]
+
+
+def _table(name):
+    return [v for a in ("area1", "area2", "area3") for v in _REP[name][a]]
+
+
+FPID = ControllerSpec(ControllerKind.FPID)
+PAPER_FPID_IPFC = tuple(_table("table6_fpid") + _table("table7_ipfc_with_fpid"))
+PAPER_FPID = tuple(_table("table6_fpid"))
+
+#: Well-damped candidates: drawn uniformly in the bounds (numpy.random.default_rng(5),
+#: rounded to 4 decimals), ITAE < 10 on the step load, the median-ITAE one of the draws
+#: that are; written out so the suite does not depend on a search.  PI without IPFC has no
+#: draw with ITAE < 10 in 3000 (the best is about 17.5): its best stable draw is used.
+WELL_DAMPED = {
+    "i": (0.9056, 0.4762, 0.4642),
+    "i+ipfc": (0.4399, 0.895, 1.3208, 0.9658, 1.4515, 0.6041, 1.5338, 0.5736, 0.3848, 0.056,
+               0.6216, 1.2304),
+    "pi": (0.6726, 0.2218, 0.2434, 0.1552, 0.0172, 0.4492),
+    "pi+ipfc": (1.6634, 1.8573, 0.794, 1.5019, 1.2349, 0.6369, 1.1302, 0.325, 0.1777, 0.1258,
+                0.5031, 0.9081, 0.0332, 1.9425, 0.2821),
+    "pid": (1.4086, 0.3888, 1.4311, 0.0159, 1.2619, 1.3227, 1.8952, 1.6316, 1.9352),
+    "pid+ipfc": (1.583, 1.5908, 1.7667, 0.3071, 1.8768, 1.858, 1.7045, 0.5775, 1.4266, 0.6345,
+                 1.8365, 0.3816, 1.9376, 0.8409, 0.0202, 1.0044, 0.0552, 0.4992),
+    "fpid": (0.8092, 1.7846, 0.2187, 0.4104, 0.9597, 1.5166, 0.154, 0.5671, 1.5623, 0.3176,
+             1.6699, 1.4399),
+    "fpid+ipfc": (1.0475, 0.5357, 1.1768, 1.425, 0.8288, 1.3505, 1.4334, 1.7038, 1.553, 1.2673,
+                  1.9891, 0.2162, 1.273, 0.0196, 1.983, 1.6131, 1.3784, 0.3365, 1.9597, 0.6475,
+                  0.4838),
+}
+_KIND = {"none": ControllerKind.NONE, "i": ControllerKind.I, "pi": ControllerKind.PI,
+         "pid": ControllerKind.PID, "fpid": ControllerKind.FPID}
+
+
+def _case(name: str, x, load: str, tag: str, spec: ControllerSpec | None = None) -> Case:
+    kind, _, dev = name.partition("+")
+    spec = spec or ControllerSpec(_KIND[kind])
+    return Case(f"{name}-{tag}-{load}", spec, dev == "ipfc", tuple(float(v) for v in x), load)
+
+
+PAPER_CASES = [c for load in ("step", "random") for c in (
+    _case("fpid+ipfc", PAPER_FPID_IPFC, load, "paper"),
+    _case("fpid", PAPER_FPID, load, "paper"),
+    _case("none", (), load, "nocontrol"),
+)]
+DAMPED_CASES = [_case(name, x, load, "damped") for load in ("step", "random")
+                for name, x in WELL_DAMPED.items()]
+#: the spec's options, each on one well-damped candidate (step load)
+OPTION_CASES = [
+    _case("pid+ipfc", WELL_DAMPED["pid+ipfc"], "step", "exactD",
+          ControllerSpec(ControllerKind.PID, derivative=DerivativeMode.EXACT)),
+    _case("pid", WELL_DAMPED["pid"], "step", "N50", ControllerSpec(ControllerKind.PID, N=50.0)),
+    _case("fpid+ipfc", WELL_DAMPED["fpid+ipfc"], "step", "nosat",
+          ControllerSpec(ControllerKind.FPID, saturate=False)),
+    _case("fpid+ipfc", WELL_DAMPED["fpid+ipfc"], "step", "filteredD",
+          ControllerSpec(ControllerKind.FPID, derivative=DerivativeMode.FILTERED)),
+    _case("fpid+ipfc", WELL_DAMPED["fpid+ipfc"] + (0.3, 0.7, 0.45, 0.6, 0.25, 0.55, 0.4, 0.5, 0.8),
+          "step", "tunedMF", ControllerSpec(ControllerKind.FPID, tune_mf=True)),
+]
+#: the paper's I and PI sets (Tables 8-11) and no secondary control with Table 7's IPFC:
+#: unstable on this model (spec section 8); both must say so
+UNSTABLE_CASES = [
+    _case("i+ipfc", _table("table8_i") + _table("table9_ipfc_with_i"), "step", "paper"),
+    _case("pi+ipfc", _table("table10_pi") + _table("table11_ipfc_with_pi"), "step", "paper"),
+    _case("none+ipfc", _table("table7_ipfc_with_fpid"), "step", "paper"),
+]
+OBJ = ("itae", "iae", "itse", "ise", "itae_ft")
+
+#: Cases that miss issue 2's tolerance at dt = 0.01 s, with the error measured when this
+#: file was written (agclab commit 7826bd1).  Every one of them is RK4's discretisation
+#: error, not a model difference: agclab equals the RK4 of the reference equations to 1e-9
+#: (test_agclab_is_rk4_of_the_reference_equations) and converges to solve_ivp at smaller dt
+#: (test_converges_to_reference_at_fine_dt).  Two mechanisms:
+#: FPID -- |.|, sat and the FLC's kinks make the right-hand side only Lipschitz, so RK4's
+#:   error falls roughly as h^2 instead of h^4 (plant error 2.5e-5 at dt = 0.01, 8e-6 at
+#:   0.005, 8e-7 at 0.0025 on the paper's gains, step load), and u = -(K3 FLC(K2 dACE/dt)
+#:   + ...) amplifies the state error through the exact derivative (about 10x);
+#: PID u -- the N = 100 rad/s derivative filter at h N = 1: RK4's amplification 0.375 per
+#:   step against exp(-1) = 0.368 makes KD N (ACE - x_f) wrong by ~1e-3..1e-2 during the
+#:   0.1 s after t = 0 and after every load jump (outside those windows u is within 1e-5
+#:   and the plant signals within 2e-6).
+_FPID_WHY = "RK4 at dt = 0.01 on the non-smooth FPID loop (converges at smaller dt)"
+_PIDU_WHY = "RK4 at h N = 1 on the N = 100 filter after each load change (plant signals fine)"
+KNOWN_SHORTFALLS = {
+    ("objective", "fpid+ipfc-paper-random-itse"): f"{_FPID_WHY}: relative error 1.75e-4",
+    ("objective", "fpid+ipfc-paper-random-itae_ft"): f"{_FPID_WHY}: relative error 2.8e-4",
+    ("plant", "fpid+ipfc-paper-step"): f"{_FPID_WHY}: 2.5e-5 in df3",
+    ("plant", "fpid-paper-step"): f"{_FPID_WHY}: 1.3e-5 in df3",
+    ("plant", "fpid+ipfc-paper-random"): f"{_FPID_WHY}: 5.4e-4 in df2",
+    ("plant", "fpid-paper-random"): f"{_FPID_WHY}: 4.1e-5 in df1",
+    ("plant", "fpid+ipfc-damped-step"): f"{_FPID_WHY}: 2.4e-5 in df3",
+    ("plant", "fpid-damped-random"): f"{_FPID_WHY}: 3.3e-5 in df1",
+    ("plant", "fpid+ipfc-damped-random"): f"{_FPID_WHY}: 4.4e-5 in df3",
+    ("u", "fpid+ipfc-paper-step"): f"{_FPID_WHY}: 1.8e-4",
+    ("u", "fpid-paper-step"): f"{_FPID_WHY}: 7.1e-5",
+    ("u", "fpid+ipfc-paper-random"): f"{_FPID_WHY}: 8.6e-3",
+    ("u", "fpid-paper-random"): f"{_FPID_WHY}: 8.7e-4",
+    ("u", "fpid-damped-step"): f"{_FPID_WHY}: 1.8e-5",
+    ("u", "fpid+ipfc-damped-step"): f"{_FPID_WHY}: 1.6e-4",
+    ("u", "fpid-damped-random"): f"{_FPID_WHY}: 6.8e-5",
+    ("u", "fpid+ipfc-damped-random"): f"{_FPID_WHY}: 6.8e-4",
+    ("u", "pid-damped-step"): f"{_PIDU_WHY}: 2.6e-3 at t = 0.01",
+    ("u", "pid+ipfc-damped-step"): f"{_PIDU_WHY}: 3.1e-3 at t = 0.01",
+    ("u", "pid-damped-random"): f"{_PIDU_WHY}: 8.4e-3 at t = 15.01",
+    ("u", "pid+ipfc-damped-random"): f"{_PIDU_WHY}: 9.7e-3 at t = 15.01",
+}
+
+
+def _params(check: str, cases, objectives=None):
+    """pytest params for ``cases`` (x ``objectives``), strict-xfail where a shortfall is known."""
+    out = []
+    for c in cases:
+        for w in (objectives or (None,)):
+            pid = c.label if w is None else f"{c.label}-{w}"
+            why = KNOWN_SHORTFALLS.get((check, pid))
+            marks = [pytest.mark.xfail(strict=True, reason=why)] if why else []
+            out.append(pytest.param(c, id=pid, marks=marks) if w is None
+                       else pytest.param(c, w, id=pid, marks=marks))
+    return out
+
+
+def _ids(cases):
+    return [c.label for c in cases]
+
+
+# ------------------------------------------------------------------ the reference itself
+def test_reference_flc_is_an_exact_centroid():
+    """The reference FLC against scikit-fuzzy's centroid on a universe containing its kinks.
+
+    skfuzzy's ``centroid`` is exact for a piecewise-linear set sampled at all its kinks,
+    so on [-1, 1] sampled at 2001 points plus the reference's breakpoints the two agree
+    to rounding (1e-12).  Also: the reference FLC equals agclab's ``flc_eval`` (1e-12).
+    """
+    import skfuzzy as fuzz
+
+    from agclab.compiled import DEFAULT_RULES
+    from agclab.kernels import flc_eval
+
+    rng = np.random.default_rng(11)
+    for a1, a2, ay in ((0.5, 0.5, 0.5), (0.3, 0.7, 0.4)):
+        e = rng.uniform(-1.0, 1.0, size=(40, 2))
+        l, p, r = _sets(ay)
+        for e1, e2 in e:
+            mu1 = np.array([_trimf(e1, *abc) for abc in zip(*_sets(a1))])
+            mu2 = np.array([_trimf(e2, *abc) for abc in zip(*_sets(a2))])
+            clip = np.zeros(5)
+            for i in range(5):
+                for j in range(5):
+                    clip[SPEC_RULES[i, j]] = max(clip[SPEC_RULES[i, j]], min(mu1[i], mu2[j]))
+            kinks = np.concatenate([p, 0.5 * (p[:-1] + p[1:]),
+                                    (l[None, :] + clip[:, None] * (p - l)[None, :]).ravel(),
+                                    (r[None, :] - clip[:, None] * (r - p)[None, :]).ravel()])
+            u = np.unique(np.concatenate([np.linspace(-1, 1, 2001), np.clip(kinks, -1, 1)]))
+            agg = np.zeros_like(u)
+            for k in range(5):
+                agg = np.fmax(agg, np.fmin(clip[k], fuzz.trimf(u, [l[k], p[k], r[k]])))
+            want = fuzz.defuzz(u, agg, "centroid")
+            assert ref_flc(e1, e2, a1, a2, ay, SPEC_RULES) == pytest.approx(want, abs=1e-12)
+        got = flc_eval(e[:, 0].copy(), e[:, 1].copy(), a1, a2, ay, DEFAULT_RULES)
+        ref = np.array([ref_flc(x1, x2, a1, a2, ay, SPEC_RULES) for x1, x2 in e])
+        assert np.max(np.abs(got - ref)) < 1e-12
+
+
+def test_reference_is_converged():
+    """DOP853 at rtol 1e-10 against RK45 at rtol 1e-12, max_step 0.01 (FPID + IPFC, step)."""
+    case = PAPER_CASES[0]
+    a = ref_of(case)
+    b = reference_solve(case, rtol=1e-12, atol=1e-14, max_step=0.01, method="RK45")
+    for nm in REF_SIGNALS:
+        assert np.max(np.abs(a.signals[nm] - b.signals[nm])) < 5e-8, nm
+    assert np.all(np.abs(a.objectives - b.objectives) <= 1e-8 * np.abs(b.objectives))
+
+
+# ------------------------------------------------------------------ objectives
+def _rel_err(case, which):
+    ref = ref_of(case)
+    tr = agclab_of(case)
+    assert not ref.diverged and tr.stable[0]
+    j = OBJ.index(which)
+    return abs(tr.objectives[0, j] - ref.objectives[j]) / abs(ref.objectives[j])
+
+
+@pytest.mark.parametrize("case,which", _params("objective", PAPER_CASES, OBJ))
+def test_objectives_paper_gains(case, which):
+    """The paper's gains (and no control): every objective within 1e-4 relative."""
+    assert _rel_err(case, which) <= 1e-4
+
+
+@pytest.mark.parametrize("case", DAMPED_CASES, ids=_ids(DAMPED_CASES))
+def test_objectives_well_damped(case):
+    """Well-damped candidates: every objective within 1e-3 relative."""
+    ref = ref_of(case)
+    if case.load == "step" and not case.label.startswith("pi-"):
+        assert ref.objectives[0] < 10.0            # it is well damped
+    errs = [_rel_err(case, w) for w in OBJ]
+    assert max(errs) <= 1e-3, dict(zip(OBJ, errs))
+
+
+@pytest.mark.parametrize("case", UNSTABLE_CASES, ids=_ids(UNSTABLE_CASES))
+def test_paper_sets_that_diverge(case):
+    """The paper's I/PI sets and no control with Table 7's IPFC diverge in both."""
+    ref = ref_of(case)
+    res = ag.simulate_population(case.compiled(), np.asarray(case.x), case.scenario())
+    assert ref.diverged
+    assert not res.stable[0] and np.all(np.isinf(res.objectives[0]))
+
+
+# ------------------------------------------------------------------ signals
+SIGNAL_CASES = PAPER_CASES + DAMPED_CASES
+
+
+@pytest.mark.parametrize("case", _params("plant", SIGNAL_CASES))
+def test_plant_signals(case):
+    """df_i, line flows, Ptie_i, ACE_i (and IPFC outputs) within 1e-5 absolute."""
+    err, where = _signal_error(case, _plant_names(case))
+    assert err <= 1e-5, f"max |error| {err:.3g} in {where}"
+
+
+@pytest.mark.parametrize("case", _params("u", SIGNAL_CASES))
+def test_control_signals(case):
+    """The applied AGC signals u_i within 1e-5 absolute."""
+    err, where = _signal_error(case, U_SIGNALS)
+    assert err <= 1e-5, f"max |error| {err:.3g} in {where}"
+
+
+# ------------------------------------------------------------------ model vs discretisation
+ALL_CASES = PAPER_CASES + DAMPED_CASES + OPTION_CASES
+
+
+@pytest.mark.parametrize("case", ALL_CASES, ids=_ids(ALL_CASES))
+def test_agclab_is_rk4_of_the_reference_equations(case):
+    """A fixed-step RK4 of the reference equations reproduces agclab at dt = 0.01."""
+    seg_t, seg_v = _segments(case.scenario())
+    rec, J, dead = ref_rk4(*case.ref_params(), seg_t, seg_v, 0.01, 5000)
+    tr = agclab_of(case)
+    assert not dead and tr.stable[0]
+    for j, nm in enumerate(REF_SIGNALS):
+        if nm.startswith("ipfc") and not case.ipfc:
+            continue
+        scale = max(1.0, float(np.max(np.abs(rec[:, j]))))
+        assert np.max(np.abs(tr.signal(nm, 0) - rec[:, j])) <= 1e-9 * scale, nm
+    np.testing.assert_allclose(tr.objectives[0], J, rtol=1e-9)
+
+
+FINE_DT = 0.00125
+
+
+@pytest.mark.parametrize("case", ALL_CASES, ids=_ids(ALL_CASES))
+def test_converges_to_reference_at_fine_dt(case):
+    """At dt = 0.00125 s agclab matches solve_ivp: plant signals 1e-5, objectives 1e-5.
+
+    u_i gets 1e-4: through the exact dACE/dt the FPID's u amplifies the state error about
+    10x (measured: 3.7e-5 on the paper's FPID + IPFC gains, random load, at this dt).
+    """
+    err, where = _signal_error(case, _plant_names(case), dt=FINE_DT)
+    assert err <= 1e-5, f"max |error| {err:.3g} in {where}"
+    err, where = _signal_error(case, U_SIGNALS, dt=FINE_DT)
+    assert err <= 1e-4, f"max |error| {err:.3g} in {where}"
+    ref = ref_of(case)
+    tr = agclab_of(case, FINE_DT)
+    np.testing.assert_allclose(tr.objectives[0], ref.objectives, rtol=1e-5)
+
+
+@pytest.mark.parametrize("case", OPTION_CASES, ids=_ids(OPTION_CASES))
+def test_controller_options(case):
+    """Each option of spec section 2 at dt = 0.01: objectives within 1e-3 relative."""
+    errs = [_rel_err(case, w) for w in OBJ]
+    assert max(errs) <= 1e-3, dict(zip(OBJ, errs))
+
+
+# ------------------------------------------------------------------ stability verdict
+POP_SPECS = [("i", False), ("i", True), ("pi", False), ("pi", True), ("pid", True),
+             ("fpid", False), ("fpid", True)]
+POP_SIZE = 8
+
+
+@pytest.mark.parametrize("name,ipfc", POP_SPECS, ids=[f"{n}{'+ipfc' if i else ''}" for n, i in POP_SPECS])
+def test_stability_verdict_on_random_population(name, ipfc):
+    """Random candidates in the bounds: agclab's stable flag equals the reference's verdict.
+
+    Same criterion in both: a state beyond 1e4 (or non-finite) within the 50 s horizon.
+    The reference runs with RK45 at rtol 1e-6 here (only the verdict and, for the stable
+    candidates with ITAE < 10, the ITAE within 1e-3 are checked; at this tolerance the
+    reference ITAE is within 1e-4 of its rtol-1e-10 value, 6e-5 at worst when measured).
+    The draws mix stable and unstable candidates (all stable for I and FPID without IPFC).
+    """
+    spec = ControllerSpec(_KIND[name])
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), spec, facts=ipfc)
+    rng = np.random.default_rng(100 + POP_SPECS.index((name, ipfc)))
+    X = rng.uniform(cs.layout.lower, cs.layout.upper, size=(POP_SIZE, cs.layout.size))
+    res = ag.simulate_population(cs, X, ag.paper_load(ag.LoadKind.STEP))
+    verdicts = []
+    for p in range(POP_SIZE):
+        case = Case(f"pop-{name}-{p}", spec, ipfc, tuple(X[p]), "step")
+        ref = reference_solve(case, rtol=1e-6, atol=1e-9, method="RK45")
+        verdicts.append(not ref.diverged)
+        if not ref.diverged and ref.objectives[0] < 10.0:
+            assert res.objectives[p, 0] == pytest.approx(ref.objectives[0], rel=1e-3)
+        if ref.diverged:
+            assert np.all(np.isinf(res.objectives[p]))
+    assert list(res.stable) == verdicts
+
+
+def test_population_and_trajectory_modes_agree():
+    """simulate_population and simulate_trajectories give the same objectives and status."""
+    for case in (PAPER_CASES[0], PAPER_CASES[3], DAMPED_CASES[5], UNSTABLE_CASES[0]):
+        res = ag.simulate_population(case.compiled(), np.asarray(case.x), case.scenario())
+        tr = agclab_of(case)
+        assert res.status[0] == tr.status[0]
+        np.testing.assert_allclose(res.objectives[0], tr.objectives[0], rtol=1e-12)

@@ -125,7 +125,7 @@ class FMode(enum.Enum):
 
 @dataclass(frozen=True)
 class DESettings:
-    """Settings of a DE run (defaults: the paper's DE/rand/1/bin).
+    r"""Settings of a DE run (defaults: the paper's DE/rand/1/bin).
 
     Parameters
     ----------
@@ -146,7 +146,10 @@ class DESettings:
     fuzzy_levels : (float, float, float)
         Singleton outputs (F_early, F_middle, F_late) of the fuzzy F system.
     bounds : BoundHandling
-        Repair rule for mutants that leave the bounds.
+        Repair rule for mutants that leave the bounds; default bounce-back
+        (:math:`v' = b + r\,(l - b)` between the base vector and the violated bound),
+        which on seed-paper gave the lowest median ITAE of the four rules for FPID + IPFC
+        and ties for I + IPFC (docs/tuning.md).
     max_evaluations : int or None
         Evaluation budget (>= pop_size); None for no limit beyond the generations.
     target : float or None
@@ -161,7 +164,7 @@ class DESettings:
     f_mode: FMode = FMode.CONSTANT
     dither: tuple[float, float] = (0.5, 1.0)
     fuzzy_levels: tuple[float, float, float] = (0.8, 0.5, 0.3)
-    bounds: BoundHandling = BoundHandling.REFLECT
+    bounds: BoundHandling = BoundHandling.BOUNCE_BACK
     max_evaluations: int | None = None
     target: float | None = None
 

@@ -9,6 +9,8 @@ studies, CLI, report and plotting at the edge.
 
 from importlib.metadata import PackageNotFoundError, version as _version
 
+from . import _jit  # noqa: F401  (numba settings; before any kernel is compiled)
+
 try:
     __version__ = _version("agclab")
 except PackageNotFoundError:  # running from a source tree

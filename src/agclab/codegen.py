@@ -8,10 +8,9 @@ loop over the block into SIMD code (one candidate per lane) with no gathers and 
 branches.  Writing that body by hand for every topology is impossible; generating it
 from the :class:`~agclab.compiled.CompiledSystem` is easy.
 
-The equations are emitted in one place, :func:`_emit_rhs`, and both kernels of a
-system, ``sim_obj`` (objectives only, batched, multi-threaded) and ``sim_rec`` (full
-trajectories), are assembled from the same emitted RK4 step, so the two modes cannot
-drift apart.  The generated module is written to a cache folder named by the hash of
+The equations are emitted in one place, :func:`_emit_rhs`, into one kernel per
+system, ``sim``, which serves both the batched mode (objectives only; threads over
+blocks) and the trajectory mode (every signal recorded), so the two cannot drift apart.  The generated module is written to a cache folder named by the hash of
 its source and imported from there, so numba's on-disk cache works across processes.
 """
 
@@ -76,7 +75,8 @@ class _Emitter:
         self.oXS = self.oX + cs.n_states
         self.oA = self.oXS + cs.n_states
         self.oJ = self.oA + cs.n_states
-        self.size = self.oJ + 5
+        self.oS = self.oJ + 5           # signals of the current stage (for recording)
+        self.size = self.oS + cs.n_signals
 
     def w(self, row: int) -> str:
         """Element ``b`` of row ``row`` of the block's work array."""
@@ -188,12 +188,14 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
         elif kind == 1:
             L(f"{name} = {S[xs + 1]}")
         elif kind == 2:
-            L(f"{name} = -2.0 * ({em.c(co + 7)} * {S[xs]} + {S[xs + 1]}) + {S[xs + 2]}")
+            L(f"{name} = -2.0 * {S[xs + 1]} + {S[xs + 2]}")
         else:
             L(f"{name} = {S[xs + 3]}")
         pm_area[area].append(name)
         k = u - int(ai[area, 3]) + 1
         sg[f"Pm{area + 1}.{k}"] = name
+        # the quantity a GRC limits: thermal turbine Pt, hydro gate, gas compressor output
+        sg[f"Pt{area + 1}.{k}"] = S[xs + (3 if kind == 3 else 1)]
 
     # frequency equations and ACE
     ace = []
@@ -269,7 +271,8 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
             else:
                 L(f"{e1} = {em.c(cc)} * {e}")
                 L(f"{e2} = {em.c(cc + 1)} * {de}")
-            _emit_flc(L, e1, e2, [em.c(cc + r) for r in range(5, 12)], y, f"{a}{sfx}")
+            _emit_flc(L, e1, e2, [em.c(cc + r) for r in range(5, 12)], y, f"{a}{sfx}",
+                      inside=spec.saturate)
             L(f"{K[cst]} = {y}")
             L(f"{uc} = -({em.c(cc + 2)} * {y} + {em.c(cc + 3)} * {S[cst]})")
         sg[f"uc{a + 1}"] = uc
@@ -308,15 +311,18 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
             if kind == 0:
                 L(f"{K[xs + 2]} = ({S[xs + 1]} - {S[xs + 2]}) * {em.c(co + 7)}")
         elif kind == 2:
-            L(f"{K[xs]} = ({v} - {S[xs]}) * {em.c(co + 2)}")
-            L(f"{K[xs + 1]} = ({em.c(co + 4)} * {S[xs]} - {S[xs + 1]}) * {em.c(co + 3)}")
-            h = f"h{ui}{sfx}"
-            L(f"{h} = {em.c(co + 7)} * {S[xs]} + {S[xs + 1]}")
-            rate = f"(3.0 * {h} - {S[xs + 2]}) * {em.c(co + 5)}"
+            # governor (1 + s TR)/((1 + s T1)(1 + s T2)) as g = v/(1 + s T1) and the gate
+            # T2 dh/dt = g + TR dg/dt - h (GRC on the gate rate); penstock
+            # (1 - s Tw)/(1 + 0.5 s Tw) = -2 + 3/(1 + 0.5 s Tw) with lag state p
+            dg = f"dg{ui}{sfx}"
+            L(f"{dg} = ({v} - {S[xs]}) * {em.c(co + 2)}")
+            L(f"{K[xs]} = {dg}")
+            rate = f"({S[xs]} - {S[xs + 1]}) * {em.c(co + 3)} + {em.c(co + 7)} * {dg}"
             if unit.grc is not None:
                 r = _lit(unit.grc)
                 rate = f"min(max({rate}, -{r}), {r})"
-            L(f"{K[xs + 2]} = {rate}")
+            L(f"{K[xs + 1]} = {rate}")
+            L(f"{K[xs + 2]} = (3.0 * {S[xs + 1]} - {S[xs + 2]}) * {em.c(co + 5)}")
         else:
             L(f"{K[xs]} = ({v} - {em.c(co + 3)} * {S[xs]}) * {em.c(co + 2)}")
             gov = f"gov{ui}{sfx}"
@@ -341,16 +347,22 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
     return sg
 
 
-def _emit_mf(L, x, a, iw0, iw1, m):
-    """Five triangular sets of one FLC input; ``iw0`` = 1/(1 - a), ``iw1`` = 1/a."""
-    L(f"{m}0 = (min(max((-{a} - {x}) * {iw0}, 0.0), 1.0) if {x} >= -1.0 else 0.0)")
+def _emit_mf(L, x, a, iw0, iw1, m, inside: bool = False):
+    """Five triangular sets of one FLC input; ``iw0`` = 1/(1 - a), ``iw1`` = 1/a.
+
+    ``inside``: the input is known to lie in [-1, 1] (saturated), so the shoulders need
+    no test for leaving the universe.
+    """
+    lo = "" if inside else f" if {x} >= -1.0 else 0.0"
+    hi = "" if inside else f" if {x} <= 1.0 else 0.0"
+    L(f"{m}0 = (min(max((-{a} - {x}) * {iw0}, 0.0), 1.0){lo})")
     L(f"{m}1 = max(0.0, min(({x} + 1.0) * {iw0}, -{x} * {iw1}))")
     L(f"{m}2 = max(0.0, min(({x} + {a}) * {iw1}, ({a} - {x}) * {iw1}))")
     L(f"{m}3 = max(0.0, min({x} * {iw1}, (1.0 - {x}) * {iw0}))")
-    L(f"{m}4 = (min(max(({x} - {a}) * {iw0}, 0.0), 1.0) if {x} <= 1.0 else 0.0)")
+    L(f"{m}4 = (min(max(({x} - {a}) * {iw0}, 0.0), 1.0){hi})")
 
 
-def _emit_flc(L, e1, e2, mf, y, tag):
+def _emit_flc(L, e1, e2, mf, y, tag, inside: bool = False):
     """Emit the Mamdani FLC of spec section 2 with the exact centroid, inline.
 
     Memberships: five triangles at (-1, -a, 0, a, 1), feet at the neighbouring peaks,
@@ -368,8 +380,8 @@ def _emit_flc(L, e1, e2, mf, y, tag):
     """
     a1, p1, q1, a2, p2, q2, ay = mf
     mx, my = f"fa{tag}_", f"fb{tag}_"
-    _emit_mf(L, e1, a1, p1, q1, mx)
-    _emit_mf(L, e2, a2, p2, q2, my)
+    _emit_mf(L, e1, a1, p1, q1, mx, inside)
+    _emit_mf(L, e2, a2, p2, q2, my, inside)
     groups = {}
     from .compiled import DEFAULT_RULES
     for i in range(5):
@@ -408,7 +420,7 @@ def _emit_stage(em: _Emitter, ind: str, record: bool) -> list[str]:
     The enclosing loop over the stages sets ``tq`` (stage time), ``wt`` (quadrature
     weight h/6 or h/3), ``keep``/``aw`` (A = keep * A + aw * k), ``nxt`` (offset of the
     next stage's input) and the loads ``ld{a}``.  With ``record``, the stage-0 signals
-    are written to ``REC[ri]`` when ``rec_now`` is set.
+    are stored in the signal rows of ``W`` (copied to ``REC`` on recorded steps).
     """
     cs = em.cs
     n = cs.n_states
@@ -420,9 +432,8 @@ def _emit_stage(em: _Emitter, ind: str, record: bool) -> list[str]:
     K = [f"k{i}" for i in range(n)]
     sg = _emit_rhs(em, S, K, out, ind)
     if record:
-        L("if rec_now:")
         for r, name in enumerate(cs.signal_names):
-            L(f"    REC[ri, {r}, b0 + b] = {sg[name]} if ST[b] != 1 else np.nan")
+            L(f"{em.w(em.oS + r)} = {sg[name]}")
     # objective integrals: the RK4 weights at the stage times t, t+h/2, t+h/2, t+h
     for r, expr in enumerate(("wt * tq * ia", "wt * ia", "wt * tq * iq", "wt * iq", "wt * tq * if_")):
         L(f"{em.w(em.oJ + r)} += {expr}")
@@ -449,95 +460,89 @@ def _emit_update(em: _Emitter, ind: str) -> list[str]:
 
 
 def generate_source(cs: CompiledSystem, dt: float) -> str:
-    """Python source of the two kernels of ``cs`` at time step ``dt`` (delays in steps)."""
+    """Python source of the kernel of ``cs`` at time step ``dt`` (delays in whole steps).
+
+    One function, ``sim``, serves both modes so that a system compiles once: with
+    ``stride = 0`` it only integrates (objectives, status; the batched mode), with
+    ``stride >= 1`` it also writes every signal into ``REC`` every ``stride`` steps and
+    at t = T (the trajectory mode).  The recording test is loop-invariant, so the
+    vectorised loop over the block carries no per-candidate branch.
+    """
     delays = cs.delay_steps(dt)
     ainfo = cs.ainfo.copy()
     ainfo[:, 7] = delays
     cs_d = _with_ainfo(cs, ainfo)
     em = _Emitter(cs_d)
-    stage_obj = _emit_stage(em, " " * 20, record=False)
-    stage_rec = _emit_stage(em, " " * 20, record=True)
+    stage = _emit_stage(em, " " * 20, record=True)
     update = _emit_update(em, " " * 16)
     coef_loads = [f"c{r} = {em.w(r)}" for r in sorted(em.used)]
     n_a = cs.n_areas
-    n_s = cs.n_states
     dmax = max(1, int(delays.max()) if delays.size else 1)
-
-    def loads(ind):
-        return [ind + s for s in coef_loads]
-
-    def load_values(ind, tq):
-        return [f"{ind}ld{a} = (LV[seg, {a}] + LM[seg, {a}] * ({tq} - TS[seg])) if seg >= 0 else 0.0"
-                for a in range(n_a)]
-
-    def slots(ind):
-        return [f"{ind}slot{a} = step % {int(delays[a])}" for a in range(n_a) if delays[a] > 0]
-
-    def stage_loop(ind, body):
-        return [
-            f"{ind}t0 = step * h",
-            f"{ind}while seg + 1 < n_seg and TS[seg + 1] <= t0 + 1e-9:",
-            f"{ind}    seg += 1",
-            *slots(ind),
-            f"{ind}for st in range(4):",
-            f"{ind}    tq = t0 if st == 0 else (t0 + h if st == 3 else t0 + half)",
-            f"{ind}    wt = h6 if (st == 0 or st == 3) else 2.0 * h6",
-            f"{ind}    keep = 0.0 if st == 0 else 1.0",
-            f"{ind}    aw = 2.0 if (st == 1 or st == 2) else 1.0",
-            f"{ind}    nxt = half if st < 2 else (h if st == 2 else 0.0)",
-            *load_values(ind + "    ", "tq"),
-            *([f"{ind}    wt = 0.0 if last else wt",
-               f"{ind}    rec_now = record and st == 0",
-               f"{ind}    if last and st > 0:",
-               f"{ind}        break"] if body is stage_rec else []),
-            f"{ind}    for b in range(B):",
-            *loads(ind + "        "),
-            *body,
-            *([f"{ind}if last:", f"{ind}    break"] if body is stage_rec else []),
-            f"{ind}for b in range(B):",
-            *update,
-        ]
-
-    def block_setup(ind):
-        return [
-            f"{ind}b0 = blk * B",
-            f"{ind}nb = min(B, P - b0)",
-            f"{ind}W = np.zeros({em.size * em.B})",
-            f"{ind}for r in range(n_coef):",
-            f"{ind}    for b in range(B):",
-            f"{ind}        W[r * B + b] = coef[r, b0 + min(b, nb - 1)]",
-            f"{ind}ST = np.zeros(B, dtype=np.int8)",
-            f"{ind}BUF = np.zeros(({n_a}, {dmax}, 4, B))",
-            f"{ind}seg = -1",
-        ]
-
-    header = [
+    ind = " " * 12
+    src = [
         '"""Generated by agclab.codegen for one compiled system; do not edit."""',
         "import numpy as np",
         "from numba import njit",
-        "from agclab.kernels import BLOCK",
         "",
-        "_FM = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}",
-        "_OPTS = dict(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
+        "_FM = {'nsz', 'arcp', 'contract', 'afn', 'reassoc'}  # no 'nnan'/'ninf': divergence tests see NaN",
         "",
-    ]
-    src = header + [
-        "@njit(**_OPTS)",
-        "def sim_obj(coef, TS, LV, LM, h, n_steps, thr, obj, bound, check_every, Jout, stout):",
-        '    """Objectives (P, 5) into Jout and status (P,) into stout, block by block."""',
+        "",
+        "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
+        "def sim(coef, TS, LV, LM, h, n_steps, thr, obj, bound, check_every, stride, REC, Jout, stout):",
+        '    """Advance P candidates (columns of coef) block by block; see agclab.codegen."""',
         f"    B = {em.B}",
         "    P = coef.shape[1]",
         "    n_coef = coef.shape[0]",
         "    n_seg = TS.shape[0]",
         "    half = 0.5 * h",
         "    h6 = h / 6.0",
+        "    recording = stride > 0",
+        "    n_rec = (n_steps // stride + 1) if recording else 0",
         "    for blk in range((P + B - 1) // B):",
-        *block_setup(" " * 8),
+        "        b0 = blk * B",
+        "        nb = min(B, P - b0)",
+        f"        W = np.zeros({em.size * em.B})",
+        "        for r in range(n_coef):",
+        "            for b in range(B):",
+        "                W[r * B + b] = coef[r, b0 + min(b, nb - 1)]",
+        "        ST = np.zeros(B, dtype=np.int8)",
+        f"        BUF = np.zeros(({n_a}, {dmax}, 4, B))",
         "        TH = np.empty(B)",
         "        for b in range(B):",
         "            TH[b] = thr[b0 + min(b, nb - 1)]",
-        "        for step in range(n_steps):",
-        *stage_loop(" " * 12, stage_obj),
+        "        seg = -1",
+        "        for step in range(n_steps + (1 if recording else 0)):",
+        "            last = step == n_steps  # recording only: signals at t = T, no integration",
+        "            ri = (step // stride) if recording else 0",
+        "            record = recording and step % stride == 0",
+        f"{ind}t0 = step * h",
+        f"{ind}while seg + 1 < n_seg and TS[seg + 1] <= t0 + 1e-9:",
+        f"{ind}    seg += 1",
+        *[f"{ind}slot{a} = step % {int(delays[a])}" for a in range(n_a) if delays[a] > 0],
+        f"{ind}for st in range(4):",
+        f"{ind}    if last and st > 0:",
+        f"{ind}        break",
+        f"{ind}    tq = t0 if st == 0 else (t0 + h if st == 3 else t0 + half)",
+        f"{ind}    wt = 0.0 if last else (h6 if (st == 0 or st == 3) else 2.0 * h6)",
+        f"{ind}    keep = 0.0 if st == 0 else 1.0",
+        f"{ind}    aw = 2.0 if (st == 1 or st == 2) else 1.0",
+        f"{ind}    nxt = half if st < 2 else (h if st == 2 else 0.0)",
+        f"{ind}    rec_now = record and st == 0",
+        *[f"{ind}    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (tq - TS[seg])) if seg >= 0 else 0.0"
+          for a in range(n_a)],
+        f"{ind}    for b in range(B):",
+        *[f"{ind}        {ln}" for ln in coef_loads],
+        *stage,
+        # the stage's signals sit in rows of W (stored unconditionally: a test inside the
+        # loop would stop vectorisation); recorded steps copy them out after the loop
+        f"{ind}    if rec_now:",
+        f"{ind}        for r in range({cs.n_signals}):",
+        f"{ind}            for b in range(B):",
+        f"{ind}                REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != 1 else np.nan",
+        f"{ind}if last:",
+        f"{ind}    break",
+        f"{ind}for b in range(B):",
+        *update,
         "            if (step + 1) % check_every == 0:",
         "                alive = 0",
         "                for b in range(B):",
@@ -546,7 +551,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "                            ST[b] = 2",
         "                        else:",
         "                            alive += 1",
-        "                if alive == 0:",
+        "                if alive == 0 and not recording:",
         "                    break",
         "        for b in range(nb):",
         "            s_ = ST[b]",
@@ -555,34 +560,6 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "            stout[b0 + b] = s_",
         "            for r in range(5):",
         f"                Jout[b0 + b, r] = np.inf if s_ == 1 else W[({em.oJ} + r) * B + b]",
-        "",
-        "",
-        "@njit(**_OPTS)",
-        "def sim_rec(coef, TS, LV, LM, h, n_steps, stride, bound):",
-        '    """Signals every ``stride`` steps (n_rec, n_signals, P), objectives, status."""',
-        f"    B = {em.B}",
-        "    P = coef.shape[1]",
-        "    n_coef = coef.shape[0]",
-        "    n_seg = TS.shape[0]",
-        "    half = 0.5 * h",
-        "    h6 = h / 6.0",
-        "    n_rec = n_steps // stride + 1",
-        # padded to whole blocks: the loop over a block writes every lane
-        f"    REC = np.full((n_rec, {cs.n_signals}, ((P + B - 1) // B) * B), np.nan)",
-        "    Jout = np.empty((P, 5))",
-        "    stout = np.zeros(P, dtype=np.int8)",
-        "    for blk in range((P + B - 1) // B):",
-        *block_setup(" " * 8),
-        "        for step in range(n_steps + 1):",
-        "            record = step % stride == 0",
-        "            ri = step // stride",
-        "            last = step == n_steps",
-        *stage_loop(" " * 12, stage_rec),
-        "        for b in range(nb):",
-        "            stout[b0 + b] = ST[b]",
-        "            for r in range(5):",
-        f"                Jout[b0 + b, r] = np.inf if ST[b] == 1 else W[({em.oJ} + r) * B + b]",
-        "    return REC[:, :, :P].copy(), Jout, stout",
         "",
     ]
     return "\n".join(src)
@@ -617,8 +594,9 @@ def _import_source(src: str):
 def get_kernels(cs: CompiledSystem, dt: float):
     """The generated kernel module of ``cs`` at step ``dt`` (built, cached and imported once).
 
-    The module has ``sim_obj`` and ``sim_rec``; numba compiles each on first call and
-    caches the machine code next to the module, so later processes load it.
+    The module has one function, ``sim`` (see :func:`generate_source`); numba compiles
+    it on first call and caches the machine code next to the module, so later processes
+    load it.
     """
     return _import_source(generate_source(cs, dt))
 

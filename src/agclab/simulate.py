@@ -53,6 +53,9 @@ def _check_time(horizon: float, dt: float) -> int:
     return n
 
 
+_NO_REC = np.zeros((1, 1, 1))
+
+
 def default_threads() -> int:
     """Cores this process may run on."""
     try:
@@ -161,7 +164,7 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         c = np.ascontiguousarray(coef[:, lo:hi])
         Jc = np.empty((hi - lo, N_OBJECTIVES))
         sc = np.empty(hi - lo, dtype=np.int8)
-        mod.sim_obj(c, *args, np.ascontiguousarray(thr[lo:hi]), *tail, Jc, sc)
+        mod.sim(c, *args, np.ascontiguousarray(thr[lo:hi]), *tail, 0, _NO_REC, Jc, sc)
         return Jc, sc
 
     chunks = _chunks(P, threads)
@@ -255,8 +258,15 @@ def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: fl
     coef = cs.coefficients(X, plant)
     _check_load(cs, load)
     mod = get_kernels(cs, dt)
-    rec, J, st = mod.sim_rec(coef, load.times, load.values, load.slopes, float(dt), n_steps,
-                             int(stride), float(bound))
+    P = coef.shape[1]
+    n_rec = n_steps // stride + 1
+    B = BLOCK
+    rec = np.full((n_rec, cs.n_signals, ((P + B - 1) // B) * B), np.nan)  # whole blocks
+    J = np.empty((P, N_OBJECTIVES))
+    st = np.empty(P, dtype=np.int8)
+    mod.sim(coef, load.times, load.values, load.slopes, float(dt), n_steps, np.full(P, np.inf),
+            0, float(bound), 50, int(stride), rec, J, st)
+    rec = rec[:, :, :P]
     t = np.arange(rec.shape[0]) * (dt * stride)
     if n_steps % stride:
         rec = rec[:-1]

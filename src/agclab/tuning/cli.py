@@ -89,6 +89,8 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
                    help="evaluation budget per run")
     g.add_argument("--target", type=float, metavar="J",
                    help="stop a run once its best objective is at or below J")
+    g.add_argument("--tune-mf", action="store_true",
+                   help="fpid: also tune the membership-function peaks (a_e1, a_e2, a_y per area)")
     g.add_argument("--no-early-termination", action="store_true",
                    help="simulate every trial to the end (same results, slower)")
     p.set_defaults(func=cmd_tune)
@@ -137,6 +139,13 @@ def problem_from_args(args):
 
     system = _system(args)
     kind = ControllerKind.parse(args.controller)
+    controller: Any = kind
+    if getattr(args, "tune_mf", False):
+        from agclab.controllers import ControllerSpec
+
+        if kind is not ControllerKind.FPID:
+            raise OptionError("--tune-mf applies to --controller fpid only")
+        controller = ControllerSpec(kind, tune_mf=True)
     objective = Objective.parse(args.objective)
     lk = LoadKind.parse(args.load)
     if lk is LoadKind.STEP and system.n_areas != 3:
@@ -148,7 +157,7 @@ def problem_from_args(args):
         if not system.facts:
             raise OptionError(f"--ipfc: the system {system.name!r} has no FACTS devices")
         facts = True
-    return build_problem(system, kind, facts=facts, objective=objective, load=load,
+    return build_problem(system, controller, facts=facts, objective=objective, load=load,
                          horizon=args.horizon, dt=args.dt,
                          early_termination=not args.no_early_termination)
 

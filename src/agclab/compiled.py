@@ -38,7 +38,7 @@ _CTRL_CODE = {ControllerKind.NONE: 0, ControllerKind.I: 1, ControllerKind.PI: 2,
 _UNIT_CODE = {UnitKind.REHEAT: 0, UnitKind.NONREHEAT: 1, UnitKind.HYDRO: 2, UnitKind.GAS: 3}
 _UNIT_STATES = {UnitKind.REHEAT: 3, UnitKind.NONREHEAT: 2, UnitKind.HYDRO: 3, UnitKind.GAS: 4}
 _UNIT_STATE_NAMES = {UnitKind.REHEAT: ("xg", "Pt", "z"), UnitKind.NONREHEAT: ("xg", "Pt"),
-                     UnitKind.HYDRO: ("g", "q", "p"), UnitKind.GAS: ("vp", "xg", "xf", "Pc")}
+                     UnitKind.HYDRO: ("g", "gate", "p"), UnitKind.GAS: ("vp", "xg", "xf", "Pc")}
 
 AC, UC, LC, DC, CC = 3, 10, 2, 4, 14  # coefficient slots per area/unit/line/device/controller
 
@@ -50,6 +50,15 @@ FACTS_PARAMS: dict[FactsKind, tuple[tuple[str, float, float], ...]] = {
     FactsKind.TCPS: (("T", 0.02, 2.0), ("ka", 0.0, 2.0)),
     FactsKind.UPFC: (("T", 0.02, 2.0), ("ka", 0.0, 2.0)),
 }
+
+
+def facts_gain(system: System, dev) -> float:
+    """Output gain of a FACTS device: its ``gain``, else T_line for a TCPS, else 1."""
+    if dev.gain is not None:
+        return float(dev.gain)
+    if dev.kind is FactsKind.TCPS:
+        return float(system.lines[dev.line].T)
+    return 1.0
 
 
 def governor_coefficients(deadband: float | None) -> tuple[float, float]:
@@ -185,7 +194,7 @@ class CompiledSystem:
                     c[uo + 4] = 1.0 - g("TR") / T2
                     c[uo + 5] = 2.0 / g("Tw")
                     c[uo + 6] = grc
-                    c[uo + 7] = g("TR") / T2
+                    c[uo + 7] = g("TR") / T2          # gate: T2 dh/dt = g + TR dg/dt - h
                 else:
                     Y, Tf = g("Y"), g("Tf")
                     c[uo + 2] = 1.0 / g("b")
@@ -206,7 +215,7 @@ class CompiledSystem:
             c[do] = 1.0 / dev.T
             c[do + 1] = dev.ka
             c[do + 2] = dev.kb
-            c[do + 3] = dev.gain
+            c[do + 3] = facts_gain(sys_, dev)
         for i, spec in enumerate(self.controllers):
             co = self.ainfo[i, 9]
             if spec.kind is ControllerKind.PID:
@@ -364,7 +373,10 @@ def compile_system(system: System, controller: ControllerSpec | ControllerKind |
                              for u in range(len(uinfo_rows))]
     s_dev = len(sig); sig += [system.facts[di].name for di in dev_idx]
     s_uc = len(sig); sig += [f"uc{i + 1}" for i in range(n_a)]
-    sinfo = np.array([len(states), len(sig), s_df, s_pl, s_pt, s_ace, s_dace, s_u, s_pm, s_dev, s_uc],
+    # the rate-limited turbine quantity of each unit (thermal Pt, hydro gate, gas output)
+    s_grc = len(sig); sig += [f"Pt{uinfo_rows[u][1] + 1}.{u - ainfo[uinfo_rows[u][1], 3] + 1}"
+                              for u in range(len(uinfo_rows))]
+    sinfo = np.array([len(states), len(sig), s_df, s_pl, s_pt, s_ace, s_dace, s_u, s_pm, s_dev, s_uc, s_grc],
                      dtype=np.int64)
 
     plant = {}

@@ -19,7 +19,8 @@ Schema (every key is checked; unknown keys are errors)::
     kind = "reheat"
     participation = 0.6               # the area's factors sum to 1
     Tg = 0.08
-    grc = 0.0005                      # optional, pu/s
+    grc = 0.0005                      # optional, pu/s; true = the kind's default
+                                      # (3 %/min reheat, 10 %/min non-reheat, 270 %/min hydro)
     deadband = 0.0005                 # optional, backlash pu
 
     [[lines]]
@@ -122,6 +123,15 @@ def _unit(d: dict, fld: str, src: str | None, kind_key: str = "kind") -> Unit:
     kw = {"kind": kind, "params": params}
     for k in ("participation", "grc", "deadband"):
         if k in d:
+            if k == "grc" and isinstance(d[k], bool):
+                if d[k]:
+                    from .nonlinear import GRC_DEFAULTS
+
+                    if kind.value not in GRC_DEFAULTS:
+                        raise ConfigError(f"no default GRC for a {kind.value} unit; give the rate "
+                                          f"in pu/s", source=src, field=f"{fld}.grc")
+                    kw[k] = GRC_DEFAULTS[kind.value]
+                continue
             kw[k] = _num(d[k], f"{fld}.{k}", src)
     return _wrap(lambda: Unit(**kw), fld, src)
 

@@ -144,6 +144,10 @@ class Unit:
             check_positive(self.grc, "grc")
         if self.deadband is not None:
             check_positive(self.deadband, "deadband", allow_zero=True)
+            if self.kind not in (UnitKind.REHEAT, UnitKind.NONREHEAT):
+                raise ConfigError(
+                    f"the dead-band model (describing-function governor) is defined for thermal "
+                    f"governors only, not for a {self.kind.value} unit", field="deadband")
 
     def __hash__(self):  # params is a dict; hash a frozen view
         return hash((self.kind, tuple(sorted(self.params.items())), self.participation, self.grc, self.deadband))
@@ -245,6 +249,11 @@ class FactsDevice:
         T dx/dt = -x + ka * df_src + kb * P_line,sync
         P_line (total) = P_line,sync + gain * x       (in the device's direction)
 
+    Per kind (docs/facts.md): the IPFC uses ``kb``; TCSC, SSSC, TCPS and UPFC are the
+    literature's first-order frequency-driven forms (``kb = 0``); the TCPS's output is a
+    phase angle, turned into power by the line's synchronizing coefficient (``gain``
+    defaults to the line's ``T``; 1 for the others).
+
     Parameters
     ----------
     name : str
@@ -267,14 +276,20 @@ class FactsDevice:
     src: int = 0
     T: float = 0.5
     ka: float = 1.0
-    kb: float = 1.0
-    gain: float = 1.0
+    kb: float | None = None
+    gain: float | None = None
 
     def __post_init__(self):
         check_positive(self.T, "T")
         check_finite(self.ka, "ka")
+        if self.kb is None:
+            object.__setattr__(self, "kb", 1.0 if self.kind is FactsKind.IPFC else 0.0)
         check_finite(self.kb, "kb")
-        check_finite(self.gain, "gain")
+        if self.kind is not FactsKind.IPFC and self.kb != 0.0:
+            raise ConfigError(f"kb (the line-flow feedback) belongs to the IPFC model; a "
+                              f"{self.kind.value} device is driven by df only (kb = 0)", field="kb")
+        if self.gain is not None:
+            check_finite(self.gain, "gain")
 
 
 @dataclass(frozen=True)

@@ -257,7 +257,9 @@ def to_statespace(cs, x=None, plant: Mapping[str, float] | None = None,
     outputs : signal names (default: every signal, ``cs.signal_names``)
     inputs : load names ``PL1..`` (default: every area's load)
 
-    Requires the optional extra ``control`` (``pip install agclab[control]``).
+    Requires the optional extra ``control`` (``pip install agclab[control]``).  Names keep
+    agclab's spelling with ``.`` replaced by ``_`` (``area1.int`` -> ``area1_int``,
+    ``Pm1.1`` -> ``Pm1_1``), which python-control requires.
     """
     try:
         import control
@@ -274,6 +276,9 @@ def to_statespace(cs, x=None, plant: Mapping[str, float] | None = None,
             raise OptionError(f"unknown input {i!r}; have {', '.join(lm.input_names)}")
     oi = [lm.output_names.index(o) for o in outs]
     ii = [lm.input_names.index(i) for i in ins]
+    def safe(names):  # python-control does not allow '.' in signal names
+        return [s.replace(".", "_") for s in names]
+
     return control.ss(lm.A[0], lm.E[0][:, ii], lm.C[0][oi, :], lm.D[0][np.ix_(oi, ii)],
-                      states=list(lm.state_names), inputs=ins, outputs=outs,
+                      states=safe(lm.state_names), inputs=ins, outputs=safe(outs),
                       name=f"{cs.system.name} closed loop")

@@ -1,0 +1,115 @@
+"""Linear analysis: the state matrix is the simulator's loop, its eigenvalues, the export."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+import agclab as ag
+from agclab.controllers import ControllerKind, ControllerSpec
+from agclab.linear import NonlinearConfigError, linearize, modal_analysis, state_matrix, to_statespace
+
+control = pytest.importorskip("control")
+
+#: a well-damped PID + IPFC candidate of tests/test_reference_solve_ivp.py
+PID_IPFC = np.array((1.583, 1.5908, 1.7667, 0.3071, 1.8768, 1.858, 1.7045, 0.5775, 1.4266, 0.6345,
+                     1.8365, 0.3816, 1.9376, 0.8409, 0.0202, 1.0044, 0.0552, 0.4992))
+
+
+@pytest.fixture(scope="module")
+def pid():
+    return ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(ControllerKind.PID), facts=True)
+
+
+@pytest.fixture(scope="module")
+def i_plain():
+    return ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(ControllerKind.I), facts=False)
+
+
+def test_state_matrix_reproduces_the_simulator(pid):
+    """exp(A t) of the exported loop gives the simulator's signals (RK4 at dt = 0.001)."""
+    lm = linearize(pid, PID_IPFC)
+    A, E, C, D = lm.A[0], lm.E[0], lm.C[0], lm.D[0]
+    pl = np.array(ag.loads.PAPER_STEP)
+    n = A.shape[0]
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = A
+    M[:n, n] = E @ pl
+    tr = ag.simulate_trajectories(pid, PID_IPFC, ag.paper_load(ag.LoadKind.STEP), horizon=10.0, dt=0.001, stride=500)
+    for k, t in enumerate(tr.t):
+        x = expm(M * t)[:n, n]
+        y = C @ x + D @ pl
+        for name in ("df1", "df2", "df3", "P12", "Ptie3", "ace2", "u1", "ipfc2", "Pm1.1"):
+            j = lm.output_names.index(name)
+            assert abs(y[j] - tr.signal(name)[k]) < 1e-6, (name, t)
+
+
+def test_seed_plant_without_control_steady_state(i_plain):
+    """Primary control only: A x + E PL = 0 gives df = -sum PL / sum beta = -0.2431 Hz."""
+    lm = linearize(i_plain, np.zeros(3))
+    A, E = lm.A[0], lm.E[0]
+    names = lm.state_names
+    # KI = 0 leaves the integrators' rows non-zero but their columns zero: drop them
+    keep = [i for i, s in enumerate(names) if not s.endswith(".int")]
+    # the line ring makes A singular (P12 + P23 - P13 is conserved): least squares
+    x = np.linalg.lstsq(A[np.ix_(keep, keep)], -E[keep] @ np.array([0.1, 0.01, 0.2]), rcond=None)[0]
+    for i in range(3):
+        assert x[keep.index(names.index(f"df{i + 1}"))] == pytest.approx(-0.31 / 1.275, rel=1e-9)
+
+
+def test_eigenvalues_numpy_and_python_control(pid):
+    m = modal_analysis(pid, PID_IPFC)
+    A = state_matrix(pid, PID_IPFC)
+    ev_np = np.linalg.eigvals(A)
+    key = lambda z: (round(z.real, 6), round(z.imag, 6))  # noqa: E731
+    assert np.allclose(sorted(m.eigenvalues, key=key), sorted(ev_np, key=key), atol=1e-9)
+    ss = to_statespace(pid, PID_IPFC)
+    assert isinstance(ss, control.StateSpace)
+    poles = ss.poles()
+    for z in m.eigenvalues:
+        assert np.min(np.abs(poles - z)) < 1e-6 * max(1.0, abs(z))
+    assert ss.ninputs == 3 and ss.noutputs == pid.n_signals and ss.nstates == pid.n_states
+    # the ring's conserved quantity is the one zero eigenvalue
+    assert m.zero.sum() == 1 and m.stable
+    z = m.eigenvalues[m.least_damped]
+    assert m.damping[m.least_damped] == pytest.approx(-z.real / abs(z))
+    assert np.nanmin(m.damping) == pytest.approx(m.damping[m.least_damped])
+    d = m.to_dict()
+    assert d["stable"] is True and 0 < d["least_damped"]["damping"] < 1
+    # a smaller export: DC gain from PL1 to df1 of the closed loop with integral action is 0
+    sub = to_statespace(pid, PID_IPFC, outputs=["df1"], inputs=["PL1"])
+    assert abs(control.dcgain(sub)) < 1e-9
+
+
+@pytest.mark.parametrize("which", ["pid", "i_plain"])
+def test_stability_flag_agrees_with_eigenvalues(which, request):
+    """On random candidates in the bounds: eigenvalues say stable <=> the simulator never diverges.
+
+    Simulated over 200 s; candidates whose spectral abscissa lies in (-1e-3, 0.1) are left
+    out: a mode growing at less than 0.1/s may not reach the divergence bound (1e4) in time.
+    """
+    cs = request.getfixturevalue(which)
+    rng = np.random.default_rng(11)
+    lay = cs.layout
+    X = rng.uniform(lay.lower, lay.upper, size=(256, lay.size))
+    lm = linearize(cs, X)
+    absc = np.array([modal_analysis(cs, A=A).spectral_abscissa for A in lm.A])
+    res = ag.simulate_population(cs, X, ag.paper_load(ag.LoadKind.STEP), horizon=200.0)
+    sure_stable, sure_unstable = absc < -1e-3, absc > 0.1
+    assert sure_stable.sum() >= 10 and sure_unstable.sum() >= 10
+    assert np.all(res.stable[sure_stable])
+    assert not np.any(res.stable[sure_unstable])
+
+
+def test_nonlinear_configurations_are_refused():
+    s = ag.load_builtin("seed-paper")
+    with pytest.raises(NonlinearConfigError, match="FPID"):
+        linearize(ag.compile_system(s, ControllerKind.FPID, facts=False))
+    a0 = s.areas[0]
+    grc = s.replace(areas=(a0.__class__(**{**a0.__dict__, "units": (ag.Unit(grc=0.0005),)}),) + s.areas[1:])
+    with pytest.raises(NonlinearConfigError, match="GRC"):
+        linearize(ag.compile_system(grc, ControllerKind.I, facts=False))
+    dl = s.replace(areas=(a0.__class__(**{**a0.__dict__, "delay": 0.1}),) + s.areas[1:])
+    with pytest.raises(NonlinearConfigError, match="delay"):
+        modal_analysis(ag.compile_system(dl, ControllerKind.I, facts=False))

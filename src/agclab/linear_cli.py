@@ -1,0 +1,63 @@
+"""``agclab linear``: eigenvalues, damping and the least damped mode of a linear closed loop."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .errors import OptionError
+
+__all__ = ["add_linear_parser", "cmd_linear"]
+
+
+def add_linear_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "linear", help="closed-loop eigenvalues, damping ratios and the least damped mode",
+        description="For a linear configuration (no GRC, no delay, a non-fuzzy controller) build the "
+                    "closed-loop state matrix from the simulator's own equations and report its "
+                    "eigenvalues, damping ratios, the least damped mode and the stability verdict.")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--study", metavar="NAME", default=None, help="a built-in system (default seed-paper)")
+    src.add_argument("--config", metavar="FILE.toml", help="a system description in TOML")
+    p.add_argument("--controller", required=True, choices=("none", "i", "pi", "pid"),
+                   help="secondary controller in every area (FPID is nonlinear)")
+    p.add_argument("--ipfc", "--facts", dest="ipfc", action="store_true", help="FACTS devices in the loop")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--params", metavar="V1,V2,...", help="the decision vector in layout order")
+    g.add_argument("--params-file", metavar="FILE.json", help="named parameters (a tune result works too)")
+    p.add_argument("--json", action="store_true", help="print one strict JSON object to stdout")
+    return p
+
+
+def cmd_linear(args) -> int:
+    from .cli import _params, system_from_args
+    from .compiled import compile_system
+    from .controllers import ControllerKind
+    from .linear import modal_analysis
+
+    system = system_from_args(args)
+    if args.ipfc and not system.facts:
+        raise OptionError(f"--ipfc: the system {system.name!r} has no FACTS devices")
+    cs = compile_system(system, ControllerKind.parse(args.controller), facts=bool(args.ipfc))
+    x = _params(args, cs.layout, system, args.controller, bool(args.ipfc))
+    m = modal_analysis(cs, x)
+    doc = m.to_dict()
+    doc.update({"system": system.name, "controller": args.controller, "ipfc": bool(args.ipfc),
+                "params": cs.layout.as_dict(x), "states": list(cs.state_names)})
+    if args.json:
+        sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n")
+        return 0
+    ld = doc["least_damped"]
+    print(f"{system.name}: {args.controller.upper()}{' + FACTS' if args.ipfc else ''}: "
+          f"{'stable' if m.stable else 'UNSTABLE'}, spectral abscissa {m.spectral_abscissa:.5g} 1/s")
+    print(f"least damped mode: {ld['real']:.5g} +- {abs(ld['imag']):.5g}j, damping {ld['damping']:.4g}, "
+          f"{ld['frequency_hz']:.4g} Hz; participation: "
+          + ", ".join(f"{k} {v:.2f}" for k, v in ld["participation"].items()))
+    print(f"{'eigenvalue':>28}  {'damping':>8}  {'Hz':>7}")
+    for z, d in zip(m.eigenvalues, m.damping):
+        if z.imag < 0:
+            continue
+        zs = f"{z.real:.5g}" + (f" +- {z.imag:.5g}j" if z.imag > 0 else "")
+        print(f"{zs:>28}  {'-' if d != d else f'{d:.4f}':>8}  {abs(z.imag) / 6.283185307179586:7.4f}")
+    return 0

@@ -1,0 +1,157 @@
+"""``agclab robustness``: one-at-a-time and Monte Carlo plant variations of a tuned controller.
+
+Wired into :mod:`agclab.cli` by :func:`add_robustness_parser` / :func:`cmd_robustness`;
+user errors are :class:`agclab.errors.AgclabError` (one stderr line, exit status 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from .errors import OptionError
+
+__all__ = ["add_robustness_parser", "cmd_robustness"]
+
+_CONTROLLERS = ("none", "i", "pi", "pid", "fpid")
+_LOADS = ("step", "random", "case1", "case2", "case3")
+_OBJECTIVES = ("itae", "iae", "itse", "ise", "itae_ft")
+
+
+def add_robustness_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "robustness", help="vary plant parameters around a tuned controller (one at a time, Monte Carlo)",
+        description="For one decision vector (a tune result, named parameters, or the paper's gains for "
+                    "seed-paper), change Tg, Tt, Tr, Kr, Tp, Kp, R, B and the lines' T one at a time by "
+                    "-50/-25/+25/+50 %% in every area, and draw thousands of random plants (every entry "
+                    "uniform within +-spread) simulated in one batched call; report the distribution of "
+                    "the objectives and of the time-domain metrics, and the worst case.")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--study", metavar="NAME", default=None, help="a built-in system (default seed-paper)")
+    src.add_argument("--config", metavar="FILE.toml", help="a system description in TOML")
+    p.add_argument("--controller", required=True, choices=_CONTROLLERS, help="secondary controller in every area")
+    p.add_argument("--ipfc", "--facts", dest="ipfc", action="store_true",
+                   help="put the system's FACTS devices in the loop")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--params", metavar="V1,V2,...", help="the decision vector in layout order")
+    g.add_argument("--params-file", metavar="FILE.json",
+                   help="named parameters (area1.K1, ipfc1.T, ...); an 'agclab tune --json' result works too")
+    p.add_argument("--samples", type=int, default=10000, metavar="N", help="Monte Carlo plants (default 10000; 0: none)")
+    p.add_argument("--spread", type=float, default=25.0, metavar="PERCENT",
+                   help="Monte Carlo: each entry uniform within +-PERCENT of nominal (default 25)")
+    p.add_argument("--changes", default="-50,-25,25,50", metavar="P1,P2,...",
+                   help="one-at-a-time changes in percent (default -50,-25,25,50)")
+    p.add_argument("--vary", default=None, metavar="NAMES",
+                   help="parameters to vary, comma-separated: generic (Tg,Tt,Tr,Kr,Tp,Kp,R,B,T) or full "
+                        "plant names (area1.unit1.Tg, line12.T); default the nine generic ones")
+    p.add_argument("--mc-seed", type=int, default=0, metavar="S", help="seed of the Monte Carlo draws (default 0)")
+    p.add_argument("--objective", choices=_OBJECTIVES, default="itae", help="objective reported (default itae)")
+    p.add_argument("--load", choices=_LOADS, default="step", help="load scenario (default step)")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of a random load pattern (default 0)")
+    p.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS", help="simulated time (default 50 s)")
+    p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="RK4 step (default 0.01 s)")
+    p.add_argument("--no-metrics", action="store_true",
+                   help="objectives only (skip recording trajectories for settling time / under- / overshoot)")
+    p.add_argument("--metric-samples", type=int, default=None, metavar="N",
+                   help="time-domain metrics for the first N Monte Carlo plants only (default all)")
+    p.add_argument("--band", default=None, metavar="BAND", help="settling band: 2%% (default), 5%%, abs:0.0005")
+    p.add_argument("--out", metavar="DIR", help="write robustness.json and robustness.png here")
+    p.add_argument("--json", action="store_true", help="print one strict JSON object to stdout")
+    return p
+
+
+def _percent_list(text: str, what: str) -> list[float]:
+    try:
+        vals = [float(v) / 100.0 for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise OptionError(f"{what}: {text!r}; expected comma-separated percentages such as -50,-25,25,50") from None
+    if not vals or any(not math.isfinite(v) or v <= -1.0 for v in vals):
+        raise OptionError(f"{what}: {text!r}; every change must be a number above -100")
+    return vals
+
+
+def cmd_robustness(args) -> int:
+    """Handle ``agclab robustness``; returns the exit status (0)."""
+    from .cli import _params, load_from_args, parse_band, system_from_args
+    from .compiled import compile_system
+    from .controllers import ControllerKind
+    from .objectives import Objective
+    from .robustness import PARAMETERS, robustness_study
+
+    system = system_from_args(args)
+    kind = ControllerKind.parse(args.controller)
+    if args.ipfc and not system.facts:
+        raise OptionError(f"--ipfc: the system {system.name!r} has no FACTS devices")
+    if args.samples < 0:
+        raise OptionError(f"--samples: {args.samples}; need an integer >= 0")
+    if not (0.0 <= args.spread < 100.0):
+        raise OptionError(f"--spread: {args.spread}; need a percentage in [0, 100)")
+    changes = _percent_list(args.changes, "--changes")
+    vary = PARAMETERS if args.vary is None else tuple(v.strip() for v in args.vary.split(",") if v.strip())
+    cs = compile_system(system, kind, facts=bool(args.ipfc))
+    x = _params(args, cs.layout, system, args.controller, bool(args.ipfc))
+    load = load_from_args(args, system)
+    band = parse_band(args.band) if args.band else None
+    res = robustness_study(cs, x, load, objective=Objective.parse(args.objective), params=vary,
+                           changes=changes, samples=args.samples, spread=args.spread / 100.0,
+                           seed=args.mc_seed, horizon=args.horizon, dt=args.dt, metrics=not args.no_metrics,
+                           metric_samples=args.metric_samples, band=band)
+    doc = res.to_dict()
+    doc.update({"system": system.name, "controller": kind.value, "ipfc": bool(args.ipfc)})
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "robustness.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        from .plot_robustness import robustness_plot
+
+        fig = robustness_plot(res, out / "robustness.png")
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    if args.json:
+        sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n")
+    else:
+        _print(doc, args)
+    return 0
+
+
+def _f(v) -> str:
+    return "unstable" if v is None else f"{v:.5g}"
+
+
+def _print(doc, args) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    con = Console()
+    obj = doc["objective"].upper()
+    con.print(f"[bold]{doc['system']}[/]: {doc['controller'].upper()}{' + FACTS' if doc['ipfc'] else ''}, "
+              f"nominal {obj} = {_f(doc['nominal'])}")
+    t = Table(title=f"one at a time: {obj}")
+    changes = sorted({c["change"] for c in doc["one_at_a_time"][1:]})
+    t.add_column("parameter")
+    for ch in changes:
+        t.add_column(f"{ch:+.0%}", justify="right")
+    params = []
+    for c in doc["one_at_a_time"][1:]:
+        if c["param"] not in params:
+            params.append(c["param"])
+    for p in params:
+        row = {c["change"]: c["objective"] for c in doc["one_at_a_time"][1:] if c["param"] == p}
+        t.add_row(p, *(_f(row.get(ch)) if ch in row else "-" for ch in changes))
+    con.print(t)
+    mc = doc["monte_carlo"]
+    if mc["samples"]:
+        s = mc["objectives"][doc["objective"]]
+        con.print(f"Monte Carlo: {mc['samples']} plants (+-{args.spread:g} %), {mc['unstable']} unstable; "
+                  + (f"{obj} mean {s['mean']:.5g}, median {s['median']:.5g}, p95 {s['p95']:.5g}, max {s['max']:.5g}"
+                     if s.get("finite") else "none stable"))
+    w = doc["worst"]
+    where = (f"{w.get('param')} {w.get('change', 0):+.0%}" if w["study"] == "oat"
+             else f"Monte Carlo sample {w.get('sample')}")
+    con.print(f"worst case: {where}: {obj} = {_f(w['value'])}{'' if w['stable'] else ' (unstable)'}")
+    if args.out:
+        con.print(f"wrote {args.out}/robustness.json and robustness.png")

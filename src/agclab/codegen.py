@@ -449,7 +449,10 @@ def _emit_update(em: _Emitter, ind: str) -> list[str]:
     out = [f"{ind}n{i} = {em.w(em.oX + i)} + h6 * {em.w(em.oA + i)}" for i in range(n)]
     # divergence: the 1-norm of the state (NaN and inf propagate through the sum)
     out.append(f"{ind}nrm = " + " + ".join(f"abs(n{i})" for i in range(n)))
-    out.append(f"{ind}bad = (not (nrm < bound)) | (ST[b] == 1)")
+    # ... and a frequency deviation no power system survives (|df_i| > df_limit Hz)
+    dfs = [int(em.cs.ainfo[a, 2]) for a in range(em.cs.n_areas)]
+    out.append(f"{ind}dfm = " + " + ".join(f"(0.0 if abs(n{i}) <= df_limit else 1.0)" for i in dfs))
+    out.append(f"{ind}bad = (not (nrm < bound)) | (dfm > 0.0) | (ST[b] == 1)")
     out.append(f"{ind}ST[b] = 1 if bad else ST[b]")
     for i in range(n):
         out.append(f"{ind}{em.w(em.oX + i)} = 0.0 if bad else n{i}")
@@ -488,7 +491,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "",
         "",
         "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
-        "def sim(coef, TS, LV, LM, h, n_steps, thr, obj, bound, check_every, stride, REC, Jout, stout):",
+        "def sim(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, stout):",
         '    """Advance P candidates (columns of coef) block by block; see agclab.codegen."""',
         f"    B = {em.B}",
         "    P = coef.shape[1]",

@@ -22,6 +22,7 @@ from .loads import LoadScenario
 from .objectives import N_OBJECTIVES, Objective
 
 __all__ = [
+    "DF_LIMIT",
     "Status",
     "PopulationResult",
     "TrajectoryResult",
@@ -32,6 +33,11 @@ __all__ = [
 
 #: A state whose 1-norm (sum of |x_i|: pu deviations, Hz, integrals) passes this has diverged.
 DIVERGENCE_BOUND = 1.0e4
+#: So has a loop whose frequency deviation passes this many Hz in any area: 10 % of a
+#: 50 Hz system, 20 times the largest deviation of the paper's scenarios, and far beyond
+#: under-frequency load shedding; a growing oscillation is caught here long before the
+#: state bound (the paper's I gains without IPFC reach 60 Hz in 50 s, never 1e4).
+DF_LIMIT = 5.0
 
 
 class Status:
@@ -115,7 +121,8 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
                         dt: float = 0.01, thresholds=None, objective: Objective = Objective.ITAE,
                         plant: Mapping[str, float | np.ndarray] | None = None,
                         coef: np.ndarray | None = None, bound: float = DIVERGENCE_BOUND,
-                        check_every: int = 50, threads: int | None = None) -> PopulationResult:
+                        df_limit: float = DF_LIMIT, check_every: int = 50,
+                        threads: int | None = None) -> PopulationResult:
     """Simulate a population and return its objectives, without storing trajectories.
 
     Parameters
@@ -137,6 +144,9 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         Precomputed coefficients (skips ``X``/``plant``).
     bound : float
         Divergence bound on the 1-norm of the state.
+    df_limit : float
+        A frequency deviation beyond this many Hz in any area also counts as divergence
+        (use ``np.inf`` to rely on ``bound`` alone).
     threads : int, optional
         Threads to spread the blocks over (default: every core this process may use).
 
@@ -158,7 +168,7 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
     mod = get_kernels(cs, dt)
     coef = np.ascontiguousarray(coef, dtype=float)
     args = (load.times, load.values, load.slopes, float(dt), n_steps)
-    tail = (objective.index, float(bound), max(1, int(check_every)))
+    tail = (objective.index, float(bound), float(df_limit), max(1, int(check_every)))
 
     def run(lo: int, hi: int):
         c = np.ascontiguousarray(coef[:, lo:hi])
@@ -239,13 +249,15 @@ class TrajectoryResult:
 def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: float = 50.0,
                           dt: float = 0.01, stride: int = 1,
                           plant: Mapping[str, float | np.ndarray] | None = None,
-                          bound: float = DIVERGENCE_BOUND) -> TrajectoryResult:
+                          bound: float = DIVERGENCE_BOUND, df_limit: float = DF_LIMIT) -> TrajectoryResult:
     """Simulate a few candidates and record all their signals.
 
     Parameters
     ----------
     stride : int
         Record every ``stride``-th step (the integration step stays ``dt``).
+    bound, df_limit : float
+        Divergence criteria, as in :func:`simulate_population`.
 
     Returns
     -------
@@ -265,7 +277,7 @@ def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: fl
     J = np.empty((P, N_OBJECTIVES))
     st = np.empty(P, dtype=np.int8)
     mod.sim(coef, load.times, load.values, load.slopes, float(dt), n_steps, np.full(P, np.inf),
-            0, float(bound), 50, int(stride), rec, J, st)
+            0, float(bound), float(df_limit), 50, int(stride), rec, J, st)
     rec = rec[:, :, :P]
     t = np.arange(rec.shape[0]) * (dt * stride)
     if n_steps % stride:

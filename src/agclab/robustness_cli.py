@@ -43,7 +43,7 @@ def add_robustness_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--spread", type=float, default=25.0, metavar="PERCENT",
                    help="Monte Carlo: each entry uniform within +-PERCENT of nominal (default 25)")
     p.add_argument("--changes", default="-50,-25,25,50", metavar="P1,P2,...",
-                   help="one-at-a-time changes in percent (default -50,-25,25,50)")
+                   help="one-at-a-time changes in percent, e.g. --changes=-50,50 (default -50,-25,25,50)")
     p.add_argument("--vary", default=None, metavar="NAMES",
                    help="parameters to vary, comma-separated: generic (Tg,Tt,Tr,Kr,Tp,Kp,R,B,T) or full "
                         "plant names (area1.unit1.Tg, line12.T); default the nine generic ones")

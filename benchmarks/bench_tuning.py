@@ -195,7 +195,7 @@ def cli_process(controller: str, tmp: str) -> float:
     p = subprocess.run(cmd, capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t
     rec = json.loads(p.stdout)["runs"][0]
-    return {"process_s": wall, "run_wall_s": rec["wall_s"], "command": " ".join(cmd[len(base) - 1:])}
+    return {"process_s": wall, "run_wall_s": rec["wall_s"], "command": " ".join(["agclab"] + cmd[len(base):])}
 
 
 def main(argv=None) -> int:
@@ -209,8 +209,10 @@ def main(argv=None) -> int:
     system = load_builtin("seed-paper")
     probs = {"fpid": build_problem(system, ControllerKind.FPID, facts=True),
              "i": build_problem(system, ControllerKind.I, facts=True)}
-    for p in probs.values():  # compile / load the kernels before timing
-        p(np.tile(p.base[p.columns], (2, 1)))
+    for p in probs.values():  # compile / load the kernels before timing (both signatures)
+        X0 = np.tile(p.base[p.columns], (2, 1))
+        p(X0)
+        p(X0, thresholds=np.full(2, np.inf))
     out: dict = {"machine": machine(), "cores": cores, "runs": {}, "study": {}, "cli": {}}
     print(f"machine: {out['machine']}")
     print("\none paper-sized DE run (NP = 50, G = 100, 5050 evaluations), wall_s of the run:")
@@ -228,7 +230,7 @@ def main(argv=None) -> int:
         for c in ("fpid",):
             r = cli_process(c, tmp)
             out["cli"][c] = r
-            print(f"\nwarm 'agclab {r['command']}' as a whole process: {r['process_s']:.2f} s "
+            print(f"\nwarm '{r['command']}' as a whole process: {r['process_s']:.2f} s "
                   f"(its run: {r['run_wall_s']:.3f} s)")
 
     if not args.no_study:

@@ -574,11 +574,12 @@ def _warm_up(problem) -> None:
     process before spawning workers, so that a cold cache is filled once instead of
     by every worker at the same time."""
     try:
-        X = np.clip(np.asarray(problem.full(problem.lower))[:, problem.columns], problem.lower, problem.upper)
         from agclab.simulate import simulate_population
 
-        simulate_population(problem.compiled, problem.full(X), problem.load, horizon=problem.dt,
-                            dt=problem.dt, objective=problem.objective)
+        F = problem.full(np.asarray(problem.lower)[None, :])
+        for thr in (None, np.full(1, np.inf)):  # both kernel specialisations
+            simulate_population(problem.compiled, F, problem.load, horizon=problem.dt,
+                                dt=problem.dt, thresholds=thr, objective=problem.objective)
     except AgclabError:
         pass
 

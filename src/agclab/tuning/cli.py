@@ -73,8 +73,10 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
     g = p.add_argument_group("further options")
     g.add_argument("--load", choices=_LOADS, default="step",
                    help="load scenario (default: the paper's step)")
+    g.add_argument("--load-csv", metavar="FILE",
+                   help="load time series per area from CSV (instead of --load)")
     g.add_argument("--load-seed", type=int, default=0, metavar="N",
-                   help="seed of a random load scenario (default 0)")
+                   help="seed of a random load scenario, as simulate's --seed (default 0)")
     g.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS",
                    help="simulated time (default 50)")
     g.add_argument("--dt", type=float, default=0.01, metavar="SECONDS",
@@ -147,11 +149,13 @@ def problem_from_args(args):
             raise OptionError("--tune-mf applies to --controller fpid only")
         controller = ControllerSpec(kind, tune_mf=True)
     objective = Objective.parse(args.objective)
-    lk = LoadKind.parse(args.load)
-    if lk is LoadKind.STEP and system.n_areas != 3:
-        load = None
-    else:
-        load = paper_load(lk, n_areas=system.n_areas, seed=args.load_seed, horizon=args.horizon)
+    if getattr(args, "load_csv", None):
+        from agclab.loads import load_csv
+
+        load = load_csv(args.load_csv, system.n_areas)
+    else:  # the same scenarios as 'agclab simulate' (whose --seed is tune's --load-seed)
+        load = paper_load(LoadKind.parse(args.load), n_areas=system.n_areas, seed=args.load_seed,
+                          horizon=args.horizon)
     facts: Any = False
     if args.ipfc:
         if not system.facts:

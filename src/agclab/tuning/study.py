@@ -600,22 +600,29 @@ def _run_processes(problem, optimizer, settings, seeds, pending, workers, thread
     ctx = mp.get_context("spawn")  # numba's thread pools are not fork-safe
     manager = ctx.Manager() if reporter.wants_generations else None
     q = manager.Queue() if manager is not None else None
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+    clean = False
     try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as ex:
-            futs = {ex.submit(run_task, problem, optimizer, settings, seeds[k], k, threads, q): k
-                    for k in pending}
-            todo = set(futs)
-            try:
-                while todo:
-                    done, todo = wait(todo, timeout=0.1, return_when=FIRST_COMPLETED)
-                    _drain(q, reporter)
-                    for f in sorted(done, key=lambda f: futs[f]):
-                        finished(f.result())
-            except BaseException:
-                for f in todo:
-                    f.cancel()
-                raise
+        futs = {ex.submit(run_task, problem, optimizer, settings, seeds[k], k, threads, q): k
+                for k in pending}
+        todo = set(futs)
+        while todo:
+            done, todo = wait(todo, timeout=0.1, return_when=FIRST_COMPLETED)
+            _drain(q, reporter)
+            for f in sorted(done, key=lambda f: futs[f]):
+                finished(f.result())
+        clean = True
     finally:
+        if clean:
+            ex.shutdown(wait=True)
+        else:  # interrupted or a run failed: do not wait for the runs still going
+            procs = list(getattr(ex, "_processes", {}).values())
+            ex.shutdown(wait=False, cancel_futures=True)
+            for pr in procs:
+                try:
+                    pr.terminate()
+                except Exception:  # pragma: no cover
+                    pass
         if manager is not None:
             manager.shutdown()
 

@@ -51,12 +51,6 @@ def machine() -> str:
     return f"{cpu}, {cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
-def set_threads(n: int) -> None:
-    import numba
-
-    numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
-
-
 # --------------------------------------------------------------------------- scipy baseline
 
 
@@ -172,8 +166,8 @@ def scipy_baseline(problem, budget_iter: int, popsize: int):
 
 
 def one_run(problem, threads: int, early: bool) -> dict:
-    set_threads(threads)
-    r = differential_evolution(problem, problem.lower, problem.upper, DESettings(), seed=0,
+    p = problem.with_threads(threads)
+    r = differential_evolution(p, p.lower, p.upper, DESettings(), seed=0,
                                accepts_thresholds=early)
     return {"wall_s": r.wall_s, "evaluations": r.evaluations, "objective": r.objective,
             "per_eval_s": r.wall_s / r.evaluations}
@@ -224,7 +218,6 @@ def main(argv=None) -> int:
                 out["runs"][f"{name}+ipfc/{threads}/{'early' if early else 'full'}"] = r
                 print(f"  {name + ' + ipfc':<12}{threads:>6}{'yes' if early else 'no':>12}"
                       f"{r['wall_s']:>9.3f}{r['per_eval_s'] * 1e6:>9.1f}{r['objective']:>10.4f}")
-    set_threads(cores)
 
     with tempfile.TemporaryDirectory() as tmp:
         for c in ("fpid",):

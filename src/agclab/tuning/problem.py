@@ -88,6 +88,9 @@ class TuningProblem:
         Mean or worst case over the plants.
     early_termination : bool
         Pass the optimiser's thresholds to the simulator (default True).
+    threads : int, optional
+        Simulator threads per call (default: the simulator's, every core).  Studies set
+        it to ``cores // workers`` in each worker process.
     """
 
     compiled: Any
@@ -101,6 +104,7 @@ class TuningProblem:
     plants: Sequence[Mapping[str, float]] = ()
     aggregate: Aggregate = Aggregate.MEAN
     early_termination: bool = True
+    threads: int | None = None
     # derived
     names: tuple[str, ...] = field(init=False)
     lower: np.ndarray = field(init=False)
@@ -242,13 +246,22 @@ class TuningProblem:
             return out
         return self._simulate(F, None)
 
+    def _sim_kw(self) -> dict[str, Any]:
+        return {} if self.threads is None else {"threads": int(self.threads)}
+
+    def with_threads(self, threads: int | None) -> "TuningProblem":
+        """The same problem with another simulator thread count (values are unchanged)."""
+        from dataclasses import replace
+
+        return replace(self, threads=threads)
+
     def _simulate(self, F: np.ndarray, thr: np.ndarray | None) -> np.ndarray:
         from agclab.simulate import simulate_population
 
         P = F.shape[0]
         if not self.plants:
             res = simulate_population(self.compiled, F, self.load, horizon=self.horizon, dt=self.dt,
-                                      thresholds=thr, objective=self.objective)
+                                      thresholds=thr, objective=self.objective, **self._sim_kw())
             v = np.array(res.objective(self.objective), dtype=float)
             v[~np.asarray(res.stable)] = np.inf
             v[np.isnan(v)] = np.inf
@@ -265,7 +278,8 @@ class TuningProblem:
             scale = float(K) if self.aggregate is Aggregate.MEAN else 1.0
             thrK = np.tile(thr * scale, K)
         res = simulate_population(self.compiled, FK, self.load, horizon=self.horizon, dt=self.dt,
-                                  thresholds=thrK, objective=self.objective, plant=plant)
+                                  thresholds=thrK, objective=self.objective, plant=plant,
+                                  **self._sim_kw())
         v = np.array(res.objective(self.objective), dtype=float)
         v[~np.asarray(res.stable)] = np.inf
         v[np.isnan(v)] = np.inf

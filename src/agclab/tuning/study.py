@@ -365,17 +365,12 @@ def run_task(problem, optimizer: Optimizer, settings, seed: int, index: int,
     index : int
         The run's index in the study.
     threads : int, optional
-        Simulator threads (``numba.set_num_threads``) for this run.
+        Simulator threads for this run (``TuningProblem.threads``).
     queue : queue-like, optional
         Receives ``(index, generation, evaluations, best)`` after every generation.
     """
-    if threads is not None:
-        try:
-            import numba
-
-            numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-        except Exception:  # pragma: no cover - numba is a dependency
-            pass
+    if threads is not None and hasattr(problem, "with_threads"):
+        problem = problem.with_threads(max(1, int(threads)))
     from agclab.tuning import minimize
 
     cb = None
@@ -540,7 +535,7 @@ def run_study(
                     q = _DirectQueue(reporter) if reporter.wants_generations else None
                     for k in pending:
                         finished(run_task(problem, optimizer, settings, seeds[k], k,
-                                          threads=cores, queue=q))
+                                          threads=None, queue=q))
                 else:
                     _warm_up(problem)
                     _run_processes(problem, optimizer, settings, seeds, pending, w,

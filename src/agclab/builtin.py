@@ -11,7 +11,7 @@ from .model import System
 __all__ = ["BUILTIN_STUDIES", "load_builtin", "paper_reported", "paper_gains"]
 
 #: Names of the built-in studies and their TOML files in ``agclab/data``.
-BUILTIN_STUDIES = {"seed-paper": "seed-paper.toml"}
+BUILTIN_STUDIES = {"seed-paper": "seed-paper.toml", "two-area-facts": "two-area-facts.toml"}
 
 
 def load_builtin(name: str = "seed-paper") -> System:

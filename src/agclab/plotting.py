@@ -1,0 +1,407 @@
+"""Figures of agclab (matplotlib, imported lazily, Agg backend).
+
+Every function returns a :class:`matplotlib.figure.Figure` (built without pyplot's
+global state, so it is safe in worker processes and tests) and, given ``path``, also
+saves it.  :func:`save_figure` writes PNG and SVG side by side.
+
+Colours: one colour per controller throughout a report (:data:`CONTROLLER_COLORS`,
+keyed by the reproduce study's configuration keys); signals of one controller are told
+apart by line style (area 1 solid, area 2 dashed, area 3 dotted).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+__all__ = [
+    "CONTROLLER_COLORS",
+    "OBJECTIVE_COLORS",
+    "SIGNAL_UNITS",
+    "color_for",
+    "signal_label",
+    "save_figure",
+    "response_plot",
+    "overlay_plot",
+    "convergence_plot",
+    "metric_bars",
+    "load_patterns_plot",
+    "scenario_plot",
+    "runs_boxplot",
+]
+
+#: One colour per controller configuration (reproduce study keys), used by every figure.
+CONTROLLER_COLORS = {
+    "de-i": "#1f77b4",       # blue
+    "de-pi": "#ff7f0e",      # orange
+    "pso-pid": "#2ca02c",    # green
+    "de-fpid": "#d62728",    # red
+    "de-pid": "#9467bd",     # purple
+    "de-fpid-iae": "#8c564b",
+    "de-fpid-itse": "#e377c2",
+    "de-fpid-ise": "#17becf",
+    "none": "#7f7f7f",       # grey
+}
+#: Colours of the FPID tuned under each objective (figures that compare objectives).
+OBJECTIVE_COLORS = {"itae": "#d62728", "iae": "#8c564b", "itse": "#e377c2", "ise": "#17becf"}
+
+_FALLBACK = ["#bcbd22", "#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173"]
+_AREA_STYLES = ["-", "--", ":", "-."]
+
+#: Unit of each signal family (by name prefix).
+SIGNAL_UNITS = {"df": "Hz", "ace": "pu", "P": "pu", "Ptie": "pu", "u": "pu", "ipfc": "pu", "PL": "pu"}
+
+
+def _mpl():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    return Figure
+
+
+def color_for(key: str, index: int = 0) -> str:
+    """The colour of a controller configuration (a fallback palette for unknown keys)."""
+    return CONTROLLER_COLORS.get(key) or _FALLBACK[index % len(_FALLBACK)]
+
+
+def _unit(name: str) -> str:
+    for pre in ("Ptie", "ipfc", "ace", "df", "PL", "P", "u"):
+        if name.startswith(pre):
+            return SIGNAL_UNITS[pre]
+    return ""
+
+
+def signal_label(name: str) -> str:
+    """Axis label of a signal, with its unit: ``df1`` -> ``Δf1 (Hz)``."""
+    if name.startswith("df"):
+        base = f"Δf{name[2:]}"
+    elif name.startswith("ace"):
+        base = f"ACE{name[3:]}"
+    elif name.startswith("Ptie"):
+        base = f"ΔPtie{name[4:]}"
+    elif name.startswith("P") and name[1:].isdigit():
+        base = f"ΔP{name[1:]} (tie {name[1]}-{name[2]})" if len(name) == 3 else f"ΔP{name[1:]}"
+    elif name.startswith("PL"):
+        base = f"ΔPL{name[2:]}"
+    else:
+        base = name
+    u = _unit(name)
+    return f"{base} ({u})" if u else base
+
+
+def save_figure(fig, base: str | Path, formats: Sequence[str] = ("png", "svg"), dpi: int = 110) -> list[Path]:
+    """Save ``fig`` as ``base.png``, ``base.svg`` ...; returns the paths written.
+
+    SVG files carry no date, so the same figure gives the same file.
+    """
+    base = Path(base)
+    base.parent.mkdir(parents=True, exist_ok=True)
+    out = []
+    for fmt in formats:
+        p = base.with_suffix("." + fmt)
+        kw = {"metadata": {"Date": None}} if fmt == "svg" else {"metadata": {"Software": None}} if fmt == "png" else {}
+        fig.savefig(p, format=fmt, dpi=dpi, bbox_inches="tight", **kw)
+        out.append(p)
+    return out
+
+
+def _finish(fig, path):
+    if path is not None:
+        p = Path(path)
+        if p.suffix:
+            fig.savefig(p, dpi=110, bbox_inches="tight")
+        else:
+            save_figure(fig, p)
+    return fig
+
+
+def _thin(t: np.ndarray, max_points: int = 2600) -> slice:
+    step = max(1, int(np.ceil(t.size / max_points)))
+    return slice(None, None, step)
+
+
+# --------------------------------------------------------------------------- trajectories
+
+
+def response_plot(result, candidates: Sequence[int] | None = None, *, labels: Sequence[str] | None = None,
+                  colors: Sequence[str] | None = None, groups: Sequence[str] = ("df", "tie", "ace"),
+                  title: str | None = None, show_load: bool = False, path: str | Path | None = None):
+    """Frequency deviations, tie-line flows and ACE of a :class:`~agclab.TrajectoryResult`.
+
+    One panel per group (``"df"``: Δf_i in Hz, ``"tie"``: line flows ΔP_ij in pu,
+    ``"ace"``: ACE_i in pu, ``"u"``: AGC signals, ``"load"``: the load disturbance);
+    within a panel the colour tells the candidate and the line style the area or line.
+
+    Parameters
+    ----------
+    result : TrajectoryResult
+    candidates : sequence of int, optional
+        Which candidates (columns) to draw (default: all).
+    labels, colors : sequence of str, optional
+        Legend label and colour per drawn candidate.
+    groups : sequence of str
+        Panels, top to bottom.
+    show_load : bool
+        Add a panel with the load disturbance at the bottom.
+    path : path, optional
+        Save there (with a suffix: that format; without: PNG and SVG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    Figure = _mpl()
+    names = list(result.signal_names)
+    P = result.data.shape[2]
+    cand = list(range(P)) if candidates is None else list(candidates)
+    labels = list(labels) if labels is not None else [f"candidate {k}" if P > 1 else "" for k in cand]
+    colors = list(colors) if colors is not None else [_FALLBACK[0] if P == 1 else f"C{j}" for j in range(len(cand))]
+    if P == 1 and candidates is None and colors == [_FALLBACK[0]]:
+        colors = ["C0"]
+    groups = list(groups) + (["load"] if show_load and "load" not in groups else [])
+    fam = {
+        "df": [n for n in names if n.startswith("df")],
+        "tie": [n for n in names if n.startswith("P") and n[1:].isdigit()],
+        "ace": [n for n in names if n.startswith("ace")],
+        "u": [n for n in names if n.startswith("u") and n[1:].isdigit()],
+        "ptie": [n for n in names if n.startswith("Ptie")],
+    }
+    ylab = {"df": "Δf (Hz)", "tie": "ΔP tie (pu)", "ace": "ACE (pu)", "u": "AGC signal u (pu)",
+            "ptie": "ΔPtie (pu)", "load": "ΔPL (pu)"}
+    fig = Figure(figsize=(8.0, 2.3 * len(groups) + 0.6))
+    axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
+    t = np.asarray(result.t)
+    sl = _thin(t)
+    for ax, g in zip(axes, groups):
+        if g == "load":
+            pl = result.load_signal()
+            for i in range(pl.shape[1]):
+                ax.step(t[sl], pl[sl, i], where="post", color="0.3", ls=_AREA_STYLES[i % 4], lw=1.2,
+                        label=f"ΔPL{i + 1}")
+        else:
+            for j, c in enumerate(cand):
+                for s, sig in enumerate(fam.get(g, [])):
+                    y = result[sig][:, c]
+                    lab = sig if not labels[j] else f"{labels[j]}: {sig}"
+                    ax.plot(t[sl], y[sl], color=colors[j], ls=_AREA_STYLES[s % 4], lw=1.2, label=lab)
+        ax.set_ylabel(ylab.get(g, g))
+        ax.grid(True, alpha=0.3)
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        h, _ = ax.get_legend_handles_labels()
+        if h:
+            ax.legend(fontsize=7, ncol=3 if len(h) > 3 else 1, loc="best")
+    axes[-1].set_xlabel("time (s)")
+    if title:
+        axes[0].set_title(title)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def overlay_plot(t: np.ndarray, curves: Sequence[Mapping], *, ylabel: str, title: str | None = None,
+                 inset: bool = True, path: str | Path | None = None):
+    """One signal of several controllers overlaid (the paper's Figures 5-10).
+
+    ``curves``: mappings with ``y`` (N,), ``label``, ``color`` and optionally ``ls``.
+    An inset zooms on the first seconds when the curves differ most there.
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.subplots()
+    t = np.asarray(t)
+    sl = _thin(t)
+    for c in curves:
+        ax.plot(t[sl], np.asarray(c["y"])[sl], color=c["color"], ls=c.get("ls", "-"), lw=1.4, label=c["label"])
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    if title:
+        ax.set_title(title, fontsize=10)
+    if inset and curves:
+        Y = np.vstack([np.asarray(c["y"]) for c in curves])
+        if np.all(np.isfinite(Y)):
+            axin = ax.inset_axes([0.45, 0.45, 0.5, 0.42])
+            k = t <= 10.0
+            for c in curves:
+                axin.plot(t[k], np.asarray(c["y"])[k], color=c["color"], ls=c.get("ls", "-"), lw=1.0)
+            axin.axhline(0.0, color="0.6", lw=0.5)
+            axin.set_title("first 10 s", fontsize=7)
+            axin.tick_params(labelsize=6)
+            axin.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+# --------------------------------------------------------------------------- runs
+
+
+def convergence_plot(series: Sequence[Mapping], *, ylabel: str = "best ITAE so far",
+                     title: str | None = None, log: bool = True, path: str | Path | None = None):
+    """Best-so-far objective against generation: median over runs with the spread (Figure 11).
+
+    ``series``: mappings with ``label``, ``color``, ``generations`` (G+1,), ``median``,
+    ``lo`` and ``hi`` (the band, e.g. min and max over runs), and optionally ``q25``/``q75``
+    (a darker inner band).
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(7.5, 4.5))
+    ax = fig.subplots()
+    for s in series:
+        g = np.asarray(s["generations"], dtype=float)
+        med = np.asarray(s["median"], dtype=float)
+        ok = np.isfinite(med)
+        if not ok.any():
+            continue
+        ax.plot(g[ok], med[ok], color=s["color"], lw=1.8, label=f"{s['label']} (median)")
+        lo = np.asarray(s["lo"], dtype=float)
+        hi = np.asarray(s["hi"], dtype=float)
+        okb = ok & np.isfinite(lo) & np.isfinite(hi)
+        ax.fill_between(g[okb], lo[okb], hi[okb], color=s["color"], alpha=0.15, lw=0)
+        if "q25" in s and "q75" in s:
+            q25 = np.asarray(s["q25"], dtype=float)
+            q75 = np.asarray(s["q75"], dtype=float)
+            okq = ok & np.isfinite(q25) & np.isfinite(q75)
+            ax.fill_between(g[okq], q25[okq], q75[okq], color=s["color"], alpha=0.3, lw=0)
+    if log:
+        ax.set_yscale("log")
+    ax.set_xlabel("generation")
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title or "Convergence: median of the best-so-far over runs; light band min-max, dark band IQR",
+                 fontsize=9)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def runs_boxplot(samples: Sequence[Mapping], *, ylabel: str = "final ITAE of each run",
+                 title: str | None = None, log: bool = True, path: str | Path | None = None):
+    """Final objectives of every run per configuration (box plot and the points)."""
+    Figure = _mpl()
+    fig = Figure(figsize=(7.5, 4.0))
+    ax = fig.subplots()
+    data, labels, cols = [], [], []
+    for s in samples:
+        v = np.asarray(s["values"], dtype=float)
+        v = v[np.isfinite(v)]
+        if v.size == 0:
+            continue
+        data.append(v)
+        labels.append(s["label"])
+        cols.append(s["color"])
+    if data:
+        bp = ax.boxplot(data, patch_artist=True, widths=0.5)
+        ax.set_xticks(range(1, len(labels) + 1), labels)
+        for patch, c in zip(bp["boxes"], cols):
+            patch.set_facecolor(c)
+            patch.set_alpha(0.35)
+        for k, (v, c) in enumerate(zip(data, cols), start=1):
+            jitter = np.linspace(-0.12, 0.12, v.size) if v.size > 1 else np.zeros(1)
+            ax.plot(k + jitter, v, "o", color=c, ms=3)
+    if log:
+        ax.set_yscale("log")
+    ax.set_ylabel(ylabel)
+    ax.tick_params(axis="x", labelsize=8)
+    ax.grid(True, axis="y", which="both", alpha=0.3)
+    ax.set_title(title or "Spread of the independent runs", fontsize=10)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def metric_bars(signals: Sequence[str], bars: Sequence[Mapping], *, ylabel: str, title: str | None = None,
+                path: str | Path | None = None):
+    """Grouped bars of one metric per signal and controller (the paper's Figures 12-14).
+
+    ``bars``: mappings with ``label``, ``color``, ``values`` (one per signal, NaN for
+    missing) and optionally ``paper`` (the paper's values, drawn as black markers).
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(8.5, 4.2))
+    ax = fig.subplots()
+    n = max(1, len(bars))
+    w = 0.8 / n
+    x = np.arange(len(signals), dtype=float)
+    paper_drawn = False
+    for j, b in enumerate(bars):
+        xs = x - 0.4 + w * (j + 0.5)
+        v = np.asarray(b["values"], dtype=float)
+        ax.bar(xs, np.where(np.isfinite(v), v, 0.0), width=w * 0.95, color=b["color"], label=b["label"])
+        if b.get("paper") is not None:
+            pv = np.asarray([np.nan if p is None else p for p in b["paper"]], dtype=float)
+            ok = np.isfinite(pv)
+            if ok.any():
+                ax.plot(xs[ok], pv[ok], marker="_", ls="none", color="black", ms=max(6, 40 * w), mew=2,
+                        label=None if paper_drawn else "paper's value")
+                paper_drawn = True
+    ax.set_xticks(x, [signal_label(s) for s in signals], fontsize=8)
+    ax.axhline(0.0, color="0.4", lw=0.7)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+# --------------------------------------------------------------------------- loads
+
+
+def load_patterns_plot(t: np.ndarray, scenarios: Sequence[Mapping], *, path: str | Path | None = None):
+    """The random load patterns (the paper's Figure 15): one panel per scenario.
+
+    ``scenarios``: mappings with ``label`` and ``load`` (N, n_areas) sampled at ``t``.
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(8.0, 2.0 * len(scenarios) + 0.6))
+    axes = fig.subplots(len(scenarios), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, sc in zip(axes, scenarios):
+        L = np.asarray(sc["load"])
+        for i in range(L.shape[1]):
+            ax.step(t, L[:, i], where="post", color=f"C{i}", ls=_AREA_STYLES[i % 4], lw=1.3, label=f"area {i + 1}")
+        ax.set_ylabel("ΔPL (pu)")
+        ax.set_title(sc["label"], fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, ncol=3, loc="upper right")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def scenario_plot(t: np.ndarray, signals: Mapping[str, np.ndarray], *, color: str, label: str,
+                  settling: Mapping[str, float] | None = None, paper_settling: Mapping[str, float] | None = None,
+                  title: str | None = None, ylabel: str | None = None, path: str | Path | None = None):
+    """Several signals of one controller under one scenario (the paper's Figures 16-25).
+
+    Area (or line) k is drawn with line style k; measured settling times are marked with
+    a vertical tick of the same style, and listed with the paper's in the legend.
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(7.5, 4.0))
+    ax = fig.subplots()
+    t = np.asarray(t)
+    sl = _thin(t)
+    for k, (name, y) in enumerate(signals.items()):
+        lab = f"{label}: {signal_label(name).split(' (')[0]}"
+        if settling and name in settling and settling[name] is not None:
+            lab += f", Ts {settling[name]:.1f} s"
+            if paper_settling and paper_settling.get(name) is not None:
+                lab += f" (paper {paper_settling[name]:.1f} s)"
+        ax.plot(t[sl], np.asarray(y)[sl], color=color, ls=_AREA_STYLES[k % 4], lw=1.3, label=lab)
+        if settling and settling.get(name) is not None:
+            ax.axvline(settling[name], color=color, ls=_AREA_STYLES[k % 4], lw=0.7, alpha=0.6)
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.set_xlabel("time (s)")
+    first = next(iter(signals), "")
+    ax.set_ylabel(ylabel or signal_label(first).split(" ")[0].rstrip("0123456789") + f" ({_unit(first)})")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _finish(fig, path)

@@ -1,0 +1,70 @@
+"""``agclab reproduce``: run the paper's study and write its report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["add_reproduce_parser", "cmd_reproduce", "main"]
+
+
+def add_reproduce_parser(subparsers) -> argparse.ArgumentParser:
+    p = subparsers.add_parser(
+        "reproduce",
+        help="run the reference paper's whole study and write report.html/report.md/results.json",
+        description="Run the study of Feleke et al. (2023) on the built-in seed-paper system: DE-tuned I, PI and "
+                    "FPID with IPFC, PSO-tuned PID with IPFC (best of N runs each), FPID under ITAE/IAE/ITSE/ISE, "
+                    "the paper's published gains, random loads and the uncontrolled loop; then write the report "
+                    "with the paper's values beside agclab's.")
+    p.add_argument("--quick", action="store_true",
+                   help="small budget (3 runs, NP 16, 12 generations, shared structures): under 3 minutes")
+    p.add_argument("--runs", type=int, default=None, metavar="N", help="independent runs per configuration "
+                   "(default 30, quick 3)")
+    p.add_argument("--pop", type=int, default=None, metavar="NP", help="population size (default 50, quick 16)")
+    p.add_argument("--generations", type=int, default=None, metavar="G", help="generations (default 100, quick 12)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
+    p.add_argument("--out", default="results/seed-paper", metavar="DIR",
+                   help="output folder (default results/seed-paper)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted study in --out, "
+                   "keeping its finished runs")
+    p.add_argument("--workers", type=int, default=None, metavar="W", help="local worker processes")
+    p.add_argument("--dask", default=None, metavar="ADDRESS",
+                   help="run the tuning runs on a Dask scheduler (ADDRESS, or 'local' for a LocalCluster)")
+    p.add_argument("--structures", choices=("native", "shared"), default=None,
+                   help="compile each controller natively, or simulate I/PI/PID on one PID structure "
+                        "(fewer numba compiles; default: shared with --quick, native otherwise)")
+    p.add_argument("--no-svg", action="store_true", help="write PNG figures only")
+    p.add_argument("--no-progress", action="store_true", help="no progress display")
+    return p
+
+
+def cmd_reproduce(args) -> int:
+    from agclab.reproduce import ReproduceOptions, reproduce
+
+    o = ReproduceOptions(quick=args.quick, runs=args.runs, pop=args.pop, generations=args.generations,
+                         seed=args.seed, out=args.out, resume=args.resume, workers=args.workers, dask=args.dask,
+                         structures=args.structures, progress=False if args.no_progress else None,
+                         formats=("png",) if args.no_svg else ("png", "svg"))
+    R = reproduce(o)
+    holds = sum(1 for f in R["findings"] if f["holds"] is True)
+    print(f"agclab reproduce: {R['mode']} study in {R['run_info']['wall_s']:.0f} s; "
+          f"{holds}/{len(R['findings'])} of the paper's claims hold; report: {args.out}/report.html")
+    return 0
+
+
+def main(argv=None) -> int:
+    from agclab.errors import AgclabError
+
+    parser = argparse.ArgumentParser(prog="agclab")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_reproduce_parser(sub)
+    args = parser.parse_args(argv)
+    try:
+        return cmd_reproduce(args)
+    except AgclabError as e:
+        print(f"agclab reproduce: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,644 @@
+"""The paper's whole study, end to end (issue 4; spec sections 1-8).
+
+:func:`run_reproduce` tunes every configuration with :func:`agclab.tuning.study.run_study`
+(one resumable study folder per configuration under ``OUT/runs/``), evaluates the best
+of each, the paper's published gains, the random load scenarios and the loop without
+secondary control, and returns the ``results.json`` document (schema:
+:mod:`agclab.reproduce.schema`, ``docs/report.md``) together with the trajectories the
+figures need.  :func:`agclab.reproduce.build_report` then writes the report.
+
+Structures
+----------
+Each distinct compiled structure costs a numba compile once per machine.  In
+``structures="native"`` (the full study's default) every controller is compiled as
+itself.  In ``"shared"`` (``--quick``'s default) I, PI and PID, with or without IPFC,
+and the loop without control are all simulated on the PID + IPFC structure: I is PID
+with KP = KD = 0, PI has KD = 0, and "no IPFC" is the IPFC with ka = kb = 0 (its output
+then stays exactly 0).  The equations are the same; values agree with the native
+structures to rounding (about 1e-12, see the tests).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import sys
+import time
+import zlib
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from agclab.errors import AgclabError, OptionError
+
+__all__ = ["Config", "CONFIGS", "MAIN_KEYS", "OBJECTIVE_KEYS", "ReproduceOptions", "StudyData",
+           "run_reproduce", "config_seed", "SCHEMA_ID"]
+
+SCHEMA_ID = "agclab-reproduce/1"
+
+
+@dataclass(frozen=True)
+class Config:
+    """One tuned configuration of the study."""
+
+    key: str
+    label: str
+    controller: str       # i, pi, pid, fpid
+    optimizer: str        # de, pso
+    objective: str        # itae, iae, itse, ise
+    role: str             # main, objective, comparison
+
+
+CONFIGS: tuple[Config, ...] = (
+    Config("de-fpid", "DE + FPID + IPFC", "fpid", "de", "itae", "main"),
+    Config("de-pi", "DE + PI + IPFC", "pi", "de", "itae", "main"),
+    Config("de-i", "DE + I + IPFC", "i", "de", "itae", "main"),
+    Config("pso-pid", "PSO + PID + IPFC", "pid", "pso", "itae", "main"),
+    Config("de-pid", "DE + PID + IPFC", "pid", "de", "itae", "comparison"),
+    Config("de-fpid-iae", "DE + FPID + IPFC, IAE", "fpid", "de", "iae", "objective"),
+    Config("de-fpid-itse", "DE + FPID + IPFC, ITSE", "fpid", "de", "itse", "objective"),
+    Config("de-fpid-ise", "DE + FPID + IPFC, ISE", "fpid", "de", "ise", "objective"),
+)
+CONFIG_BY_KEY = {c.key: c for c in CONFIGS}
+#: The paper's four tuned controllers (Figures 5-14, Tables 12-16), in its Table 16 order.
+MAIN_KEYS = ("de-fpid", "de-pi", "de-i", "pso-pid")
+#: FPID + IPFC tuned under each objective (the paper's Tables 1-4).
+OBJECTIVE_KEYS = {"itae": "de-fpid", "iae": "de-fpid-iae", "itse": "de-fpid-itse", "ise": "de-fpid-ise"}
+
+#: Load scenarios of spec section 7 beyond the step, in the paper's figure order.
+LOAD_KEYS = ("random", "case1", "case2", "case3")
+
+QUICK = {"runs": 3, "pop": 16, "generations": 12}
+FULL = {"runs": 30, "pop": 50, "generations": 100}
+
+
+@dataclass
+class ReproduceOptions:
+    """What ``agclab reproduce`` runs.
+
+    ``runs``, ``pop`` and ``generations`` default to the paper's 30 / 50 / 100, or to the
+    quick budget with ``quick``.
+    """
+
+    quick: bool = False
+    runs: int | None = None
+    pop: int | None = None
+    generations: int | None = None
+    seed: int = 0
+    out: str | os.PathLike = "results/seed-paper"
+    resume: bool = False
+    workers: int | None = None
+    dask: str | None = None
+    structures: str | None = None       # native / shared (default: shared if quick)
+    horizon: float = 50.0
+    dt: float = 0.01
+    progress: bool | None = None        # None: on a terminal only
+    formats: tuple[str, ...] = ("png", "svg")
+
+    def resolved(self) -> "ReproduceOptions":
+        base = QUICK if self.quick else FULL
+        o = ReproduceOptions(**{**self.__dict__})
+        o.runs = base["runs"] if self.runs is None else int(self.runs)
+        o.pop = base["pop"] if self.pop is None else int(self.pop)
+        o.generations = base["generations"] if self.generations is None else int(self.generations)
+        o.structures = self.structures or ("shared" if self.quick else "native")
+        if o.structures not in ("native", "shared"):
+            raise OptionError(f"structures: {o.structures!r}; allowed: native, shared")
+        if o.runs < 1:
+            raise OptionError(f"--runs: {o.runs}; need an integer >= 1")
+        if o.pop < 4:
+            raise OptionError(f"--pop: {o.pop}; DE/rand/1 needs at least 4")
+        if o.generations < 0:
+            raise OptionError(f"--generations: {o.generations}; need an integer >= 0")
+        if not isinstance(o.seed, int) or o.seed < 0:
+            raise OptionError(f"--seed: {o.seed!r}; need an integer >= 0")
+        if o.workers is not None and o.dask is not None:
+            raise OptionError("choose either --workers or --dask, not both")
+        return o
+
+    @property
+    def mode(self) -> str:
+        if (self.runs, self.pop, self.generations) == (FULL["runs"], FULL["pop"], FULL["generations"]):
+            return "full"
+        if (self.runs, self.pop, self.generations) == (QUICK["runs"], QUICK["pop"], QUICK["generations"]):
+            return "quick"
+        return "custom"
+
+
+def config_seed(study_seed: int, key: str) -> int:
+    """The study seed of one configuration (depends only on the study seed and the key)."""
+    ss = np.random.SeedSequence([int(study_seed), zlib.crc32(key.encode())])
+    return int(ss.generate_state(1, np.uint32)[0])
+
+
+def _utc() -> str:
+    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def _f(x) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+# --------------------------------------------------------------------------- structures
+
+
+class Structures:
+    """Compiled systems and decision vectors, native or shared (see the module docstring)."""
+
+    def __init__(self, system, mode: str):
+        self.system = system
+        self.mode = mode
+        self._cs: dict[tuple[str, bool], Any] = {}
+
+    def _kind(self, controller: str):
+        from agclab.controllers import ControllerKind
+
+        return {"i": ControllerKind.I, "pi": ControllerKind.PI, "pid": ControllerKind.PID,
+                "fpid": ControllerKind.FPID, "none": ControllerKind.NONE}[controller]
+
+    def key(self, controller: str, facts: bool) -> tuple[str, bool]:
+        if self.mode == "shared":
+            return ("fpid" if controller == "fpid" else "pid", True)
+        return (controller, bool(facts))
+
+    def compiled(self, controller: str, facts: bool):
+        from agclab.compiled import compile_system
+
+        k = self.key(controller, facts)
+        if k not in self._cs:
+            self._cs[k] = compile_system(self.system, self._kind(k[0]), facts=k[1])
+        return self._cs[k]
+
+    def all_keys(self, need_native_extras: bool = True) -> list[tuple[str, bool]]:
+        """Structures the study uses (for warming the kernel cache)."""
+        ks = {self.key(c.controller, True) for c in CONFIGS}
+        ks |= {self.key("none", False), self.key("i", False), self.key("pi", False), self.key("fpid", False)}
+        return sorted(ks)
+
+    def vector(self, controller: str, facts: bool, params: Mapping[str, float]):
+        """(compiled system, decision vector) for a controller's named parameters."""
+        cs = self.compiled(controller, facts)
+        names = cs.layout.names
+        p = {k: float(v) for k, v in params.items() if k in names}
+        unknown = [k for k in params if k not in names]
+        if unknown and self.mode == "native":
+            raise OptionError(f"parameters {unknown} are not in the {controller} layout")
+        if self.mode == "shared" and controller != "fpid":
+            for n in names:
+                if n.startswith("area") and n not in p:
+                    p[n] = 0.0  # I: KP = KD = 0; PI: KD = 0; none: all zero
+        if not facts:
+            for n in names:
+                if n.startswith("ipfc"):
+                    p[n] = 1.0 if n.endswith(".T") else 0.0
+        return cs, cs.layout.vector(p)
+
+    def problem(self, cfg: Config, load, horizon: float, dt: float):
+        from agclab.objectives import Objective
+        from agclab.tuning.problem import TuningProblem
+
+        cs = self.compiled(cfg.controller, True)
+        obj = Objective.parse(cfg.objective)
+        if self.mode == "native" or cfg.controller in ("fpid", "pid"):
+            return TuningProblem(cs, load, objective=obj, horizon=horizon, dt=dt)
+        keep = {"i": ("KI",), "pi": ("KP", "KI")}[cfg.controller]
+        tune = [n for n in cs.layout.names if n.startswith("ipfc") or n.split(".")[-1] in keep]
+        fixed = {n: 0.0 for n in cs.layout.names if n not in tune}
+        return TuningProblem(cs, load, objective=obj, horizon=horizon, dt=dt, tune=tune, fixed=fixed)
+
+
+def _warm_structures(system_name: str, mode: str, keys: Sequence[tuple[str, bool]], horizon: float, dt: float) -> None:
+    """Compile the trajectory kernels of ``keys`` (run in a background process)."""
+    import agclab
+    from agclab.loads import LoadKind, paper_load
+
+    st = Structures(agclab.load_builtin(system_name), mode)
+    load = paper_load(LoadKind.STEP)
+    for c, f in keys:
+        cs = st.compiled(c, f)
+        agclab.simulate_trajectories(cs, cs.layout.default[None], load, horizon=dt * 10, dt=dt)
+
+
+def _start_warmer(mode: str, keys, horizon: float, dt: float):
+    """Start compiling the trajectory kernels in a spawned process (halves a cold start)."""
+    import multiprocessing as mp
+
+    try:
+        p = mp.get_context("spawn").Process(target=_warm_structures, args=("seed-paper", mode, list(keys), horizon, dt),
+                                            daemon=True)
+        p.start()
+        return p
+    except Exception:  # pragma: no cover - no process support: compile lazily instead
+        return None
+
+
+# --------------------------------------------------------------------------- progress
+
+
+class _Progress:
+    """Rich progress display on stderr (a no-op when disabled)."""
+
+    def __init__(self, enabled: bool, total_runs: int, generations: int):
+        self.enabled = enabled
+        self.p = None
+        if enabled:
+            from rich.console import Console
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self.p = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                              TimeElapsedColumn(), console=Console(stderr=True), transient=False)
+            self.p.start()
+            self.runs = self.p.add_task("tuning runs", total=total_runs)
+            self.gen = self.p.add_task("  generation", total=max(1, generations))
+            self.stage = self.p.add_task("stage: tuning", total=None)
+
+    def stage_name(self, text: str) -> None:
+        if self.p:
+            self.p.update(self.stage, description=f"stage: {text}")
+
+    def reporter(self, label: str):
+        from agclab.tuning.study import Reporter
+
+        outer = self
+
+        class R(Reporter):
+            wants_generations = outer.enabled
+
+            def start(self, total, done, settings):
+                if outer.p:
+                    outer.p.update(outer.runs, advance=done, description=f"tuning runs ({label})")
+
+            def generation(self, index, generation, evaluations, best):
+                if outer.p:
+                    b = f"{best:.4g}" if math.isfinite(best) else "-"
+                    outer.p.update(outer.gen, completed=generation,
+                                   description=f"  run {index} generation, best {b}")
+
+            def run_done(self, record):
+                if outer.p:
+                    outer.p.update(outer.runs, advance=1)
+
+        return R()
+
+    def close(self) -> None:
+        if self.p:
+            self.p.update(self.stage, description="stage: done", total=1, completed=1)
+            self.p.stop()
+
+
+# --------------------------------------------------------------------------- evaluation
+
+
+@dataclass
+class StudyData:
+    """The ``results.json`` document and what the figures need beyond it."""
+
+    results: dict
+    traces: dict = field(default_factory=dict)   # name -> TrajectoryResult (one candidate)
+    options: ReproduceOptions | None = None
+
+
+def _evaluate(structs: Structures, controller: str, facts: bool, params: Mapping[str, float], load,
+              horizon: float, dt: float, linear: bool = False):
+    """Simulate one controller; returns (record, TrajectoryResult)."""
+    from agclab.metrics import trajectory_metrics
+    from agclab.objectives import Objective
+    from agclab.simulate import simulate_trajectories
+
+    cs, x = structs.vector(controller, facts, params)
+    tr = simulate_trajectories(cs, x[None, :], load, horizon=horizon, dt=dt)
+    stable = bool(tr.stable[0])
+    rec: dict[str, Any] = {
+        "stable": stable,
+        "objectives": {o.value: _f(tr.objectives[0, o.index]) for o in Objective},
+        "metrics": None,
+    }
+    if stable:
+        sig = [s for s in ("df1", "df2", "df3", "ace1", "ace2", "ace3", "P12", "P23", "P13") if s in tr.signal_names]
+        rec["metrics"] = {s: m.as_dict() for s, m in trajectory_metrics(tr, 0, signals=sig).items()}
+        k = tr.t >= horizon - 5.0
+        rec["final_abs_df_max"] = _f(np.nanmax(np.abs(np.stack([tr[s][k, 0] for s in ("df1", "df2", "df3")]))))
+    else:
+        good = np.isfinite(tr["df1"][:, 0])
+        rec["diverged_at_s"] = _f(tr.t[int(np.argmin(good))]) if not good.all() else None
+    if linear:
+        rec["eigen"] = _modal(cs, x)
+    return rec, tr
+
+
+def _modal(cs, x) -> dict | None:
+    try:
+        from agclab.linear import modal_analysis
+
+        m = modal_analysis(cs, x)
+        lam = m.eigenvalues[m.least_damped]
+        return {"stable": bool(m.stable), "spectral_abscissa": _f(m.spectral_abscissa),
+                "least_damped": {"real": float(lam.real), "imag": float(lam.imag),
+                                 "damping": _f(m.damping[m.least_damped])}}
+    except Exception:  # the linear analysis is optional for this report
+        return None
+
+
+def _convergence(records: Sequence[Mapping]) -> dict:
+    H = []
+    for r in records:
+        h = np.array([np.inf if v is None else v for v in r["history"]["best"]], dtype=float)
+        H.append(h)
+    L = max(len(h) for h in H)
+    A = np.full((len(H), L), np.nan)
+    for i, h in enumerate(H):
+        A[i, :len(h)] = h
+        A[i, len(h):] = h[-1]
+    with np.errstate(invalid="ignore"):
+        F = np.where(np.isfinite(A), A, np.nan)
+        def q(p):
+            out = []
+            for j in range(L):
+                col = A[:, j]
+                if np.isinf(col).any() and p >= 50:
+                    # infinite runs rank last: percentile over the ordered values
+                    srt = np.sort(col)
+                    v = srt[min(len(srt) - 1, int(np.ceil(p / 100 * len(srt))) - 1 if p > 0 else 0)]
+                    out.append(_f(v))
+                else:
+                    out.append(_f(np.nanpercentile(F[:, j], p)) if np.isfinite(F[:, j]).any() else None)
+            return out
+        return {"generations": list(range(L)), "min": q(0), "q25": q(25), "median": q(50), "q75": q(75),
+                "max": q(100)}
+
+
+def _paper_params(rep: Mapping, controller: str) -> tuple[dict, dict]:
+    """The paper's published gains (Tables 6-11) as agclab parameter names."""
+    g = rep["gains"]
+    names = {"fpid": ("table6_fpid", ("K1", "K2", "K3", "K4"), "table7_ipfc_with_fpid"),
+             "i": ("table8_i", ("KI",), "table9_ipfc_with_i"),
+             "pi": ("table10_pi", ("KP", "KI"), "table11_ipfc_with_pi")}[controller]
+    tab, cols, itab = names
+    ctrl = {}
+    for a in (1, 2, 3):
+        for c, v in zip(cols, g[tab][f"area{a}"]):
+            ctrl[f"area{a}.{c}"] = float(v)
+    ipfc = {}
+    for a in (1, 2, 3):
+        for c, v in zip(("T", "ka", "kb"), g[itab][f"area{a}"]):
+            ipfc[f"ipfc{a}.{c}"] = float(v)
+    return ctrl, ipfc
+
+
+def _itae_definitions(tr) -> dict:
+    """ITAE of the uncontrolled loop under several definitions (Table 16's 187.58)."""
+    t = tr.t
+    def itae(y):
+        return float(np.trapezoid(t * y, t))
+    def iae(y):
+        return float(np.trapezoid(y, t))
+    ace = sum(np.abs(tr[f"ace{i}"][:, 0]) for i in (1, 2, 3))
+    df = sum(np.abs(tr[f"df{i}"][:, 0]) for i in (1, 2, 3))
+    tie = sum(np.abs(tr[s][:, 0]) for s in ("P12", "P23", "P13"))
+    d = {
+        "itae_sum_abs_ace": {"value": float(tr.objectives[0, 0]),
+                             "definition": "int_0^50 t * sum_i |ACE_i| dt (agclab's ITAE, spec section 3)"},
+        "itae_sum_abs_df": {"value": itae(df), "definition": "int_0^50 t * sum_i |df_i| dt"},
+        "itae_ft": {"value": float(tr.objectives[0, 4]),
+                    "definition": "int_0^50 t * (sum_i |df_i| + sum_lines |P_ij|) dt (ITAE_FT)"},
+        "itae_sum_abs_tie": {"value": itae(tie), "definition": "int_0^50 t * sum_lines |P_ij| dt"},
+        "iae_sum_abs_ace": {"value": float(tr.objectives[0, 1]), "definition": "int_0^50 sum_i |ACE_i| dt"},
+        "itae_abs_ace_area_mean": {"value": float(tr.objectives[0, 0]) / 3.0,
+                                   "definition": "(1/3) int_0^50 t * sum_i |ACE_i| dt (mean over areas)"},
+    }
+    return d
+
+
+def _load_label(key: str) -> str:
+    return {"random": "random load in all areas", "case1": "case 1", "case2": "case 2", "case3": "case 3"}[key]
+
+
+# --------------------------------------------------------------------------- the study
+
+
+def _check_out(out: Path, resume: bool) -> None:
+    runs = out / "runs"
+    if resume or not runs.exists():
+        return
+    complete = (out / "results.json").exists()
+    has_runs = any((d / "runs.jsonl").exists() for d in runs.iterdir() if d.is_dir())
+    if has_runs and not complete:
+        raise OptionError(
+            f"{out} holds the runs of an unfinished study; pass --resume to continue it, "
+            "or choose another --out folder (or delete that one)")
+    if has_runs:
+        import shutil
+
+        shutil.rmtree(runs)  # a finished study we overwrite (use --resume to reuse its runs)
+
+
+def run_reproduce(options: ReproduceOptions) -> StudyData:
+    """Run the study; returns the results document and the trajectories for the report."""
+    import agclab
+    from agclab.builtin import paper_reported
+    from agclab.loads import LoadKind, paper_load
+    from agclab.tuning import DESettings, Optimizer, PSOSettings
+    from agclab.tuning.compare import compare_values
+    from agclab.tuning.study import StudyError, cpu_count, run_study
+
+    o = options.resolved()
+    out = Path(o.out)
+    _check_out(out, o.resume)
+    out.mkdir(parents=True, exist_ok=True)
+    started = _utc()
+    t_start = time.perf_counter()
+    stage_wall: dict[str, Any] = {"tuning": {}}
+    rep = paper_reported()
+    system = agclab.load_builtin("seed-paper")
+    structs = Structures(system, o.structures)
+    step = paper_load(LoadKind.STEP)
+    show = sys.stderr.isatty() if o.progress is None else bool(o.progress)
+    prog = _Progress(show, o.runs * len(CONFIGS), o.generations)
+
+    warmer = None
+    if o.dask is None:
+        traj_keys = structs.all_keys()
+        warmer = _start_warmer(o.structures, traj_keys, o.horizon, o.dt)
+
+    de = DESettings(pop_size=o.pop, generations=o.generations)
+    pso = PSOSettings(swarm_size=o.pop, generations=o.generations)
+    # in-process runs for small budgets (spawning workers costs more than it saves)
+    workers = o.workers
+    if workers is None and o.dask is None:
+        workers = 1 if o.pop * (o.generations + 1) * o.runs <= 6000 else cpu_count()
+
+    configs: dict[str, Any] = {}
+    studies: dict[str, Any] = {}
+    resumed_runs = 0
+    try:
+        for cfg in CONFIGS:
+            t0 = time.perf_counter()
+            problem = structs.problem(cfg, step, o.horizon, o.dt)
+            opt = Optimizer.DE if cfg.optimizer == "de" else Optimizer.PSO
+            settings = de if opt is Optimizer.DE else pso
+            cseed = config_seed(o.seed, cfg.key)
+            try:
+                sr = run_study(problem, opt, settings, runs=o.runs, seed=cseed, out=out / "runs" / cfg.key,
+                               resume=o.resume, workers=None if o.dask else workers, dask=o.dask,
+                               reporter=prog.reporter(cfg.label))
+            except StudyError as exc:
+                raise OptionError(f"{cfg.key}: {exc}") from None
+            resumed_runs += sr.resumed
+            studies[cfg.key] = sr
+            stage_wall["tuning"][cfg.key] = time.perf_counter() - t0
+            recs = sr.records()
+            best = sr.best
+            configs[cfg.key] = {
+                "label": cfg.label,
+                "controller": cfg.controller,
+                "optimizer": cfg.optimizer,
+                "objective": cfg.objective,
+                "role": cfg.role,
+                "facts": "ipfc",
+                "seed": cseed,
+                "names": list(problem.names),
+                "bounds": {"lower": [float(v) for v in problem.lower], "upper": [float(v) for v in problem.upper]},
+                "settings": settings.to_dict(),
+                "summary": sr.summary.to_dict(),
+                "evaluations": sr.evaluations,
+                "best": {"run": int(sr.indices[sr.best_position]), "seed": best.seed,
+                         "objective": _f(best.objective), "params": dict(best.params)},
+                "runs": [{"run": int(r["run"]), "seed": r["seed"], "objective": r["objective"],
+                          "evaluations": r["evaluations"], "generations": r["generations"],
+                          "wall_s": r["wall_s"]} for r in recs],
+                "convergence": _convergence(recs),
+                "study_folder": f"runs/{cfg.key}",
+            }
+    finally:
+        if warmer is not None:
+            warmer.join()
+        prog.stage_name("trajectories")
+
+    t0 = time.perf_counter()
+    traces: dict[str, Any] = {}
+    # best of every configuration under the step
+    for cfg in CONFIGS:
+        c = configs[cfg.key]
+        if c["best"]["objective"] is None:
+            c["step"] = {"stable": False, "objectives": None, "metrics": None}
+            continue
+        rec, tr = _evaluate(structs, cfg.controller, True, c["best"]["params"], step, o.horizon, o.dt,
+                            linear=cfg.controller != "fpid")
+        c["step"] = rec
+        traces[cfg.key] = tr
+
+    # the paper's published gains on agclab's model
+    paper_gains = {}
+    for ctrl, label, tabs in (("fpid", "FPID", (6, 7)), ("i", "I", (8, 9)), ("pi", "PI", (10, 11))):
+        cp, ip = _paper_params(rep, ctrl)
+        entry = {"label": f"paper's {label} gains (Table {tabs[0]})", "controller": ctrl, "tables": list(tabs),
+                 "params": {**cp, **ip}}
+        rec, tr = _evaluate(structs, ctrl, True, {**cp, **ip}, step, o.horizon, o.dt, linear=ctrl != "fpid")
+        entry["with_ipfc"] = rec
+        traces[f"paper-{ctrl}"] = tr
+        rec2, tr2 = _evaluate(structs, ctrl, False, cp, step, o.horizon, o.dt, linear=ctrl != "fpid")
+        entry["without_ipfc"] = rec2
+        traces[f"paper-{ctrl}-noipfc"] = tr2
+        paper_gains[ctrl] = entry
+
+    # the loop without secondary control (and without IPFC)
+    rec, tr = _evaluate(structs, "none", False, {}, step, o.horizon, o.dt, linear=True)
+    rec["itae_definitions"] = _itae_definitions(tr)
+    rec["label"] = "without secondary control (no IPFC)"
+    traces["none"] = tr
+    no_control = rec
+
+    # random loads: every main controller; the FPID + IPFC is the paper's subject
+    kinds = {"random": LoadKind.RANDOM, "case1": LoadKind.CASE1, "case2": LoadKind.CASE2, "case3": LoadKind.CASE3}
+    loads_doc = {}
+    for lk in LOAD_KEYS:
+        ld = paper_load(kinds[lk], seed=o.seed, horizon=o.horizon)
+        entry = {"label": ld.label, "name": _load_label(lk), "seed": o.seed, "hold_s": 5.0,
+                 "times": [float(v) for v in ld.times], "values": [[float(x) for x in row] for row in ld.values],
+                 "controllers": {}}
+        for key in MAIN_KEYS:
+            cfg = CONFIG_BY_KEY[key]
+            c = configs[key]
+            if c["best"]["objective"] is None:
+                entry["controllers"][key] = {"stable": False, "objectives": None, "metrics": None}
+                continue
+            r, trl = _evaluate(structs, cfg.controller, True, c["best"]["params"], ld, o.horizon, o.dt)
+            entry["controllers"][key] = r
+            traces[f"{lk}:{key}"] = trl
+        loads_doc[lk] = entry
+
+    # statistics and rank tests
+    def cmp(a, b):
+        A, B = studies[a], studies[b]
+        c = compare_values(A.objectives, B.objectives, objective="itae", label_a=configs[a]["label"],
+                           label_b=configs[b]["label"])
+        d = c.to_dict()
+        d.update({"a_key": a, "b_key": b, "verdict": c.verdict()})
+        return d
+
+    comparisons = {
+        "de_vs_pso_pid": cmp("de-pid", "pso-pid"),
+        "fpid_vs_pi": cmp("de-fpid", "de-pi"),
+        "pi_vs_i": cmp("de-pi", "de-i"),
+        "de_pi_vs_pso_pid": cmp("de-pi", "pso-pid"),
+    }
+    stage_wall["evaluation"] = time.perf_counter() - t0
+
+    import numba
+    import scipy
+
+    results = {
+        "schema": SCHEMA_ID,
+        "agclab_version": agclab.__version__,
+        "study": "seed-paper",
+        "mode": o.mode,
+        "settings": {
+            "runs": o.runs, "seed": o.seed, "pop_size": o.pop, "generations": o.generations,
+            "horizon_s": o.horizon, "dt_s": o.dt, "structures": o.structures,
+            "de": de.to_dict(), "pso": pso.to_dict(),
+            "step_load_pu": [0.1, 0.01, 0.2], "load_seed": o.seed, "random_hold_s": 5.0,
+            "settling_band": "2 % of max|y| (spec section 6)",
+            "objective_definitions": {
+                "itae": "int_0^T t * sum_i |ACE_i| dt", "iae": "int_0^T sum_i |ACE_i| dt",
+                "itse": "int_0^T t * sum_i ACE_i^2 dt", "ise": "int_0^T sum_i ACE_i^2 dt",
+                "itae_ft": "int_0^T t * (sum_i |df_i| + sum_lines |P_ij|) dt"},
+        },
+        "environment": {"python": platform.python_version(), "numpy": np.__version__,
+                        "scipy": scipy.__version__, "numba": numba.__version__,
+                        "platform": platform.platform(terse=True)},
+        "configurations": configs,
+        "paper_gains": paper_gains,
+        "no_control": no_control,
+        "loads": loads_doc,
+        "comparisons": comparisons,
+        "paper_reported": rep,
+        "run_info": {
+            "started_at": started, "finished_at": None, "wall_s": None, "stage_wall_s": stage_wall,
+            "resumed_runs": resumed_runs, "cpu_count": cpu_count(),
+            "workers": None if o.dask else workers, "dask": o.dask,
+            "command": "agclab reproduce " + " ".join(_argv_of(o)),
+        },
+    }
+    from agclab.reproduce.findings import findings
+
+    results["findings"] = findings(results)
+    results["run_info"]["wall_s"] = time.perf_counter() - t_start
+    prog.stage_name("report")
+    data = StudyData(results, traces, o)
+    data._progress = prog  # type: ignore[attr-defined]
+    data._t_start = t_start  # type: ignore[attr-defined]
+    return data
+
+
+def _argv_of(o: ReproduceOptions) -> list[str]:
+    a = []
+    if o.quick:
+        a.append("--quick")
+    a += ["--runs", str(o.runs), "--pop", str(o.pop), "--generations", str(o.generations), "--seed", str(o.seed),
+          "--structures", str(o.structures)]
+    return a

@@ -1,0 +1,315 @@
+"""Validation of TOML system descriptions: malformed files and random configurations.
+
+What is compared:
+
+* a battery of malformed files, each written to a temporary file and loaded with
+  :func:`agclab.load_system`; the raised :class:`agclab.errors.ConfigError` must name the
+  file, the offending field, the bad value and (where the case has one) what is allowed:
+  each case lists the message fragments it expects (plain substring checks, so the exact
+  wording may change as long as the facts stay in the message);
+* a property test (hypothesis) on random configurations, built by mutating a valid
+  description (values replaced by numbers, non-finite floats, strings, booleans, arrays,
+  tables; keys deleted; unknown keys added), serialised to TOML and loaded from a file:
+  each either loads (and then compiles and yields kernel coefficients) or raises an
+  :class:`agclab.errors.AgclabError` whose message starts with the file name -- never any
+  other exception.
+
+No tolerances are involved: messages are matched as substrings.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings as hsettings, strategies as st
+
+import agclab as ag
+from agclab.errors import AgclabError, ConfigError
+
+BASE = """\
+name = "base"
+
+[[areas]]
+name = "north"
+Kp = 120.0
+Tp = 20.0
+B = 0.425
+unit = "reheat"
+Tg = 0.08
+
+[[areas]]
+name = "south"
+
+[[lines]]
+from = "north"
+to = "south"
+T = 0.0866
+
+[[facts]]
+name = "ipfc1"
+kind = "ipfc"
+line = ["north", "south"]
+src = "north"
+T = 0.5
+"""
+
+
+def _write(tmp_path: Path, text: str, name: str = "system.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def test_base_file_loads(tmp_path):
+    s = ag.load_system(_write(tmp_path, BASE))
+    assert s.name == "base" and s.n_areas == 2 and len(s.lines) == 1 and len(s.facts) == 1
+    assert s.areas[1].name == "south" and s.areas[1].units[0].params["Tg"] == 0.08
+
+
+def _sub(old: str, new: str, text: str = BASE) -> str:
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+#: (id, file text, expected fragments of the message besides the file name)
+CASES = [
+    # -- syntax and encoding
+    ("not-toml", "name = \n[[areas]\n", ["not valid TOML"]),
+    ("unknown-top-key", 'solver = "rk4"\n' + BASE, ["(top level)", "'solver'", "allowed"]),
+    ("unknown-area-key", _sub('Tp = 20.0', 'Tp = 20.0\ninertia = 5.0'), ["areas[0]", "'inertia'", "allowed"]),
+    ("unknown-line-key", _sub('T = 0.0866', 'T = 0.0866\nX = 0.1'), ["lines[0]", "'X'", "allowed"]),
+    ("unknown-facts-key", _sub('T = 0.5', 'T = 0.5\nkc = 1.0'), ["facts[0]", "'kc'", "allowed"]),
+    ("unit-key-for-other-kind", _sub('Tg = 0.08', 'Tw = 1.0'), ["areas[0].Tw", "'Tw'", "reheat", "allowed"]),
+    ("unknown-unit-kind", _sub('unit = "reheat"', 'unit = "nuclear"'),
+     ["areas[0].unit", "'nuclear'", "reheat", "hydro"]),
+    ("unknown-facts-kind", _sub('kind = "ipfc"', 'kind = "statcom"'), ["facts[0].kind", "'statcom'", "ipfc"]),
+    # -- types
+    ("string-number", _sub('Kp = 120.0', 'Kp = "120"'), ["areas[0].Kp", "'120'", "number"]),
+    ("bool-number", _sub('T = 0.0866', 'T = true'), ["lines[0].T", "True", "number"]),
+    ("array-number", _sub('Tg = 0.08', 'Tg = [0.08]'), ["areas[0].Tg", "[0.08]", "number"]),
+    ("areas-not-array", "areas = 3\n", ["areas", "[[areas]]"]),
+    ("no-areas", 'name = "x"\n', ["areas", "at least one"]),
+    ("area-not-table", "areas = [1, 2]\n", ["areas[0]", "table", "1"]),
+    ("lines-not-array", 'lines = "north-south"\n' + _sub('[[lines]]\nfrom = "north"\nto = "south"\nT = 0.0866\n', ''),
+     ["lines", "array"]),
+    ("name-not-string", _sub('name = "base"', 'name = 7'), ["name", "7", "string"]),
+    ("area-name-not-string", _sub('name = "south"', 'name = 2.5'), ["areas[1].name", "2.5", "string"]),
+    # -- values
+    ("nan-time-constant", _sub('Tp = 20.0', 'Tp = nan'), ["areas[0].Tp", "nan", "finite"]),
+    ("inf-time-constant", _sub('Tg = 0.08', 'Tg = inf'), ["areas[0].Tg", "inf", "finite"]),
+    ("zero-time-constant", _sub('Tg = 0.08', 'Tg = 0.0'), ["areas[0].Tg", "0.0", "> 0"]),
+    ("negative-time-constant", _sub('Tp = 20.0', 'Tp = -20.0'), ["areas[0].Tp", "-20.0", "> 0"]),
+    ("negative-zero-time-constant", _sub('Tg = 0.08', 'Tg = -0.0'), ["areas[0].Tg", "-0.0", "> 0"]),
+    ("zero-droop", _sub('Tg = 0.08', 'R = 0'), ["areas[0].R", "0", "> 0"]),
+    ("negative-Kr", _sub('Tg = 0.08', 'Kr = -0.5'), ["areas[0].Kr", "-0.5", ">= 0"]),
+    ("zero-bias", _sub('B = 0.425', 'B = 0.0'), ["areas[0].B", "0.0", "> 0"]),
+    ("negative-delay", _sub('B = 0.425', 'B = 0.425\ndelay = -0.1'), ["areas[0].delay", "-0.1", ">= 0"]),
+    ("zero-sync-coefficient", _sub('T = 0.0866', 'T = 0.0'), ["lines[0].T", "0.0", "> 0"]),
+    ("nan-sync-coefficient", _sub('T = 0.0866', 'T = nan'), ["lines[0].T", "nan", "finite"]),
+    ("zero-facts-time-constant", _sub('T = 0.5', 'T = 0'), ["facts[0].T", "0", "> 0"]),
+    ("inf-facts-gain", _sub('T = 0.5', 'T = 0.5\nka = -inf'), ["facts[0].ka", "-inf", "finite"]),
+    ("participation-sum", _sub('name = "south"', 'name = "south"\n[[areas.units]]\nkind = "reheat"\n'
+                               'participation = 0.6\n[[areas.units]]\nkind = "hydro"\nparticipation = 0.3'),
+     ["areas[1]", "participation", "sum to 1", "0.9"]),
+    ("units-and-inline", _sub('name = "south"', 'name = "south"\nTg = 0.1\n[[areas.units]]\nkind = "reheat"'),
+     ["areas[1]", "either", "Tg"]),
+    ("empty-units", _sub('name = "south"', 'name = "south"\nunits = []'), ["areas[1].units", "non-empty"]),
+    # -- structure
+    ("duplicate-area-name", _sub('name = "south"', 'name = "north"'), ["areas", "unique", "north"]),
+    ("line-to-missing-area", _sub('to = "south"', 'to = "east"'), ["lines[0].to", "'east'", "north", "south"]),
+    ("line-area-number-out-of-range", _sub('to = "south"', 'to = 3'), ["lines[0].to", "3", "1..2"]),
+    ("line-missing-end", _sub('to = "south"\n', ''), ["lines[0]", "'to'"]),
+    ("self-loop", _sub('to = "south"', 'to = "north"'), ["lines[0]", "two different areas", "'north'"]),
+    ("duplicate-line", BASE + '\n[[lines]]\nfrom = "south"\nto = "north"\n',
+     ["lines[1]", "duplicate", "north", "south", "lines[0]"]),
+    ("facts-on-missing-line", BASE.replace('[[areas]]\nname = "south"\n',
+                                           '[[areas]]\nname = "south"\n\n[[areas]]\nname = "east"\n')
+     .replace('[[lines]]\nfrom = "north"\nto = "south"\nT = 0.0866\n',
+              '[[lines]]\nfrom = "north"\nto = "south"\nT = 0.0866\n\n[[lines]]\nfrom = "south"\nto = "east"\n')
+     .replace('line = ["north", "south"]', 'line = ["north", "east"]'),
+     ["facts[0].line", "no line", "north", "east"]),
+    ("facts-on-missing-area", _sub('line = ["north", "south"]', 'line = ["north", "west"]'),
+     ["facts[0].line[1]", "'west'"]),
+    ("facts-line-shape", _sub('line = ["north", "south"]', 'line = "north-south"'),
+     ["facts[0].line", "'north-south'", "two end areas"]),
+    ("facts-src-not-an-end", BASE.replace('[[areas]]\nname = "south"\n',
+                                          '[[areas]]\nname = "south"\n\n[[areas]]\nname = "east"\n')
+     .replace('[[lines]]\nfrom = "north"\nto = "south"\nT = 0.0866\n',
+              '[[lines]]\nfrom = "north"\nto = "south"\nT = 0.0866\n\n[[lines]]\nfrom = "south"\nto = "east"\n')
+     .replace('src = "north"', 'src = "east"'),
+     ["facts[0].src", "2", "not an end"]),
+    ("facts-name-with-dot", _sub('name = "ipfc1"', 'name = "ipfc.1"'), ["facts[0].name", "'ipfc.1'", "dots"]),
+    ("duplicate-facts-name", BASE + '\n[[facts]]\nname = "ipfc1"\nline = ["south", "north"]\nsrc = "south"\n',
+     ["facts[1].name", "duplicate", "'ipfc1'"]),
+    ("disconnected", BASE.replace('[[areas]]\nname = "south"\n',
+                                  '[[areas]]\nname = "south"\n\n[[areas]]\nname = "island"\n'),
+     ["lines", "not connected", "island"]),
+    ("grc-default-for-gas", _sub('name = "south"', 'name = "south"\nunit = "gas"\ngrc = true'),
+     ["areas[1].grc", "gas"]),
+]
+
+
+@pytest.mark.parametrize("text,fragments", [pytest.param(t, f, id=i) for i, t, f in CASES])
+def test_malformed_file(tmp_path, text, fragments):
+    path = _write(tmp_path, text)
+    with pytest.raises(ConfigError) as ei:
+        ag.load_system(path)
+    msg = str(ei.value)
+    assert msg.startswith(str(path)), msg               # names the file first
+    assert "\n" not in msg, msg                         # one line, for the CLI
+    for frag in fragments:
+        assert frag in msg, (frag, msg)
+
+
+def test_unreadable_and_non_utf8_files(tmp_path):
+    missing = tmp_path / "nope.toml"
+    with pytest.raises(ConfigError, match=re.escape(str(missing))):
+        ag.load_system(missing)
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes('name = "Z\xfcrich"\n'.encode("latin-1"))
+    with pytest.raises(ConfigError, match="UTF-8"):
+        ag.load_system(bad)
+    with pytest.raises(ConfigError, match=re.escape(str(tmp_path))):
+        ag.load_system(tmp_path)                          # a directory
+
+
+@pytest.mark.xfail(strict=True, reason="config.py checks the keys of the top level but not the "
+                                       "type of 'description': description = 5 loads")
+def test_description_must_be_a_string(tmp_path):
+    with pytest.raises(ConfigError, match="description"):
+        ag.load_system(_write(tmp_path, "description = 5\n" + BASE))
+
+
+def test_area_and_facts_references_by_number(tmp_path):
+    text = _sub('from = "north"\nto = "south"', 'from = 1\nto = 2')
+    text = _sub('line = ["north", "south"]', 'line = [2, 1]', text)
+    s = ag.load_system(_write(tmp_path, text))
+    assert (s.lines[0].a, s.lines[0].b) == (0, 1) and s.facts[0].line == 0 and s.facts[0].src == 0
+
+
+# ------------------------------------------------------------------ property test
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        r = repr(v)
+        return r if any(c in r for c in ".en") else r + ".0"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(v)
+
+
+def to_toml(doc: dict) -> str:
+    """Serialise a dict of TOML-representable values (everything inline)."""
+    return "".join(f"{json.dumps(k)} = {_toml_value(v)}\n" for k, v in doc.items())
+
+
+_BASE_DOC = tomllib.loads(BASE)
+_BASE_DOC["areas"].append({"name": "east", "units": [
+    {"kind": "hydro", "participation": 0.5}, {"kind": "gas", "participation": 0.5, "grc": True}]})
+_BASE_DOC["lines"].append({"from": "south", "to": "east", "T": 0.05})
+_BASE_DOC["facts"].append({"name": "tcsc1", "kind": "tcsc", "line": ["east", "south"], "src": "east"})
+
+_text = st.text(alphabet=st.characters(min_codepoint=32, max_codepoint=0x2FF,
+                                       blacklist_categories=("Cs",)), max_size=8)
+_names = st.sampled_from(["north", "south", "east", "area1", "ipfc", "reheat", "hydro", "gas",
+                          "nonreheat", "tcsc", "ipfc1", "Tg", "T", "x.y", ""])
+_scalar = st.one_of(
+    st.integers(-5, 5), st.integers(-2**63, 2**63 - 1),
+    st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 1e-320, 1e308, 0.5, 1.0]),
+    st.booleans(), _text, _names)
+_value = st.recursive(_scalar, lambda inner: st.one_of(
+    st.lists(inner, max_size=3), st.dictionaries(_names, inner, max_size=3)), max_leaves=6)
+_keys = st.sampled_from(sorted({"name", "kind", "unit", "units", "Kp", "Tp", "B", "Pr", "delay", "Tg",
+                                "Tt", "Kr", "Tr", "R", "T1", "TR", "T2", "Tw", "X", "Y", "b", "c",
+                                "Tf", "Tcr", "Tcd", "participation", "grc", "deadband", "from",
+                                "to", "T", "line", "src", "ka", "kb", "gain", "areas", "lines",
+                                "facts", "description", "bogus"}))
+
+
+def _paths(doc, prefix=()):
+    """Every (container, key) position in a nested doc."""
+    out = []
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            out.append((doc, k))
+            out += _paths(v, prefix + (k,))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            out.append((doc, i))
+            out += _paths(v, prefix + (i,))
+    return out
+
+
+@st.composite
+def mutated_configs(draw):
+    doc = json.loads(json.dumps(_BASE_DOC))  # deep copy
+    for _ in range(draw(st.integers(1, 4))):
+        spots = _paths(doc)
+        cont, key = spots[draw(st.integers(0, len(spots) - 1))]
+        action = draw(st.sampled_from(["replace", "replace", "delete", "add"]))
+        if action == "replace":
+            cont[key] = draw(_value)
+        elif action == "delete":
+            del cont[key]
+        else:
+            tgt = cont[key]
+            if isinstance(tgt, dict):
+                tgt[draw(_keys)] = draw(_value)
+            elif isinstance(tgt, list):
+                tgt.append(draw(_value))
+    return doc
+
+
+@hsettings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                   HealthCheck.function_scoped_fixture])
+@given(doc=mutated_configs())
+def test_random_configs_load_or_raise_agclab_errors(tmp_path, doc):
+    assume(isinstance(doc, dict))
+    text = to_toml(doc)
+    try:
+        parsed = tomllib.loads(text)
+    except tomllib.TOMLDecodeError:  # e.g. an array mixing types that TOML 1.0 forbids
+        assume(False)
+    assert _same(parsed, doc)                          # the serialiser is faithful
+    path = _write(tmp_path, text, "random.toml")
+    try:
+        s = ag.load_system(path)
+    except AgclabError as e:
+        assert str(e).startswith(str(path)), str(e)
+        return
+    # a description that loads compiles and gives finite-or-inf coefficients without errors
+    for facts in (False, True):
+        try:
+            cs = ag.compile_system(s, ag.ControllerKind.PID, facts=facts)
+            c = cs.coefficients(cs.layout.default[None, :])
+        except AgclabError:
+            continue
+        assert c.shape[1] == 1 and not np.any(np.isnan(c))
+
+
+def _same(a, b) -> bool:
+    """Structural equality with NaN == NaN and bool != int."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return type(a) is type(b) and a == b

@@ -97,7 +97,7 @@ def test_threshold_contract_holds(fpid):
     assert np.all(got[above] <= exact[above])
 
 
-def test_sorting_by_threshold_changes_no_value(fpid):
+def test_candidates_do_not_depend_on_their_neighbours(fpid):
     X = _pop(fpid, 37, seed=3)
     thr = np.full(37, np.inf)
     a = fpid(X, thresholds=thr)

@@ -23,11 +23,9 @@ for the mean, above :math:`K \tau` (then :math:`\tfrac1K \sum_k J_k > \tau` beca
 every :math:`J_k \ge 0`).  A candidate whose true value is at or below :math:`\tau` is
 never stopped, so the value the optimiser keeps is exact.
 
-The simulator advances candidates in blocks and a block stops only when all of its
-candidates have stopped, so the problem sorts each population by threshold before the
-call (and restores the order after): trials of good parents, which have low thresholds
-and are the most likely to be stopped, share blocks.  Candidates are simulated
-independently, so the order changes no value, only the time.
+How much time this saves depends on the simulator: it advances candidates in blocks
+that stop only when all of their candidates have stopped (see docs/tuning.md for the
+measured effect).
 """
 
 from __future__ import annotations
@@ -236,14 +234,7 @@ class TuningProblem:
         P = F.shape[0]
         if thresholds is not None and self.early_termination:
             thr = np.broadcast_to(np.asarray(thresholds, dtype=float), (P,)).copy()
-            # Group candidates by threshold: the simulator advances blocks of candidates
-            # together and a block stops only when all of its candidates have stopped, so
-            # trials of good parents (low thresholds) should share blocks.  Candidates are
-            # simulated independently, so the order does not change any value.
-            order = np.argsort(thr, kind="stable")
-            out = np.empty(P)
-            out[order] = self._simulate(F[order], thr[order])
-            return out
+            return self._simulate(F, thr)
         return self._simulate(F, None)
 
     def _sim_kw(self) -> dict[str, Any]:

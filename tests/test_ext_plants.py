@@ -275,7 +275,7 @@ def test_hydro_and_gas_steady_state_participation(lin):
 
 def test_grc_limits_every_unit(nl):
     """No unit's rate-limited turbine quantity changes faster than its GRC, and it binds."""
-    tr = ag.simulate_trajectories(nl, np.array((1.0, 1.0, 1.0)), ag.step_load([0.2, 0.1, 0.2]),
+    tr = ag.simulate_trajectories(nl, np.array((0.3, 0.3, 0.3)), ag.step_load([0.03, 0.01, 0.03]),
                                   horizon=20.0, dt=DT)
     bound = False
     for a, area in enumerate(nl.system.areas):

@@ -202,37 +202,41 @@ def response_plot(result, candidates: Sequence[int] | None = None, *, labels: Se
 
 
 def overlay_plot(t: np.ndarray, curves: Sequence[Mapping], *, ylabel: str, title: str | None = None,
-                 inset: bool = True, path: str | Path | None = None):
+                 inset: bool = True, tail_from: float = 10.0, path: str | Path | None = None):
     """One signal of several controllers overlaid (the paper's Figures 5-10).
 
     ``curves``: mappings with ``y`` (N,), ``label``, ``color`` and optionally ``ls``.
-    An inset zooms on the first seconds when the curves differ most there.
+    With ``inset`` (default) a second panel below zooms on the tail (t >= ``tail_from``),
+    where the settling happens at a much smaller scale than the first swing.
     """
     Figure = _mpl()
-    fig = Figure(figsize=(7.5, 4.2))
-    ax = fig.subplots()
     t = np.asarray(t)
     sl = _thin(t)
+    finite = [c for c in curves if np.all(np.isfinite(np.asarray(c["y"])))]
+    two = inset and bool(finite)
+    fig = Figure(figsize=(7.5, 5.6 if two else 4.0))
+    axes = fig.subplots(2, 1, gridspec_kw={"height_ratios": [3, 2]}) if two else [fig.subplots()]
+    ax = axes[0]
     for c in curves:
         ax.plot(t[sl], np.asarray(c["y"])[sl], color=c["color"], ls=c.get("ls", "-"), lw=1.4, label=c["label"])
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="best")
     if title:
         ax.set_title(title, fontsize=10)
-    if inset and curves:
-        Y = np.vstack([np.asarray(c["y"]) for c in curves])
-        if np.all(np.isfinite(Y)):
-            axin = ax.inset_axes([0.45, 0.45, 0.5, 0.42])
-            k = t <= 10.0
-            for c in curves:
-                axin.plot(t[k], np.asarray(c["y"])[k], color=c["color"], ls=c.get("ls", "-"), lw=1.0)
-            axin.axhline(0.0, color="0.6", lw=0.5)
-            axin.set_title("first 10 s", fontsize=7)
-            axin.tick_params(labelsize=6)
-            axin.grid(True, alpha=0.3)
+    if two:
+        ax2 = axes[1]
+        k = t >= tail_from
+        for c in finite:
+            ax2.plot(t[k][::2], np.asarray(c["y"])[k][::2], color=c["color"], ls=c.get("ls", "-"), lw=1.2)
+        ax2.axhline(0.0, color="0.6", lw=0.6)
+        ax2.set_xlabel("time (s)")
+        ax2.set_ylabel(ylabel)
+        ax2.set_title(f"zoom: t >= {tail_from:g} s", fontsize=8)
+        ax2.grid(True, alpha=0.3)
+        ax2.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
     fig.tight_layout()
     return _finish(fig, path)
 
@@ -338,7 +342,7 @@ def metric_bars(signals: Sequence[str], bars: Sequence[Mapping], *, ylabel: str,
                 ax.plot(xs[ok], pv[ok], marker="_", ls="none", color="black", ms=max(6, 40 * w), mew=2,
                         label=None if paper_drawn else "paper's value")
                 paper_drawn = True
-    ax.set_xticks(x, [signal_label(s) for s in signals], fontsize=8)
+    ax.set_xticks(x, [signal_label(s).split(" (")[0] for s in signals], fontsize=9)
     ax.axhline(0.0, color="0.4", lw=0.7)
     ax.set_ylabel(ylabel)
     ax.grid(True, axis="y", alpha=0.3)
@@ -363,11 +367,12 @@ def load_patterns_plot(t: np.ndarray, scenarios: Sequence[Mapping], *, path: str
     for ax, sc in zip(axes, scenarios):
         L = np.asarray(sc["load"])
         for i in range(L.shape[1]):
-            ax.step(t, L[:, i], where="post", color=f"C{i}", ls=_AREA_STYLES[i % 4], lw=1.3, label=f"area {i + 1}")
+            ax.step(t, L[:, i], where="post", color=("black", "0.35", "0.55")[i % 3], ls=_AREA_STYLES[i % 4],
+                    lw=1.3, label=f"area {i + 1}")
         ax.set_ylabel("ΔPL (pu)")
         ax.set_title(sc["label"], fontsize=9)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, ncol=3, loc="upper right")
+        ax.legend(fontsize=7, ncol=3, loc="best")
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     return _finish(fig, path)

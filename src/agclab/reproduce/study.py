@@ -354,22 +354,17 @@ def _convergence(records: Sequence[Mapping]) -> dict:
     for i, h in enumerate(H):
         A[i, :len(h)] = h
         A[i, len(h):] = h[-1]
-    with np.errstate(invalid="ignore"):
-        F = np.where(np.isfinite(A), A, np.nan)
-        def q(p):
-            out = []
-            for j in range(L):
-                col = A[:, j]
-                if np.isinf(col).any() and p >= 50:
-                    # infinite runs rank last: percentile over the ordered values
-                    srt = np.sort(col)
-                    v = srt[min(len(srt) - 1, int(np.ceil(p / 100 * len(srt))) - 1 if p > 0 else 0)]
-                    out.append(_f(v))
-                else:
-                    out.append(_f(np.nanpercentile(F[:, j], p)) if np.isfinite(F[:, j]).any() else None)
-            return out
-        return {"generations": list(range(L)), "min": q(0), "q25": q(25), "median": q(50), "q75": q(75),
-                "max": q(100)}
+    # nearest-rank percentiles over the runs (order statistics of monotone runs are
+    # monotone); an unstable run (inf) ranks last, via a huge stand-in mapped back to None
+    big = 1e300
+    B = np.where(np.isfinite(A), A, big)
+
+    def q(p):
+        v = np.percentile(B, p, axis=0, method="nearest")  # always one run's value
+        return [None if x >= big else float(x) for x in v]
+
+    return {"generations": list(range(L)), "min": q(0), "q25": q(25), "median": q(50), "q75": q(75),
+            "max": q(100)}
 
 
 def _paper_params(rep: Mapping, controller: str) -> tuple[dict, dict]:

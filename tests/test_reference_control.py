@@ -22,12 +22,14 @@ load steps are exact.  Compared with agclab at dt = 0.01 s (classical RK4):
   exact response on a 0.5 ms grid with the trapezoidal rule (its error is O(h^2), below
   1e-6 relative here): 1e-4 relative;
 * the stable/unstable verdict on random gains in the bounds, against the exact response's
-  verdict with agclab's criterion (any state beyond 1e4 within 50 s), and consistency
-  with the eigenvalues: a candidate whose A is Hurwitz is never flagged unstable.
+  verdict with agclab's criterion (``agclab.simulate``: within 50 s the 1-norm of the
+  state reaches 1e4 or some |df_i| passes 5 Hz), and consistency with the eigenvalues: a
+  candidate whose A is Hurwitz is never flagged unstable.
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 
 import control as ct
@@ -40,6 +42,16 @@ from agclab.builtin import paper_reported
 TG, TT, KR, TR, KP, TP, R, B = 0.08, 0.3, 0.5, 10.0, 120.0, 20.0, 2.4, 0.425
 W = 2.0 * math.pi * 0.0866
 NGAIN = {"none": 0, "i": 1, "pi": 2, "pid": 3}
+_SIM = importlib.import_module("agclab.simulate")
+BOUND = float(getattr(_SIM, "DIVERGENCE_BOUND", 1.0e4))
+DF_LIMIT = float(getattr(_SIM, "DF_LIMIT", math.inf))
+
+
+def diverges(S) -> bool:
+    """agclab's criterion on the exact states S (n_states, N); df_i are rows 0..2."""
+    if not np.all(np.isfinite(S)):
+        return True
+    return bool(np.max(np.sum(np.abs(S), axis=0)) >= BOUND or np.max(np.abs(S[:3])) > DF_LIMIT)
 OUTPUTS = ("df1", "df2", "df3", "P12", "P23", "P13", "Ptie1", "Ptie2", "Ptie3",
            "ace1", "ace2", "ace3", "u1", "u2", "u3", "ipfc1", "ipfc2", "ipfc3")
 
@@ -240,11 +252,16 @@ def test_objectives(case):
 
 
 def test_unstable_paper_i_gains_follow_the_exact_growth():
-    """Table 8's I gains without IPFC: unstable (an eigenvalue in the right half plane),
-    growing slowly enough not to pass 1e4 in 50 s; agclab follows the exact response."""
+    """Table 8's I gains without IPFC: unstable (an eigenvalue in the right half plane).
+    agclab flags it; with the frequency limit lifted (the state's 1-norm stays below 1e4
+    in 50 s) it follows the exact growing response."""
     sys_, A = build("i", PAPER_I, False)
     assert np.max(np.linalg.eigvals(A).real) > 0.0
-    t, Y, tr = _run("i", False, "step", PAPER_I)
+    t, Y, X = exact_response(sys_, _load("step"))
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=False)
+    x = np.array([PAPER_I])
+    assert ag.simulate_population(cs, x, _load("step")).stable[0] == (not diverges(X))
+    tr = ag.simulate_trajectories(cs, x, _load("step"), df_limit=np.inf)
     assert tr.stable[0]
     for nm in OUTPUTS[:12]:
         y = Y[OUTPUTS.index(nm)]
@@ -257,7 +274,7 @@ def test_no_control_with_ipfc_set_is_unstable():
     sys_, A = build("none", IPFC_SET, True)
     assert np.max(np.linalg.eigvals(A).real) > 0.0
     t, Y, X = exact_response(sys_, _load("step"))
-    assert np.max(np.abs(X)) > 1e4
+    assert diverges(X)
     cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.NONE, facts=True)
     r = ag.simulate_population(cs, np.array([IPFC_SET]), _load("step"))
     assert not r.stable[0]
@@ -273,7 +290,7 @@ def test_stability_verdict_and_eigenvalues(kind, ipfc):
     for p in range(X.shape[0]):
         sys_, A = build(kind, X[p], ipfc)
         _, _, S = exact_response(sys_, _load("step"))
-        exact_stable = bool(np.all(np.isfinite(S)) and np.max(np.abs(S)) < 1e4)
-        assert res.stable[p] == exact_stable, (p, np.max(np.abs(S)))
+        exact_stable = not diverges(S)
+        assert res.stable[p] == exact_stable, (p, np.max(np.sum(np.abs(S), axis=0)))
         if np.max(np.linalg.eigvals(A).real) < 0.0:
             assert res.stable[p]

@@ -38,8 +38,8 @@ Two further comparisons separate *model* errors from *discretisation* errors:
 * agclab is, to rounding, the classical RK4 of the reference equations: a fixed-step RK4
   written here on the reference right-hand side reproduces agclab's signals and
   objectives to 1e-9 (fastmath reassociation is the only difference);
-* at a finer step (dt = 0.00125 s) agclab converges to the solve_ivp solution (signals
-  within 1e-5 on every case).
+* at a finer step (dt = 0.00125 s) agclab converges to the solve_ivp solution (plant
+  signals and objectives within 1e-5, u within 1e-4, on every PID and FPID case).
 
 Cases that do not meet a tolerance at dt = 0.01 are marked ``xfail(strict=True)`` with
 the error measured when this file was written; the reason is RK4's error on the
@@ -47,11 +47,13 @@ non-smooth FPID loop and on the N = 100 filter (h N = 1), not the model (see the
 comparisons above).  A strict xfail turns into a failure as soon as the kernel meets the
 criterion, so the mark must then be removed.
 
-Runtime: about a minute (numba compiles the reference once; cached afterwards).
+Runtime: about 80 s with warm caches.  Cold, numba compiles the reference once and
+agclab one kernel per configuration and step (about 20 of them here, 5-20 s each).
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass, field
 
@@ -68,7 +70,11 @@ from agclab.controllers import ControllerKind, ControllerSpec, DerivativeMode
 TG, TT, KR, TR_, KP, TP, R, B = 0.08, 0.3, 0.5, 10.0, 120.0, 20.0, 2.4, 0.425
 T_SYNC = 0.0866
 W_SYNC = 2.0 * math.pi * T_SYNC          # the tie-line block 2 pi T / s
-BOUND = 1.0e4                             # divergence bound on every state
+# agclab's divergence criterion (applied here to the reference's own states): the 1-norm
+# of the state reaches DIVERGENCE_BOUND, or some |df_i| exceeds DF_LIMIT Hz
+_SIM = importlib.import_module("agclab.simulate")
+BOUND = float(getattr(_SIM, "DIVERGENCE_BOUND", 1.0e4))
+DF_LIMIT = float(getattr(_SIM, "DF_LIMIT", math.inf))
 NB, NS, ZE, PS, PB = range(5)
 #: spec section 2, rows e1 = ACE, columns e2 = dACE
 SPEC_RULES = np.array([[NB, NB, NS, NS, ZE],
@@ -297,8 +303,13 @@ def ref_rk4(kind, G, ipfc, IP, N, filtered, saturate, MF, seg_t, seg_v, h, n_ste
         ref_model(t + 0.5 * h, y + 0.5 * h * k2, kind, G, ipfc, IP, N, filtered, saturate, MF, PL, k3, sig)
         ref_model(t + h, y + h * k3, kind, G, ipfc, IP, N, filtered, saturate, MF, PL, k4, sig)
         y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        nrm = 0.0
         for r in range(N_X):
-            if not (abs(y[r]) < BOUND):
+            nrm += abs(y[r])
+        if not (nrm < BOUND):
+            dead = True
+        for i in range(3):
+            if abs(y[i]) > DF_LIMIT:
                 dead = True
     return rec, y[N_X:], dead
 
@@ -385,9 +396,11 @@ def reference_solve(case: Case, horizon: float = 50.0, dt: float = 0.01, rtol: f
         ref_model(t, yy, *pars, PL, d, sig)
         return d
 
-    def beyond(t, yy, PL):
+    def beyond(t, yy, PL):  # crosses zero where agclab's divergence criterion is met
         xs = yy[:N_X]
-        return 1.0 if not np.all(np.isfinite(xs)) else float(np.max(np.abs(xs)) - BOUND)
+        if not np.all(np.isfinite(xs)):
+            return 1.0
+        return float(max(np.sum(np.abs(xs)) / BOUND, np.max(np.abs(xs[:3])) / DF_LIMIT) - 1.0)
 
     beyond.terminal = True
     Ts, Ys = [], []
@@ -698,9 +711,12 @@ def test_agclab_is_rk4_of_the_reference_equations(case):
 
 
 FINE_DT = 0.00125
+#: the controllers whose dt = 0.01 results miss a tolerance (each fine-dt configuration
+#: costs agclab one more kernel compilation, so the others are not repeated here)
+FINE_CASES = [c for c in PAPER_CASES + DAMPED_CASES if c.spec.kind in (ControllerKind.PID, ControllerKind.FPID)]
 
 
-@pytest.mark.parametrize("case", ALL_CASES, ids=_ids(ALL_CASES))
+@pytest.mark.parametrize("case", FINE_CASES, ids=_ids(FINE_CASES))
 def test_converges_to_reference_at_fine_dt(case):
     """At dt = 0.00125 s agclab matches solve_ivp: plant signals 1e-5, objectives 1e-5.
 
@@ -733,7 +749,8 @@ POP_SIZE = 8
 def test_stability_verdict_on_random_population(name, ipfc):
     """Random candidates in the bounds: agclab's stable flag equals the reference's verdict.
 
-    Same criterion in both: a state beyond 1e4 (or non-finite) within the 50 s horizon.
+    Same criterion in both: within the 50 s horizon the 1-norm of the state reaches 1e4,
+    some |df_i| passes 5 Hz, or a state becomes non-finite.
     The reference runs with RK45 at rtol 1e-6 here (only the verdict and, for the stable
     candidates with ITAE < 10, the ITAE within 1e-3 are checked; at this tolerance the
     reference ITAE is within 1e-4 of its rtol-1e-10 value, 6e-5 at worst when measured).

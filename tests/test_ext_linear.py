@@ -113,3 +113,26 @@ def test_nonlinear_configurations_are_refused():
     dl = s.replace(areas=(a0.__class__(**{**a0.__dict__, "delay": 0.1}),) + s.areas[1:])
     with pytest.raises(NonlinearConfigError, match="delay"):
         modal_analysis(ag.compile_system(dl, ControllerKind.I, facts=False))
+
+
+def test_linear_and_robustness_cli_through_main(capsys):
+    """The lead's ``agclab`` entry point wires ``linear`` and ``robustness``."""
+    import json
+
+    from agclab.cli import main
+
+    assert main(["linear", "--controller", "pid", "--ipfc", "--params",
+                 ",".join(str(v) for v in PID_IPFC), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(ControllerKind.PID), facts=True)
+    m = modal_analysis(cs, PID_IPFC)
+    assert doc["stable"] is True
+    assert doc["spectral_abscissa"] == pytest.approx(m.spectral_abscissa, rel=1e-12)
+    assert main(["linear", "--controller", "i", "--params", "1.94,1.02,2.0", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["stable"] is False   # the paper's I gains, no IPFC
+    assert main(["robustness", "--controller", "i", "--params", "0.3,0.3,0.3", "--samples", "16",
+                 "--no-metrics", "--vary", "R", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["monte_carlo"]["samples"] == 16 and len(doc["one_at_a_time"]) == 5
+    assert main(["robustness", "--controller", "i", "--vary", "Zz", "--samples", "4"]) == 2
+    assert "Zz" in capsys.readouterr().err

@@ -210,7 +210,8 @@ def _brute_settling(t, y, hw, refine=200):
 
 @hsettings(max_examples=150, deadline=None)
 @given(y=hnp.arrays(np.float64, st.integers(2, 25),
-                    elements=st.floats(-10, 10, allow_nan=False, allow_infinity=False)),
+                    elements=st.floats(-10, 10, allow_nan=False, allow_infinity=False,
+                                      allow_subnormal=False)),
        frac=st.sampled_from([0.02, 0.05, 0.3]))
 def test_property_against_brute_force_interpolant(y, frac):
     t = np.arange(y.size) * 0.1

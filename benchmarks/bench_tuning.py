@@ -48,7 +48,11 @@ def machine() -> str:
                     break
     except OSError:
         pass
-    return f"{cpu}, {cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
+    try:
+        load = " (load average %s when started)" % open("/proc/loadavg").read().split()[0]
+    except OSError:
+        load = ""
+    return f"{cpu}, {cpu_count()} cores, Python {platform.python_version()}, {platform.system()}{load}"
 
 
 # --------------------------------------------------------------------------- scipy baseline
@@ -167,10 +171,12 @@ def scipy_baseline(problem, budget_iter: int, popsize: int):
 
 def one_run(problem, threads: int, early: bool) -> dict:
     p = problem.with_threads(threads)
+    c0 = time.process_time()
     r = differential_evolution(p, p.lower, p.upper, DESettings(), seed=0,
                                accepts_thresholds=early)
-    return {"wall_s": r.wall_s, "evaluations": r.evaluations, "objective": r.objective,
-            "per_eval_s": r.wall_s / r.evaluations}
+    cpu = time.process_time() - c0
+    return {"wall_s": r.wall_s, "cpu_s": cpu, "evaluations": r.evaluations,
+            "objective": r.objective, "per_eval_s": r.wall_s / r.evaluations}
 
 
 def cli_process(controller: str, tmp: str) -> float:
@@ -210,14 +216,15 @@ def main(argv=None) -> int:
     out: dict = {"machine": machine(), "cores": cores, "runs": {}, "study": {}, "cli": {}}
     print(f"machine: {out['machine']}")
     print("\none paper-sized DE run (NP = 50, G = 100, 5050 evaluations), wall_s of the run:")
-    print(f"  {'loop':<12}{'cores':>6}{'early stop':>12}{'wall s':>9}{'us/eval':>9}{'ITAE':>10}")
+    print(f"  {'loop':<12}{'cores':>6}{'early stop':>12}{'wall s':>9}{'cpu s':>8}{'us/eval':>9}{'ITAE':>10}")
     for name, p in probs.items():
         for threads in sorted({1, cores}):
             for early in (True, False):
                 r = one_run(p, threads, early)
                 out["runs"][f"{name}+ipfc/{threads}/{'early' if early else 'full'}"] = r
                 print(f"  {name + ' + ipfc':<12}{threads:>6}{'yes' if early else 'no':>12}"
-                      f"{r['wall_s']:>9.3f}{r['per_eval_s'] * 1e6:>9.1f}{r['objective']:>10.4f}")
+                      f"{r['wall_s']:>9.3f}{r['cpu_s']:>8.2f}{r['per_eval_s'] * 1e6:>9.1f}"
+                      f"{r['objective']:>10.4f}")
 
     with tempfile.TemporaryDirectory() as tmp:
         for c in ("fpid",):

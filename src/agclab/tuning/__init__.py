@@ -27,6 +27,9 @@ from agclab.tuning.pso import (
     pso_velocity,
 )
 from agclab.tuning.result import Optimizer, RunResult
+from agclab.tuning.problem import Aggregate, TuningProblem, build_problem
+from agclab.tuning.study import StudyError, StudyResult, Summary, derive_seeds, load_study, run_study
+from agclab.tuning.compare import Comparison, compare_dirs, compare_values
 
 __all__ = [
     "BoundHandling",
@@ -50,6 +53,18 @@ __all__ = [
     "pso_velocity",
     "Optimizer",
     "RunResult",
+    "Aggregate",
+    "TuningProblem",
+    "build_problem",
+    "StudyError",
+    "StudyResult",
+    "Summary",
+    "derive_seeds",
+    "load_study",
+    "run_study",
+    "Comparison",
+    "compare_dirs",
+    "compare_values",
     "minimize",
 ]
 

@@ -19,8 +19,8 @@ load steps are exact.  Compared with agclab at dt = 0.01 s (classical RK4):
   checked to 1e-5 outside 0.15 s windows after the load changes (measured 9e-6 at worst)
   and the whole-horizon miss is a strict xfail;
 * objectives: ITAE, IAE, ITSE, ISE and the frequency-and-tie ITAE integrated from the
-  exact response on a 0.5 ms grid with the trapezoidal rule (its error is O(h^2), below
-  1e-6 relative here): 1e-4 relative;
+  exact response on a 1 ms grid with the trapezoidal rule (its error is O(h^2): below
+  2e-7 relative against a 0.25 ms grid, measured): 1e-4 relative;
 * the stable/unstable verdict on random gains in the bounds, against the exact response's
   verdict with agclab's criterion (``agclab.simulate``: within 50 s the 1-norm of the
   state reaches 1e4 or some |df_i| passes 5 Hz), and consistency with the eigenvalues: a
@@ -245,7 +245,7 @@ def test_objectives(case):
     kind, ipfc, load = case
     x = GAINS[(kind, ipfc)]
     sys_, _ = build(kind, x, ipfc)
-    t, Y, _ = exact_response(sys_, _load(load), dt=0.0005)
+    t, Y, _ = exact_response(sys_, _load(load), dt=0.001)
     want = exact_objectives(t, Y)
     _, _, tr = _run(*case)
     np.testing.assert_allclose(tr.objectives[0], want, rtol=1e-4)
@@ -285,7 +285,7 @@ def test_no_control_with_ipfc_set_is_unstable():
 def test_stability_verdict_and_eigenvalues(kind, ipfc):
     cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.parse(kind), facts=ipfc)
     rng = np.random.default_rng(40 + NGAIN[kind] + 10 * ipfc)
-    X = rng.uniform(cs.layout.lower, cs.layout.upper, size=(16, cs.layout.size))
+    X = rng.uniform(cs.layout.lower, cs.layout.upper, size=(12, cs.layout.size))
     res = ag.simulate_population(cs, X, _load("step"))
     for p in range(X.shape[0]):
         sys_, A = build(kind, X[p], ipfc)

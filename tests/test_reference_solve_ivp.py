@@ -535,7 +535,8 @@ UNSTABLE_CASES = [
 OBJ = ("itae", "iae", "itse", "ise", "itae_ft")
 
 #: Cases that miss issue 2's tolerance at dt = 0.01 s, with the error measured when this
-#: file was written (agclab commit 7826bd1).  Every one of them is RK4's discretisation
+#: file was written (agclab 7826bd1; the same with the generated kernels of 206cdb5, which
+#: are the same RK4).  Every one of them is RK4's discretisation
 #: error, not a model difference: agclab equals the RK4 of the reference equations to 1e-9
 #: (test_agclab_is_rk4_of_the_reference_equations) and converges to solve_ivp at smaller dt
 #: (test_converges_to_reference_at_fine_dt).  Two mechanisms:

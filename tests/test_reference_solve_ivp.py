@@ -48,7 +48,7 @@ comparisons above).  A strict xfail turns into a failure as soon as the kernel m
 criterion, so the mark must then be removed.
 
 Runtime: about 80 s with warm caches.  Cold, numba compiles the reference once and
-agclab one kernel per configuration and step (about 20 of them here, 5-20 s each).
+agclab one kernel per configuration (about 15 here, 5-20 s each).
 """
 
 from __future__ import annotations
@@ -712,8 +712,8 @@ def test_agclab_is_rk4_of_the_reference_equations(case):
 
 
 FINE_DT = 0.00125
-#: the controllers whose dt = 0.01 results miss a tolerance (each fine-dt configuration
-#: costs agclab one more kernel compilation, so the others are not repeated here)
+#: the controllers whose dt = 0.01 results miss a tolerance (the others meet every
+#: tolerance at dt = 0.01 already)
 FINE_CASES = [c for c in PAPER_CASES + DAMPED_CASES if c.spec.kind in (ControllerKind.PID, ControllerKind.FPID)]
 
 

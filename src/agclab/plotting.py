@@ -346,7 +346,7 @@ def metric_bars(signals: Sequence[str], bars: Sequence[Mapping], *, ylabel: str,
     ax.axhline(0.0, color="0.4", lw=0.7)
     ax.set_ylabel(ylabel)
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=min(5, n + 1), loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
@@ -380,8 +380,11 @@ def load_patterns_plot(t: np.ndarray, scenarios: Sequence[Mapping], *, path: str
 
 def scenario_plot(t: np.ndarray, signals: Mapping[str, np.ndarray], *, color: str, label: str,
                   settling: Mapping[str, float] | None = None, paper_settling: Mapping[str, float] | None = None,
-                  title: str | None = None, ylabel: str | None = None, path: str | Path | None = None):
+                  title: str | None = None, ylabel: str | None = None,
+                  load: Mapping[str, np.ndarray] | None = None, path: str | Path | None = None):
     """Several signals of one controller under one scenario (the paper's Figures 16-25).
+
+    ``load``: optional load series (label -> (N,) pu) drawn in light grey on a right axis.
 
     Area (or line) k is drawn with line style k; measured settling times are marked with
     a vertical tick of the same style, and listed with the paper's in the legend.
@@ -401,6 +404,15 @@ def scenario_plot(t: np.ndarray, signals: Mapping[str, np.ndarray], *, color: st
         if settling and settling.get(name) is not None:
             ax.axvline(settling[name], color=color, ls=_AREA_STYLES[k % 4], lw=0.7, alpha=0.6)
     ax.axhline(0.0, color="0.6", lw=0.6)
+    if load:
+        axl = ax.twinx()
+        for k, (lab, y) in enumerate(load.items()):
+            axl.step(t, np.asarray(y), where="post", color=("0.55", "0.7", "0.8")[k % 3], lw=1.0,
+                     ls=_AREA_STYLES[k % 4], label=lab, zorder=0)
+        axl.set_ylabel("load ΔPL (pu, grey)", color="0.45")
+        axl.tick_params(axis="y", colors="0.45", labelsize=8)
+        ax.set_zorder(axl.get_zorder() + 1)
+        ax.patch.set_visible(False)
     ax.set_xlabel("time (s)")
     first = next(iter(signals), "")
     ax.set_ylabel(ylabel or signal_label(first).split(" ")[0].rstrip("0123456789") + f" ({_unit(first)})")

@@ -177,9 +177,12 @@ def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
             trl = tr[f"{case}:de-fpid"]
             m = ld[case]["controllers"]["de-fpid"].get("metrics") or {}
             settle = {s: (m.get(s) or {}).get("settling_time") for s in sigs}
+            L = trl.load_signal()
+            varying = {f"ΔPL{i + 1}": L[:, i] for i in range(L.shape[1]) if np.ptp(L[:, i]) > 0}
             fig = pl.scenario_plot(trl.t, {s: trl[s][:, 0] for s in sigs}, color=_color("de-fpid"),
                                    label="DE + FPID + IPFC", settling=settle,
-                                   paper_settling=rps[_PAPER_SETTLE[case]], title=ld[case]["name"])
+                                   paper_settling=rps[_PAPER_SETTLE[case]], title=ld[case]["label"],
+                                   load=varying if case != "random" else None)
             add(fid, f"Figure {num}: {', '.join(pl.signal_label(s).split(' (')[0] for s in sigs)} under "
                 f"{ld[case]['name']}", "Vertical lines: measured settling times (2 % band).", fig)
 

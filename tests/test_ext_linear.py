@@ -136,3 +136,20 @@ def test_linear_and_robustness_cli_through_main(capsys):
     assert doc["monte_carlo"]["samples"] == 16 and len(doc["one_at_a_time"]) == 5
     assert main(["robustness", "--controller", "i", "--vary", "Zz", "--samples", "4"]) == 2
     assert "Zz" in capsys.readouterr().err
+
+
+def test_open_loop_closes_to_the_closed_loop(pid):
+    """Cut at the applied AGC signals: u = uc gives back the closed-loop A exactly."""
+    cl = linearize(pid, PID_IPFC)
+    ol = linearize(pid, PID_IPFC, open_loop=True)
+    assert ol.input_names == ("PL1", "PL2", "PL3", "u1", "u2", "u3")
+    iu = [ol.input_names.index(f"u{a}") for a in (1, 2, 3)]
+    iuc = [ol.output_names.index(f"uc{a}") for a in (1, 2, 3)]
+    Eu, Cuc = ol.E[0][:, iu], ol.C[0][iuc, :]
+    assert np.all(ol.D[0][np.ix_(iuc, iu)] == 0.0)
+    assert np.allclose(ol.A[0] + Eu @ Cuc, cl.A[0], rtol=0, atol=1e-12)
+    assert np.allclose(ol.E[0][:, :3], cl.E[0], rtol=0, atol=1e-15)
+    G = to_statespace(pid, PID_IPFC, inputs=["u1", "u2", "u3"], outputs=["uc1", "uc2", "uc3"], open_loop=True)
+    closed = control.feedback(G, np.eye(3), sign=1)
+    assert np.allclose(np.sort_complex(closed.poles()), np.sort_complex(modal_analysis(pid, PID_IPFC).eigenvalues),
+                       atol=1e-6)

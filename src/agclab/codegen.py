@@ -116,7 +116,7 @@ def _variable_rows(cs: CompiledSystem) -> list[int]:
 
 
 def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str,
-              delay_write: bool = True) -> dict[str, str]:
+              delay_write: bool = True, open_loop: bool = False) -> dict[str, str]:
     """Emit the closed-loop right-hand side at one RK4 stage.
 
     Parameters
@@ -124,6 +124,8 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
     S : names of the stage's input states;  K : names to assign the derivatives to.
     st : stage 0..3 (load values ``pl{a}_{st}``, delay-line slot).
     out : list of lines (appended to);  ind : indentation.
+    open_loop : the applied AGC signal of area a is the free input ``uin{a}`` instead of
+        the (delayed) controller output (used by :mod:`agclab.linear` for loop transfers).
 
     Returns
     -------
@@ -279,7 +281,9 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
         # communication delay: exactly nd whole steps (the value of the same stage nd steps ago)
         nd = int(ai[a, 7])
         u = f"u{a}{sfx}"
-        if nd > 0:
+        if open_loop:
+            L(f"{u} = uin{a}")
+        elif nd > 0:
             L(f"{u} = BUF[{a}, slot{a}, st, b]")
             if delay_write:
                 L(f"BUF[{a}, slot{a}, st, b] = {uc}")

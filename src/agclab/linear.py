@@ -63,11 +63,12 @@ def _linear_reasons(cs) -> list[str]:
     return why
 
 
-def rhs_source(cs) -> tuple[str, list[str]]:
-    """Python source of ``f(C, X, LD) -> (dX list, signal list)`` and the used coefficient rows.
+def rhs_source(cs, open_loop: bool = False) -> tuple[str, list[str]]:
+    """Python source of ``f(C, X, LD, UIN) -> (dX list, signal list)`` and the used coefficient rows.
 
     The body is :func:`agclab.codegen._emit_rhs`'s output for ``cs`` (the simulator's own
-    equations) with every variable a numpy vector over evaluation points.
+    equations) with every variable a numpy vector over evaluation points.  With
+    ``open_loop`` the applied AGC signals are the inputs ``UIN`` (the loop is cut there).
     """
     from .codegen import _Emitter, _emit_rhs
 
@@ -79,25 +80,27 @@ def rhs_source(cs) -> tuple[str, list[str]]:
     S = [f"s{i}" for i in range(n)]
     K = [f"k{i}" for i in range(n)]
     body: list[str] = []
-    sg = _emit_rhs(em, S, K, body, "    ", delay_write=False)
+    sg = _emit_rhs(em, S, K, body, "    ", delay_write=False, open_loop=open_loop)
     code = "\n".join(body)
     for token in ("min(", "max(", " if ", "BUF["):
         if token in code:
             raise NonlinearConfigError(f"the emitted equations are not linear (they contain {token.strip()!r})")
-    head = ["def f(C, X, LD):"]
+    head = ["def f(C, X, LD, UIN):"]
     head += [f"    c{r} = C[{r}]" for r in sorted(em.used)]
     head += [f"    s{i} = X[{i}]" for i in range(n)]
     head += [f"    ld{a} = LD[{a}]" for a in range(cs.n_areas)]
+    if open_loop:
+        head += [f"    uin{a} = UIN[{a}]" for a in range(cs.n_areas)]
     tail = ["    return [" + ", ".join(K) + "], [" + ", ".join(sg[s] for s in cs.signal_names) + "]"]
     return "\n".join(head) + "\n" + code + "\n" + "\n".join(tail) + "\n", sorted(em.used)
 
 
-def _rhs(cs):
-    key = id(cs)
+def _rhs(cs, open_loop: bool = False):
+    key = (id(cs), open_loop)
     hit = _RHS_CACHE.get(key)
     if hit is not None and hit[0] is cs:
         return hit[1]
-    src, _ = rhs_source(cs)
+    src, _ = rhs_source(cs, open_loop)
     ns: dict = {"np": np}
     exec(compile(src, f"<agclab.linear rhs of {cs.system.name}>", "exec"), ns)
     _RHS_CACHE[key] = (cs, ns["f"])
@@ -106,11 +109,14 @@ def _rhs(cs):
 
 @dataclass(frozen=True)
 class LinearModel:
-    """``dx/dt = A x + E PL``, ``y = C x + D PL`` for P candidates.
+    """``dx/dt = A x + E w``, ``y = C x + D w`` for P candidates.
+
+    ``w`` is the area loads ``PL1..`` (closed loop), followed by the applied AGC signals
+    ``u1..`` for an open-loop model (``linearize(..., open_loop=True)``).
 
     Attributes
     ----------
-    A : (P, n, n);  E : (P, n, n_areas);  C : (P, m, n);  D : (P, m, n_areas)
+    A : (P, n, n);  E : (P, n, n_inputs);  C : (P, m, n);  D : (P, m, n_inputs)
     state_names, input_names, output_names : tuple of str
     """
 
@@ -123,8 +129,9 @@ class LinearModel:
     output_names: tuple[str, ...]
 
 
-def linearize(cs, X=None, plant: Mapping[str, float | np.ndarray] | None = None) -> LinearModel:
-    """State-space matrices of the closed loop for a population (default: the layout's defaults).
+def linearize(cs, X=None, plant: Mapping[str, float | np.ndarray] | None = None,
+              open_loop: bool = False) -> LinearModel:
+    """State-space matrices of the loop for a population (default: the layout's defaults).
 
     Parameters
     ----------
@@ -133,22 +140,28 @@ def linearize(cs, X=None, plant: Mapping[str, float | np.ndarray] | None = None)
     X : array (P, D) or (D,), optional
     plant : mapping, optional
         Per-candidate plant parameters, as for :meth:`CompiledSystem.coefficients`.
+    open_loop : bool
+        Cut the loop at the applied AGC signals: they become inputs ``u1..`` after the loads,
+        and the controller outputs ``uc1..`` remain outputs, so ``u = uc`` closes the loop
+        (``A_closed = A + E_u C_uc``).  For root loci and loop transfer functions.
     """
-    f = _rhs(cs)
+    f = _rhs(cs, open_loop)
     if X is None:
         X = cs.layout.default
     coef = cs.coefficients(X, plant)
     P = coef.shape[1]
     n, na, m = cs.n_states, cs.n_areas, cs.n_signals
-    npt = 1 + n + na
+    ni = na * (2 if open_loop else 1)
+    npt = 1 + n + ni
     Cm = np.repeat(coef, npt, axis=1)                      # (n_coef, P * npt)
     Xe = np.zeros((n, P, npt))
-    Le = np.zeros((na, P, npt))
+    Le = np.zeros((ni, P, npt))
     for i in range(n):
         Xe[i, :, 1 + i] = 1.0
-    for a in range(na):
+    for a in range(ni):
         Le[a, :, 1 + n + a] = 1.0
-    dx, y = f(Cm, Xe.reshape(n, -1), Le.reshape(na, -1))
+    Le = Le.reshape(ni, -1)
+    dx, y = f(Cm, Xe.reshape(n, -1), Le[:na], Le[na:])
     full = P * npt
     dX = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (full,)) for v in dx]).reshape(n, P, npt)
     Y = np.stack([np.broadcast_to(np.asarray(v, dtype=float), (full,)) for v in y]).reshape(m, P, npt)
@@ -158,8 +171,8 @@ def linearize(cs, X=None, plant: Mapping[str, float | np.ndarray] | None = None)
     E = np.ascontiguousarray(dX[:, :, 1 + n:].transpose(1, 0, 2))
     C = np.ascontiguousarray(Y[:, :, 1:1 + n].transpose(1, 0, 2))
     D = np.ascontiguousarray(Y[:, :, 1 + n:].transpose(1, 0, 2))
-    return LinearModel(A, E, C, D, tuple(cs.state_names), tuple(f"PL{a + 1}" for a in range(na)),
-                       tuple(cs.signal_names))
+    inputs = tuple(f"PL{a + 1}" for a in range(na)) + (tuple(f"u{a + 1}" for a in range(na)) if open_loop else ())
+    return LinearModel(A, E, C, D, tuple(cs.state_names), inputs, tuple(cs.signal_names))
 
 
 def state_matrix(cs, x=None, plant: Mapping[str, float] | None = None) -> np.ndarray:
@@ -249,13 +262,18 @@ def modal_analysis(cs, x=None, plant: Mapping[str, float] | None = None, A: np.n
 
 
 def to_statespace(cs, x=None, plant: Mapping[str, float] | None = None,
-                  outputs: Sequence[str] | None = None, inputs: Sequence[str] | None = None):
-    """The closed loop as a python-control ``StateSpace`` (load inputs -> signals).
+                  outputs: Sequence[str] | None = None, inputs: Sequence[str] | None = None,
+                  open_loop: bool = False):
+    """The loop as a python-control ``StateSpace`` (load inputs -> signals).
 
     Parameters
     ----------
     outputs : signal names (default: every signal, ``cs.signal_names``)
-    inputs : load names ``PL1..`` (default: every area's load)
+    inputs : load names ``PL1..`` (default: every area's load; with ``open_loop`` also the
+        applied AGC signals ``u1..``)
+    open_loop : cut the loop at the applied AGC signals (see :func:`linearize`): e.g. the
+        loop transfer of a one-area system is ``-G`` with ``G = ss(..., inputs=["u1"],
+        outputs=["uc1"])`` and ``control.root_locus(-G)`` sweeps a gain in the loop.
 
     Requires the optional extra ``control`` (``pip install agclab[control]``).  Names keep
     agclab's spelling with ``.`` replaced by ``_`` (``area1.int`` -> ``area1_int``,
@@ -265,7 +283,7 @@ def to_statespace(cs, x=None, plant: Mapping[str, float] | None = None,
         import control
     except ImportError:  # pragma: no cover - depends on the environment
         raise OptionError("to_statespace needs python-control: pip install 'agclab[control]'") from None
-    lm = linearize(cs, x, plant)
+    lm = linearize(cs, x, plant, open_loop=open_loop)
     outs = list(lm.output_names if outputs is None else outputs)
     ins = list(lm.input_names if inputs is None else inputs)
     for o in outs:

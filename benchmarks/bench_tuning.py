@@ -158,10 +158,13 @@ def scipy_baseline(problem, budget_iter: int, popsize: int):
     f.calls = 0
     bounds = list(zip(problem.lower, problem.upper))
     t = time.perf_counter()
+    c0 = time.process_time()
     r = scipy_de(f, bounds, strategy="rand1bin", maxiter=budget_iter, popsize=popsize,
                  mutation=0.5, recombination=0.98, seed=0, polish=False, init="random", tol=0)
     wall = time.perf_counter() - t
+    cpu = time.process_time() - c0
     return {"evaluations": int(r.nfev), "wall_s": wall, "per_eval_s": wall / r.nfev,
+            "cpu_s": cpu, "per_eval_cpu_s": cpu / r.nfev,
             "paper_run_s": wall / r.nfev * 5050, "check_itae_scipy": check[0],
             "check_itae_agclab": check[1]}
 
@@ -252,17 +255,21 @@ def main(argv=None) -> int:
           f"maxiter = {it}, popsize = {ps} (x 12 variables):")
     sb = scipy_baseline(probs["i"], it, ps)
     out["scipy"] = sb
-    ours = out["runs"][f"i+ipfc/1/early"]["per_eval_s"]
-    ours_full = out["runs"][f"i+ipfc/1/full"]["per_eval_s"]
+    ours = out["runs"]["i+ipfc/1/early"]["per_eval_s"]
+    ours_full = out["runs"]["i+ipfc/1/full"]["per_eval_s"]
     print(f"  {sb['evaluations']} evaluations in {sb['wall_s']:.2f} s: {sb['per_eval_s'] * 1e3:.2f} ms "
           f"per evaluation, {sb['paper_run_s']:.0f} s for a paper-sized run (extrapolated)")
     print(f"  check: ITAE of one vector, solve_ivp {sb['check_itae_scipy']:.6f} vs agclab "
           f"{sb['check_itae_agclab']:.6f}")
+    ours_cpu = out["runs"]["i+ipfc/1/early"]["cpu_s"] / 5050
+    out["speedup_per_eval_one_core_cpu_time"] = sb["per_eval_cpu_s"] / ours_cpu
     out["speedup_per_eval_one_core"] = sb["per_eval_s"] / ours
     out["speedup_per_eval_one_core_no_early_stop"] = sb["per_eval_s"] / ours_full
     print(f"  agclab I + IPFC on one core: {ours * 1e6:.1f} us per evaluation -> "
           f"{out['speedup_per_eval_one_core']:.0f} x less time per evaluation "
           f"({out['speedup_per_eval_one_core_no_early_stop']:.0f} x without early termination)")
+    print(f"  in CPU time: scipy {sb['per_eval_cpu_s'] * 1e3:.2f} ms, agclab {ours_cpu * 1e6:.1f} us per "
+          f"evaluation -> {out['speedup_per_eval_one_core_cpu_time']:.0f} x")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)

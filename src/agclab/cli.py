@@ -135,7 +135,8 @@ def simulate_command(args) -> dict[str, Any]:
     cs = compile_system(system, spec, facts=bool(args.ipfc))
     x = _params(args, cs.layout, system, args.controller, bool(args.ipfc))
     load = load_from_args(args, system)
-    tr = simulate_trajectories(cs, x[None, :], load, horizon=args.horizon, dt=args.dt)
+    tr = simulate_trajectories(cs, x[None, :], load, horizon=args.horizon, dt=args.dt,
+                               substeps=args.substeps)
     band = parse_band(args.band) if args.band else SettlingBand()
     stable = bool(tr.stable[0])
     names = ("itae", "iae", "itse", "ise", "itae_ft")
@@ -155,6 +156,7 @@ def simulate_command(args) -> dict[str, Any]:
         "load": load.label,
         "horizon": args.horizon,
         "dt": args.dt,
+        "substeps": args.substeps,
     }
     if args.out:
         _write_out(Path(args.out), tr, doc)
@@ -253,6 +255,8 @@ def add_simulate_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random load patterns (default 0)")
     p.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS", help="simulated time (default 50 s)")
     p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="RK4 step (default 0.01 s)")
+    p.add_argument("--substeps", type=int, default=1, metavar="K",
+                   help="RK4 steps per dt (default 1); 4 gives fuzzy-loop signals to ~1e-6 at 4x the cost")
     p.add_argument("--band", metavar="BAND", default=None,
                    help="settling band: 2%% (default, of max|y|), 5%%, or abs:0.0005")
     p.add_argument("--derivative", choices=("filtered", "exact"), default=None,

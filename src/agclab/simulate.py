@@ -81,6 +81,14 @@ def _chunks(P: int, threads: int | None) -> list[tuple[int, int]]:
     return [(edges[i], min(edges[i + 1], P)) for i in range(n) if edges[i] < P]
 
 
+def _steps(horizon: float, dt: float, substeps: int) -> tuple[int, float, int]:
+    """(steps of dt, integration step h = dt/substeps, substeps), validated."""
+    n = _check_time(horizon, dt)
+    if not (isinstance(substeps, (int, np.integer)) and not isinstance(substeps, bool) and substeps >= 1):
+        raise ParameterError(f"substeps must be a positive integer, got {substeps!r}")
+    return n, float(dt) / int(substeps), int(substeps)
+
+
 def _check_load(cs: CompiledSystem, load: LoadScenario) -> None:
     if load.n_areas != cs.n_areas:
         raise ParameterError(f"the load has {load.n_areas} areas, the system {cs.n_areas}")
@@ -122,7 +130,7 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
                         plant: Mapping[str, float | np.ndarray] | None = None,
                         coef: np.ndarray | None = None, bound: float = DIVERGENCE_BOUND,
                         df_limit: float = DF_LIMIT, check_every: int = 50,
-                        threads: int | None = None) -> PopulationResult:
+                        threads: int | None = None, substeps: int = 1) -> PopulationResult:
     """Simulate a population and return its objectives, without storing trajectories.
 
     Parameters
@@ -149,12 +157,17 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         (use ``np.inf`` to rely on ``bound`` alone).
     threads : int, optional
         Threads to spread the blocks over (default: every core this process may use).
+    substeps : int
+        RK4 steps per ``dt`` (default 1).  The controller's kinks (|ACE|, saturation, the
+        FLC's piecewise-linear sets) make RK4's error fall with h^2 rather than h^4 on a
+        fuzzy loop; ``substeps = 4`` brings FPID signals to about 1e-6 of the exact
+        solution at four times the cost (see tests/test_reference_solve_ivp.py).
 
     Returns
     -------
     PopulationResult
     """
-    n_steps = _check_time(horizon, dt)
+    n_steps, h, k = _steps(horizon, dt, substeps)
     if coef is None:
         coef = cs.coefficients(X, plant)
     P = coef.shape[1]
@@ -165,10 +178,10 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
     if P == 0:
         return PopulationResult(np.zeros((0, N_OBJECTIVES)), np.zeros(0, dtype=np.int8))
     _check_load(cs, load)
-    mod = get_kernels(cs, dt)
+    mod = get_kernels(cs, h)
     coef = np.ascontiguousarray(coef, dtype=float)
-    args = (load.times, load.values, load.slopes, float(dt), n_steps)
-    tail = (objective.index, float(bound), float(df_limit), max(1, int(check_every)))
+    args = (load.times, load.values, load.slopes, h, n_steps * k)
+    tail = (objective.index, float(bound), float(df_limit), max(1, int(check_every)) * k)
 
     def run(lo: int, hi: int):
         c = np.ascontiguousarray(coef[:, lo:hi])
@@ -249,7 +262,8 @@ class TrajectoryResult:
 def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: float = 50.0,
                           dt: float = 0.01, stride: int = 1,
                           plant: Mapping[str, float | np.ndarray] | None = None,
-                          bound: float = DIVERGENCE_BOUND, df_limit: float = DF_LIMIT) -> TrajectoryResult:
+                          bound: float = DIVERGENCE_BOUND, df_limit: float = DF_LIMIT,
+                          substeps: int = 1) -> TrajectoryResult:
     """Simulate a few candidates and record all their signals.
 
     Parameters
@@ -258,26 +272,29 @@ def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: fl
         Record every ``stride``-th step (the integration step stays ``dt``).
     bound, df_limit : float
         Divergence criteria, as in :func:`simulate_population`.
+    substeps : int
+        RK4 steps per ``dt``, as in :func:`simulate_population` (signals are still
+        recorded on the ``dt`` grid).
 
     Returns
     -------
     TrajectoryResult
     """
-    n_steps = _check_time(horizon, dt)
+    n_steps, h, k = _steps(horizon, dt, substeps)
     if not (isinstance(stride, (int, np.integer)) and stride >= 1):
         raise ParameterError(f"stride must be a positive integer, got {stride!r}")
     X = cs.layout.population(X)
     coef = cs.coefficients(X, plant)
     _check_load(cs, load)
-    mod = get_kernels(cs, dt)
+    mod = get_kernels(cs, h)
     P = coef.shape[1]
     n_rec = n_steps // stride + 1
     B = BLOCK
     rec = np.full((n_rec, cs.n_signals, ((P + B - 1) // B) * B), np.nan)  # whole blocks
     J = np.empty((P, N_OBJECTIVES))
     st = np.empty(P, dtype=np.int8)
-    mod.sim(coef, load.times, load.values, load.slopes, float(dt), n_steps, np.full(P, np.inf),
-            0, float(bound), float(df_limit), 50, int(stride), rec, J, st)
+    mod.sim(coef, load.times, load.values, load.slopes, h, n_steps * k, np.full(P, np.inf),
+            0, float(bound), float(df_limit), 50 * k, int(stride) * k, rec, J, st)
     rec = rec[:, :, :P]
     t = np.arange(rec.shape[0]) * (dt * stride)
     if n_steps % stride:
@@ -285,4 +302,4 @@ def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: fl
         t = t[:-1]
     return TrajectoryResult(t=t, data=rec, signal_names=cs.signal_names, objectives=J, status=st,
                             params=X, param_names=cs.layout.names, load=load,
-                            meta={"dt": dt, "horizon": horizon})
+                            meta={"dt": dt, "horizon": horizon, "substeps": k})

@@ -179,8 +179,6 @@ def test_unreadable_and_non_utf8_files(tmp_path):
         ag.load_system(tmp_path)                          # a directory
 
 
-@pytest.mark.xfail(strict=True, reason="config.py checks the keys of the top level but not the "
-                                       "type of 'description': description = 5 loads")
 def test_description_must_be_a_string(tmp_path):
     with pytest.raises(ConfigError, match="description"):
         ag.load_system(_write(tmp_path, "description = 5\n" + BASE))

@@ -156,6 +156,8 @@ def system_from_dict(data: dict, source: str | None = None, default_name: str = 
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name:
         raise ConfigError(f"expected a non-empty string, got {name!r}", source=src, field="name")
+    if "description" in data and not isinstance(data["description"], str):
+        raise ConfigError(f"expected a string, got {data['description']!r}", source=src, field="description")
     areas_raw = data.get("areas")
     if not isinstance(areas_raw, list) or not areas_raw:
         raise ConfigError("at least one [[areas]] table is required", source=src, field="areas")

@@ -110,3 +110,24 @@ def test_lead_cli_wires_tune_if_present():
     ns = p.parse_args(["tune", "--study", "seed-paper", "--controller", "fpid", "--ipfc"])
     assert ns.controller == "fpid" and ns.ipfc and ns.runs == 30
     assert isinstance(p, argparse.ArgumentParser)
+
+
+def test_live_progress_only_on_a_terminal(capsys, monkeypatch, tmp_path):
+    """On a terminal the live line goes to stderr (stdout keeps the result); off one,
+    nothing but the result is printed (checked by the JSON test above)."""
+    from agclab.tuning import cli as tcli
+
+    monkeypatch.setattr(tcli.sys.stdout, "isatty", lambda: True, raising=False)
+    seen = []
+    orig = tcli.LiveReporter.generation
+
+    def spy(self, *a):
+        seen.append(a)
+        return orig(self, *a)
+
+    monkeypatch.setattr(tcli.LiveReporter, "generation", spy)
+    rc, out, err = run(capsys, "tune", *SMALL, "--controller", "i", "--ipfc", "--json")
+    assert rc == 0, err
+    json.loads(out)
+    assert len(seen) == 2 * 3  # two runs, generations 0..2
+    assert {s[1] for s in seen} == {0, 1, 2}

@@ -19,7 +19,8 @@ import numpy as np
 
 from .errors import AgclabError, OptionError, ParameterError
 
-__all__ = ["main", "build_parser", "system_from_args", "load_from_args", "simulate_command"]
+__all__ = ["main", "build_parser", "system_from_args", "load_from_args", "params_from_args",
+           "simulate_command"]
 
 _CONTROLLERS = ("none", "i", "pi", "pid", "fpid")
 _LOADS = ("step", "random", "case1", "case2", "case3")
@@ -69,7 +70,8 @@ def parse_band(text: str):
     raise OptionError(f"--band {text!r}: use a percentage such as 2% or 5%, or abs:VALUE such as abs:0.0005")
 
 
-def _params(args, layout, system, controller: str, ipfc: bool) -> np.ndarray:
+def params_from_args(args, layout, system, controller: str, ipfc: bool) -> np.ndarray:
+    """The decision vector of ``--params`` / ``--params-file``, else the paper's or the defaults."""
     if args.params is not None:
         try:
             vals = [float(v) for v in args.params.split(",") if v.strip() != ""]
@@ -133,7 +135,7 @@ def simulate_command(args) -> dict[str, Any]:
         opts["saturate"] = False
     spec = ControllerSpec(kind, **opts)
     cs = compile_system(system, spec, facts=bool(args.ipfc))
-    x = _params(args, cs.layout, system, args.controller, bool(args.ipfc))
+    x = params_from_args(args, cs.layout, system, args.controller, bool(args.ipfc))
     load = load_from_args(args, system)
     tr = simulate_trajectories(cs, x[None, :], load, horizon=args.horizon, dt=args.dt,
                                substeps=args.substeps)

@@ -31,7 +31,7 @@ def add_linear_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def cmd_linear(args) -> int:
-    from .cli import _params, system_from_args
+    from .cli import params_from_args, system_from_args
     from .compiled import compile_system
     from .controllers import ControllerKind
     from .linear import modal_analysis
@@ -40,7 +40,7 @@ def cmd_linear(args) -> int:
     if args.ipfc and not system.facts:
         raise OptionError(f"--ipfc: the system {system.name!r} has no FACTS devices")
     cs = compile_system(system, ControllerKind.parse(args.controller), facts=bool(args.ipfc))
-    x = _params(args, cs.layout, system, args.controller, bool(args.ipfc))
+    x = params_from_args(args, cs.layout, system, args.controller, bool(args.ipfc))
     m = modal_analysis(cs, x)
     doc = m.to_dict()
     doc.update({"system": system.name, "controller": args.controller, "ipfc": bool(args.ipfc),

@@ -75,7 +75,7 @@ def _percent_list(text: str, what: str) -> list[float]:
 
 def cmd_robustness(args) -> int:
     """Handle ``agclab robustness``; returns the exit status (0)."""
-    from .cli import _params, load_from_args, parse_band, system_from_args
+    from .cli import params_from_args, load_from_args, parse_band, system_from_args
     from .compiled import compile_system
     from .controllers import ControllerKind
     from .objectives import Objective
@@ -92,7 +92,7 @@ def cmd_robustness(args) -> int:
     changes = _percent_list(args.changes, "--changes")
     vary = PARAMETERS if args.vary is None else tuple(v.strip() for v in args.vary.split(",") if v.strip())
     cs = compile_system(system, kind, facts=bool(args.ipfc))
-    x = _params(args, cs.layout, system, args.controller, bool(args.ipfc))
+    x = params_from_args(args, cs.layout, system, args.controller, bool(args.ipfc))
     load = load_from_args(args, system)
     band = parse_band(args.band) if args.band else None
     res = robustness_study(cs, x, load, objective=Objective.parse(args.objective), params=vary,

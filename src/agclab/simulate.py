@@ -214,8 +214,9 @@ class TrajectoryResult:
     signal_names : tuple of str
         ``df1..`` (Hz), line flows ``P12..`` (pu, with FACTS outputs), ``Ptie1..``,
         ``ace1..``, ``dace1..``, ``u1..`` (applied AGC signal), ``Pm1.1..`` (unit
-        mechanical power), FACTS outputs by device name, ``uc1..`` (controller output
-        before any communication delay).
+        mechanical power), ``Pt1.1..`` (each unit's rate-limited quantity: thermal
+        turbine output, hydro gate, gas output), FACTS outputs by device name, ``uc1..``
+        (controller output before any communication delay).
     objectives : ndarray (P, 5)
     status : ndarray (P,) int8
     params : ndarray (P, D)

@@ -605,7 +605,11 @@ def get_kernels(cs: CompiledSystem, dt: float):
     it on first call and caches the machine code next to the module, so later processes
     load it.
     """
-    return _import_source(generate_source(cs, dt))
+    key = float(dt)
+    mod = cs._kernels.get(key)
+    if mod is None:  # generating the source costs ~1 ms: once per system and step
+        mod = cs._kernels[key] = _import_source(generate_source(cs, dt))
+    return mod
 
 
 def flc_kernel():

@@ -111,6 +111,8 @@ class CompiledSystem:
     n_work: int
     plant_defaults: dict = field(default_factory=dict)
     _dec_slots: tuple = ()
+    #: generated kernel modules by time step (filled by agclab.codegen.get_kernels)
+    _kernels: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_states(self) -> int:

@@ -17,11 +17,11 @@ def add_reproduce_parser(subparsers) -> argparse.ArgumentParser:
                     "the paper's published gains, random loads and the uncontrolled loop; then write the report "
                     "with the paper's values beside agclab's.")
     p.add_argument("--quick", action="store_true",
-                   help="small budget (3 runs, NP 16, 12 generations, shared structures): under 3 minutes")
+                   help="small budget (5 runs, NP 30, 40 generations, shared structures): about a minute")
     p.add_argument("--runs", type=int, default=None, metavar="N", help="independent runs per configuration "
-                   "(default 30, quick 3)")
-    p.add_argument("--pop", type=int, default=None, metavar="NP", help="population size (default 50, quick 16)")
-    p.add_argument("--generations", type=int, default=None, metavar="G", help="generations (default 100, quick 12)")
+                   "(default 30, quick 5)")
+    p.add_argument("--pop", type=int, default=None, metavar="NP", help="population size (default 50, quick 30)")
+    p.add_argument("--generations", type=int, default=None, metavar="G", help="generations (default 100, quick 40)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
     p.add_argument("--out", default="results/seed-paper", metavar="DIR",
                    help="output folder (default results/seed-paper)")

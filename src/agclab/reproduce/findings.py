@@ -86,7 +86,11 @@ def _de_vs_pso(res) -> dict:
             f"model PSO + PID reaches {_g(bp)}, against DE + I {_g(bi)} and DE + PI {_g(bpi)}: the paper's "
             f"ordering {'holds' if paper_holds else 'does not hold'}")
     if not paper_holds and bp is not None and bpi is not None and bp < bpi:
-        text += " (the derivative term, not the optimiser, makes the PSO-tuned PID better than the DE-tuned PI)"
+        if bd is not None and bd < bpi:
+            text += (f"; DE's own PID + IPFC ({_g(bd)}) also beats DE + PI, so it is the derivative term, "
+                     "not the optimiser, that puts the PSO-tuned PID ahead of the DE-tuned PI")
+        else:
+            text += f"; DE's own PID + IPFC reaches {_g(bd)}"
     text += (f". On the same structure (PID + IPFC, same budget, {c['a']['summary']['n']} runs each) DE's best is "
              f"{_g(bd)} and PSO's {_g(bp)}; medians {_g(c['a']['summary']['median'])} (DE) and "
              f"{_g(c['b']['summary']['median'])} (PSO). Mann-Whitney U two-sided p = {_g(c['p_value'], 3)}, "

@@ -72,7 +72,7 @@ OBJECTIVE_KEYS = {"itae": "de-fpid", "iae": "de-fpid-iae", "itse": "de-fpid-itse
 #: Load scenarios of spec section 7 beyond the step, in the paper's figure order.
 LOAD_KEYS = ("random", "case1", "case2", "case3")
 
-QUICK = {"runs": 3, "pop": 16, "generations": 12}
+QUICK = {"runs": 5, "pop": 30, "generations": 40}
 FULL = {"runs": 30, "pop": 50, "generations": 100}
 
 
@@ -465,7 +465,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     # in-process runs for small budgets (spawning workers costs more than it saves)
     workers = o.workers
     if workers is None and o.dask is None:
-        workers = 1 if o.pop * (o.generations + 1) * o.runs <= 6000 else cpu_count()
+        workers = 1 if o.pop * (o.generations + 1) * o.runs <= 20000 else cpu_count()
 
     configs: dict[str, Any] = {}
     studies: dict[str, Any] = {}

@@ -212,7 +212,7 @@ def test_findings_follow_the_numbers(study):
     doc = json.loads((out / "results.json").read_text())
     ids = [f["id"] for f in doc["findings"]]
     assert ids == ["ranking", "de_vs_pso", "objectives", "random_loads", "paper_gains", "no_control",
-                   "fpid_itae_value"]
+                   "fpid_itae_value", "at_bounds"]
     base = {k: v for k, v in doc.items() if k != "findings"}
     # force the ranking one way, then the other: the verdict and the text follow
     for fpid, pi, i, holds in ((0.5, 1.0, 2.0, True), (3.0, 1.0, 2.0, False)):

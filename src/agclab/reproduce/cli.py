@@ -46,9 +46,10 @@ def cmd_reproduce(args) -> int:
                          structures=args.structures, progress=False if args.no_progress else None,
                          formats=("png",) if args.no_svg else ("png", "svg"))
     R = reproduce(o)
-    holds = sum(1 for f in R["findings"] if f["holds"] is True)
+    claims = [f for f in R["findings"] if not f["claim"].startswith("(not in the paper)")]
+    holds = sum(1 for f in claims if f["holds"] is True)
     print(f"agclab reproduce: {R['mode']} study in {R['run_info']['wall_s']:.0f} s; "
-          f"{holds}/{len(R['findings'])} of the paper's claims hold; report: {args.out}/report.html")
+          f"{holds}/{len(claims)} of the paper's claims hold; report: {args.out}/report.html")
     return 0
 
 

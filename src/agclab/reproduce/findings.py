@@ -278,10 +278,32 @@ def _magnitude(res) -> dict:
             "numbers": {"agclab": b, "paper": t16["DE + FPID + IPFC"], "ratio": ratio}}
 
 
+def _at_bounds(res) -> dict:
+    """Not in the paper: how many tuned parameters of the best runs sit on a bound."""
+    from agclab.reproduce.study import MAIN_KEYS
+
+    nums, parts = {}, []
+    for k in MAIN_KEYS:
+        c = res["configurations"][k]
+        lo, hi = c["bounds"]["lower"], c["bounds"]["upper"]
+        on = [n for n, a, b in zip(c["names"], lo, hi)
+              if abs(c["best"]["params"][n] - a) <= 0.01 * (b - a) or abs(c["best"]["params"][n] - b) <= 0.01 * (b - a)]
+        nums[k] = {"on_bound": on, "n": len(c["names"])}
+        parts.append(f"{c['label']} {len(on)} of {len(c['names'])}" + (f" ({', '.join(on)})" if on else ""))
+    total = sum(len(v["on_bound"]) for v in nums.values())
+    text = ("Tuned parameters of the best runs within 1 % of a bound (gains in [0, 2], T_IPFC in [0.02, 2] s): "
+            + "; ".join(parts) + ". ")
+    text += ("Many optima sit on the bounds, so the paper's [0, 2] box, not the plant, limits them; wider bounds "
+             "could lower the objectives (not tested here) (the paper's own tables also print several 1.9999 values)."
+             if total else "No optimum sits on a bound: the box [0, 2] does not limit the tuning.")
+    return {"id": "at_bounds", "claim": "(not in the paper) The tuned gains are interior optima of the box [0, 2].",
+            "holds": total == 0, "text": text, "numbers": nums}
+
+
 def findings(res: Mapping[str, Any]) -> list[dict]:
     """The findings of a study from its ``results.json`` document (without ``findings``)."""
     out = []
-    for f in (_ranking, _de_vs_pso, _objectives, _random_loads, _paper_gains, _no_control, _magnitude):
+    for f in (_ranking, _de_vs_pso, _objectives, _random_loads, _paper_gains, _no_control, _magnitude, _at_bounds):
         try:
             out.append(f(res))
         except (KeyError, TypeError, ZeroDivisionError, ValueError) as exc:  # pragma: no cover - defensive

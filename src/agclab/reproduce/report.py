@@ -420,6 +420,8 @@ def build_report(data: StudyData, out: str | Path | None = None) -> dict:
     formats = tuple(o.formats) if o is not None else ("png", "svg")
     if "png" not in formats:
         formats = ("png",) + formats
+    if prog is not None:
+        prog.stage_name("figures")
     figs = _figures(data, root, formats)
     t_fig = time.perf_counter() - t0
     R = data.results

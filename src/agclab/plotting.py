@@ -299,7 +299,8 @@ def runs_boxplot(samples: Sequence[Mapping], *, ylabel: str = "final ITAE of eac
         labels.append(s["label"])
         cols.append(s["color"])
     if data:
-        bp = ax.boxplot(data, patch_artist=True, widths=0.5)
+        bp = ax.boxplot(data, patch_artist=True, widths=0.5, showfliers=False,
+                        medianprops={"color": "black", "lw": 1.5})
         ax.set_xticks(range(1, len(labels) + 1), labels)
         for patch, c in zip(bp["boxes"], cols):
             patch.set_facecolor(c)

@@ -133,6 +133,13 @@ def test_results_json_matches_schema(study):
 # --------------------------------------------------------------------------- paper values
 
 
+def test_package_copy_equals_shared_reported_json():
+    shared = Path(__file__).resolve().parents[2] / "shared" / "paper" / "reported.json"
+    if not shared.exists():
+        pytest.skip("no ../shared/paper/reported.json next to this checkout")
+    assert paper_reported() == json.loads(shared.read_text())
+
+
 def test_paper_values_in_the_report_equal_reported_json(study):
     out, R = study
     rep = paper_reported()

@@ -132,8 +132,9 @@ def test_robust_mean_and_worst(system):
 
 
 def test_pickle_and_describe(fpid):
-    q = pickle.loads(pickle.dumps(fpid))
     X = _pop(fpid, 5, seed=6)
+    fpid(X)  # a used problem (its compiled system caches kernel modules) still pickles
+    q = pickle.loads(pickle.dumps(fpid))
     assert np.array_equal(q(X), fpid(X))
     d = fpid.describe()
     assert d["names"] == list(fpid.names) and d["objective"] == "itae" and d["horizon"] == H

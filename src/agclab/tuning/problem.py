@@ -184,6 +184,19 @@ class TuningProblem:
 
         _check_time(self.horizon, self.dt)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle without the compiled system's in-process kernel cache (a dict of
+        imported modules, which cannot be pickled; workers rebuild it from disk)."""
+        import copy
+
+        state = self.__dict__.copy()
+        cs = state.get("compiled")
+        if getattr(cs, "_kernels", None):
+            cs2 = copy.copy(cs)
+            object.__setattr__(cs2, "_kernels", {})
+            state["compiled"] = cs2
+        return state
+
     # ------------------------------------------------------------------ shape
     @property
     def dimension(self) -> int:

@@ -231,7 +231,10 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     doc.p(f"Study `{R['study']}`, mode **{R['mode']}**: {S['runs']} independent runs per configuration, "
           f"NP = {S['pop_size']}, {S['generations']} generations (the paper: 30, 50, 100), study seed {S['seed']}, "
           f"agclab {R['agclab_version']}, structures `{S['structures']}`. Wall time "
-          f"{R['run_info']['wall_s']:.0f} s. The paper's printed values are shown beside agclab's "
+          f"{R['run_info']['wall_s']:.0f} s" + (f" ({R['run_info']['resumed_runs']} runs reused from an earlier "
+                                               "invocation)" if R['run_info'].get('resumed_runs') else "")
+          + f"; the tuning runs took {R['run_info'].get('runs_wall_s_sum', 0):.0f} s summed over runs. "
+          "The paper's printed values are shown beside agclab's "
           "(columns marked (paper)); they come from a model its text does not fully specify (spec section 8), "
           "so they are qualitative targets, never fitted.")
 

@@ -509,10 +509,14 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
                 "convergence": _convergence(recs),
                 "study_folder": f"runs/{cfg.key}",
             }
-    finally:
-        if warmer is not None:
-            warmer.join()
-        prog.stage_name("trajectories")
+    except BaseException:
+        if warmer is not None and warmer.is_alive():
+            warmer.terminate()  # interrupted: do not wait for the background compile
+        prog.close()
+        raise
+    if warmer is not None:
+        warmer.join()
+    prog.stage_name("trajectories")
 
     t0 = time.perf_counter()
     traces: dict[str, Any] = {}

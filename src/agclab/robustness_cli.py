@@ -26,7 +26,7 @@ def add_robustness_parser(subparsers) -> argparse.ArgumentParser:
         "robustness", help="vary plant parameters around a tuned controller (one at a time, Monte Carlo)",
         description="For one decision vector (a tune result, named parameters, or the paper's gains for "
                     "seed-paper), change Tg, Tt, Tr, Kr, Tp, Kp, R, B and the lines' T one at a time by "
-                    "-50/-25/+25/+50 %% in every area, and draw thousands of random plants (every entry "
+                    "-50/-25/+25/+50 % in every area, and draw thousands of random plants (every entry "
                     "uniform within +-spread) simulated in one batched call; report the distribution of "
                     "the objectives and of the time-domain metrics, and the worst case.")
     src = p.add_mutually_exclusive_group()

@@ -224,7 +224,8 @@ def _cmd_simulate(args) -> int:
     return 0
 
 
-def _add_source(p) -> None:
+def add_source_args(p) -> None:
+    """``--study NAME | --config FILE.toml`` (read by :func:`system_from_args`)."""
     src = p.add_mutually_exclusive_group()
     src.add_argument("--study", metavar="NAME", default=None,
                      help="a built-in system (default seed-paper: spec sections 1-4)")
@@ -239,7 +240,7 @@ def add_simulate_parser(sub) -> argparse.ArgumentParser:
                     "frequency, ACE and tie-line flow. Without --params/--params-file the seed-paper "
                     "study uses the paper's published gains (FPID: Tables 6+7, I: 8+9, PI: 10+11), "
                     "other systems the layout's defaults.")
-    _add_source(p)
+    add_source_args(p)
     p.add_argument("--controller", required=True, choices=_CONTROLLERS, help="secondary controller in every area")
     p.add_argument("--ipfc", action="store_true", help="put the system's FACTS devices (IPFCs) in the loop")
     g = p.add_mutually_exclusive_group()

@@ -115,6 +115,14 @@ def _variable_rows(cs: CompiledSystem) -> list[int]:
     return rows
 
 
+def _rate_limited(rate: str, grc: float | None) -> str:
+    """The rate expression clipped to +-grc (the closed-loop GRC), or unchanged."""
+    if grc is None:
+        return rate
+    r = _lit(grc)
+    return f"min(max({rate}, -{r}), {r})"
+
+
 def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str,
               delay_write: bool = True, open_loop: bool = False) -> dict[str, str]:
     """Emit the closed-loop right-hand side at one RK4 stage.
@@ -308,9 +316,7 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
                 L(f"{pg} = {em.c(co + 3)} * {v} + {S[xs]}")
                 L(f"{K[xs]} = ({em.c(co + 4)} * {v} - {S[xs]}) * {em.c(co + 2)}")
             rate = f"({pg} - {S[xs + 1]}) * {em.c(co + 5)}"
-            if unit.grc is not None:
-                r = _lit(unit.grc)
-                rate = f"min(max({rate}, -{r}), {r})"
+            rate = _rate_limited(rate, unit.grc)
             L(f"{K[xs + 1]} = {rate}")
             if kind == 0:
                 L(f"{K[xs + 2]} = ({S[xs + 1]} - {S[xs + 2]}) * {em.c(co + 7)}")
@@ -322,9 +328,7 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
             L(f"{dg} = ({v} - {S[xs]}) * {em.c(co + 2)}")
             L(f"{K[xs]} = {dg}")
             rate = f"({S[xs]} - {S[xs + 1]}) * {em.c(co + 3)} + {em.c(co + 7)} * {dg}"
-            if unit.grc is not None:
-                r = _lit(unit.grc)
-                rate = f"min(max({rate}, -{r}), {r})"
+            rate = _rate_limited(rate, unit.grc)
             L(f"{K[xs + 1]} = {rate}")
             L(f"{K[xs + 2]} = (3.0 * {S[xs + 1]} - {S[xs + 2]}) * {em.c(co + 5)}")
         else:
@@ -336,9 +340,7 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
             L(f"{fuel} = -{em.c(co + 7)} * {gov} + {S[xs + 2]}")
             L(f"{K[xs + 2]} = ((1.0 + {em.c(co + 7)}) * {gov} - {S[xs + 2]}) * {em.c(co + 6)}")
             rate = f"({fuel} - {S[xs + 3]}) * {em.c(co + 8)}"
-            if unit.grc is not None:
-                r = _lit(unit.grc)
-                rate = f"min(max({rate}, -{r}), {r})"
+            rate = _rate_limited(rate, unit.grc)
             L(f"{K[xs + 3]} = {rate}")
 
     # objective integrands

@@ -17,9 +17,9 @@ def add_linear_parser(subparsers) -> argparse.ArgumentParser:
         description="For a linear configuration (no GRC, no delay, a non-fuzzy controller) build the "
                     "closed-loop state matrix from the simulator's own equations and report its "
                     "eigenvalues, damping ratios, the least damped mode and the stability verdict.")
-    src = p.add_mutually_exclusive_group()
-    src.add_argument("--study", metavar="NAME", default=None, help="a built-in system (default seed-paper)")
-    src.add_argument("--config", metavar="FILE.toml", help="a system description in TOML")
+    from .cli import add_source_args
+
+    add_source_args(p)
     p.add_argument("--controller", required=True, choices=("none", "i", "pi", "pid"),
                    help="secondary controller in every area (FPID is nonlinear)")
     p.add_argument("--ipfc", "--facts", dest="ipfc", action="store_true", help="FACTS devices in the loop")

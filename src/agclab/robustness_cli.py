@@ -29,9 +29,9 @@ def add_robustness_parser(subparsers) -> argparse.ArgumentParser:
                     "-50/-25/+25/+50 % in every area, and draw thousands of random plants (every entry "
                     "uniform within +-spread) simulated in one batched call; report the distribution of "
                     "the objectives and of the time-domain metrics, and the worst case.")
-    src = p.add_mutually_exclusive_group()
-    src.add_argument("--study", metavar="NAME", default=None, help="a built-in system (default seed-paper)")
-    src.add_argument("--config", metavar="FILE.toml", help="a system description in TOML")
+    from .cli import add_source_args
+
+    add_source_args(p)
     p.add_argument("--controller", required=True, choices=_CONTROLLERS, help="secondary controller in every area")
     p.add_argument("--ipfc", "--facts", dest="ipfc", action="store_true",
                    help="put the system's FACTS devices in the loop")

@@ -133,6 +133,10 @@ def simulate_command(args) -> dict[str, Any]:
         opts["N"] = args.N
     if args.no_saturation:
         opts["saturate"] = False
+    if args.tune_mf:
+        if kind is not ControllerKind.FPID:
+            raise OptionError("--tune-mf applies to --controller fpid only")
+        opts["tune_mf"] = True
     spec = ControllerSpec(kind, **opts)
     cs = compile_system(system, spec, facts=bool(args.ipfc))
     x = params_from_args(args, cs.layout, system, args.controller, bool(args.ipfc))
@@ -266,6 +270,9 @@ def add_simulate_parser(sub) -> argparse.ArgumentParser:
                    help="derivative of ACE: PID default filtered N s/(s+N), FPID default exact")
     p.add_argument("--N", type=float, default=None, help="derivative filter bandwidth, rad/s (default 100)")
     p.add_argument("--no-saturation", action="store_true", help="FPID: do not clip the FLC inputs to [-1, 1]")
+    p.add_argument("--tune-mf", action="store_true",
+                   help="FPID: membership-function peaks are parameters (areaN.a_e1, a_e2, a_y), "
+                        "as in 'agclab tune --tune-mf'")
     p.add_argument("--json", action="store_true", help="print one strict JSON object to stdout")
     p.add_argument("--out", metavar="DIR", help="write trajectories.csv, metrics.json and a figure here")
     p.set_defaults(func=_cmd_simulate)

@@ -114,6 +114,16 @@ class CompiledSystem:
     #: generated kernel modules by time step (filled by agclab.codegen.get_kernels)
     _kernels: dict = field(default_factory=dict, compare=False, repr=False)
 
+    def __getstate__(self):
+        # the kernel cache holds imported modules: rebuilt on demand after unpickling
+        state = {f: getattr(self, f) for f in self.__dataclass_fields__}
+        state["_kernels"] = {}
+        return state
+
+    def __setstate__(self, state):
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+
     @property
     def n_states(self) -> int:
         return len(self.state_names)

@@ -174,7 +174,8 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
     if thresholds is None:
         thr = np.full(P, np.inf)
     else:
-        thr = np.ascontiguousarray(np.broadcast_to(np.asarray(thresholds, dtype=float), (P,)))
+        # a writable copy: a read-only array would be a second numba specialisation
+        thr = np.array(np.broadcast_to(np.asarray(thresholds, dtype=float), (P,)), dtype=float)
     if P == 0:
         return PopulationResult(np.zeros((0, N_OBJECTIVES)), np.zeros(0, dtype=np.int8))
     _check_load(cs, load)

@@ -295,8 +295,8 @@ def simulate_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: fl
     rec = np.full((n_rec, cs.n_signals, ((P + B - 1) // B) * B), np.nan)  # whole blocks
     J = np.empty((P, N_OBJECTIVES))
     st = np.empty(P, dtype=np.int8)
-    mod.sim(coef, load.times, load.values, load.slopes, h, n_steps * k, np.full(P, np.inf),
-            0, float(bound), float(df_limit), 50 * k, int(stride) * k, rec, J, st)
+    mod.sim_rec(coef, load.times, load.values, load.slopes, h, n_steps * k, np.full(P, np.inf),
+                0, float(bound), float(df_limit), 50 * k, int(stride) * k, rec, J, st)
     rec = rec[:, :, :P]
     t = np.arange(rec.shape[0]) * (dt * stride)
     if n_steps % stride:

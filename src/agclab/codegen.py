@@ -250,6 +250,15 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
         e = ace[a]
         uc = f"uc{a}{sfx}"
         kind = spec.kind
+
+        def derivative(n_row):
+            """D[ACE]: N (ACE - xf) with filter state xf (N in row cc + n_row), or exact."""
+            if spec.derivative is not DerivativeMode.FILTERED:
+                return dace[a]
+            de = f"de{a}{sfx}"
+            L(f"{de} = {em.c(cc + n_row)} * ({e} - {S[cst + 1]})")
+            L(f"{K[cst + 1]} = {de}")
+            return de
         if kind is ControllerKind.NONE:
             L(f"{uc} = 0.0")
         elif kind is ControllerKind.I:
@@ -260,20 +269,10 @@ def _emit_rhs(em: _Emitter, S: list[str], K: list[str], out: list[str], ind: str
             L(f"{uc} = -({em.c(cc)} * {e} + {em.c(cc + 1)} * {S[cst]})")
         elif kind is ControllerKind.PID:
             L(f"{K[cst]} = {e}")
-            if spec.derivative is DerivativeMode.FILTERED:
-                de = f"de{a}{sfx}"
-                L(f"{de} = {em.c(cc + 3)} * ({e} - {S[cst + 1]})")
-                L(f"{K[cst + 1]} = {de}")
-            else:
-                de = dace[a]
+            de = derivative(3)
             L(f"{uc} = -({em.c(cc)} * {e} + {em.c(cc + 1)} * {S[cst]} + {em.c(cc + 2)} * {de})")
         else:
-            if spec.derivative is DerivativeMode.FILTERED:
-                de = f"de{a}{sfx}"
-                L(f"{de} = {em.c(cc + 4)} * ({e} - {S[cst + 1]})")
-                L(f"{K[cst + 1]} = {de}")
-            else:
-                de = dace[a]
+            de = derivative(4)
             e1, e2, y = f"e1_{a}{sfx}", f"e2_{a}{sfx}", f"y{a}{sfx}"
             if spec.saturate:
                 L(f"{e1} = min(max({em.c(cc)} * {e}, -1.0), 1.0)")

@@ -273,7 +273,11 @@ def _magnitude(res) -> dict:
             f"{res['settings']['pop_size']} x {res['settings']['generations']} generations. ")
     text += ("The paper's tables were computed on a model its text does not fully specify (spec section 8), so the "
              "absolute values are qualitative targets, shown beside agclab's, never fitted.")
-    return {"id": "fpid_itae_value", "claim": "DE + FPID + IPFC reaches ITAE 0.2545 (Table 16).",
+    # the paper's value comes from a model it does not fully specify: the claim tested is
+    # the order of magnitude (within a factor of 2), not the digits
+    return {"id": "fpid_itae_value",
+            "claim": "DE + FPID + IPFC reaches an ITAE of the order of the paper's 0.2545 "
+                     "(Table 16; within a factor of 2).",
             "holds": None if ratio is None else bool(0.5 <= ratio <= 2.0), "text": text,
             "numbers": {"agclab": b, "paper": t16["DE + FPID + IPFC"], "ratio": ratio}}
 

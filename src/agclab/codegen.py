@@ -473,7 +473,9 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     Two functions with one body, both built from the same emitted stage:
 
     * ``sim`` (``stride = 0``): the batched mode, objectives and status only; its stage
-      stores no signals (34 % faster on FPID + IPFC than storing them);
+      stores no signals (34 % faster on FPID + IPFC than storing them), and at every check
+      point it packs the candidates still running into the fewest blocks, so candidates
+      that passed their thresholds or diverged stop costing time;
     * ``sim_rec`` (``stride >= 1``): also writes every signal into ``REC`` every
       ``stride`` steps and at t = T (the trajectory mode).
 
@@ -580,7 +582,103 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "",
         ]
 
-    src += function("sim", stage_plain, False) + function("sim_rec", stage_rec, True)
+    def compacting(name, stage):
+        """The batched kernel: all blocks advance in lockstep, and at every check point the
+        candidates still running are packed into the fewest blocks, so those that passed
+        their thresholds (or diverged) stop costing time.  Lanes never interact, so a
+        candidate's numbers do not depend on which lane or block it runs in."""
+        lane_rows = em.size
+        return [
+        "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
+        f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, stout):",
+        '    """Objectives and status of P candidates (columns of coef); see agclab.codegen."""',
+        f"    B = {em.B}",
+        "    P = coef.shape[1]",
+        "    n_coef = coef.shape[0]",
+        "    n_seg = TS.shape[0]",
+        "    half = 0.5 * h",
+        "    h6 = h / 6.0",
+        "    nblk = (P + B - 1) // B",
+        f"    WA = np.zeros((nblk, {lane_rows * em.B}))",
+        "    STA = np.zeros((nblk, B), dtype=np.int8)",
+        f"    BUFA = np.zeros((nblk, {n_a}, {dmax}, 4, B))",
+        "    THA = np.empty((nblk, B))",
+        "    IDX = np.empty((nblk, B), dtype=np.int64)  # candidate of each lane, -1: none",
+        "    for blk in range(nblk):",
+        "        b0 = blk * B",
+        "        nb = min(B, P - b0)",
+        "        for b in range(B):",
+        "            src = b0 + min(b, nb - 1)  # padding lanes repeat the last candidate",
+        "            IDX[blk, b] = b0 + b if b < nb else -1",
+        "            THA[blk, b] = thr[src]",
+        "            for r in range(n_coef):",
+        "                WA[blk, r * B + b] = coef[r, src]",
+        "    seg = -1",
+        "    nact = nblk",
+        "    for step in range(n_steps):",
+        "        t0 = step * h",
+        "        while seg + 1 < n_seg and TS[seg + 1] <= t0 + 1e-9:",
+        "            seg += 1",
+        *[f"        slot{a} = step % {int(delays[a])}" for a in range(n_a) if delays[a] > 0],
+        "        for blk in range(nact):",
+        "            W = WA[blk]",
+        "            ST = STA[blk]",
+        "            BUF = BUFA[blk]",
+        "            for st in range(4):",
+        "                tq = t0 if st == 0 else (t0 + h if st == 3 else t0 + half)",
+        "                wt = h6 if (st == 0 or st == 3) else 2.0 * h6",
+        "                keep = 0.0 if st == 0 else 1.0",
+        "                aw = 2.0 if (st == 1 or st == 2) else 1.0",
+        "                nxt = half if st < 2 else (h if st == 2 else 0.0)",
+        *[f"                ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (tq - TS[seg])) if seg >= 0 else 0.0"
+          for a in range(n_a)],
+        "                for b in range(B):",
+        *[f"                    {ln}" for ln in coef_loads],
+        *stage,
+        "            for b in range(B):",
+        *update,
+        "        if (step + 1) % check_every == 0 or step == n_steps - 1:",
+        "            # retire finished lanes (diverged, or above their threshold) ...",
+        "            last = step == n_steps - 1",
+        "            for blk in range(nact):",
+        "                for b in range(B):",
+        "                    i = IDX[blk, b]",
+        "                    if i < 0:",
+        "                        continue",
+        "                    s_ = STA[blk, b]",
+        f"                    if s_ == 0 and WA[blk, ({em.oJ} + obj) * B + b] > THA[blk, b]:",
+        "                        s_ = 2",
+        "                    if s_ != 0 or last:",
+        "                        stout[i] = s_",
+        "                        for r in range(5):",
+        f"                            Jout[i, r] = np.inf if s_ == 1 else WA[blk, ({em.oJ} + r) * B + b]",
+        "                        IDX[blk, b] = -1",
+        "            # ... and pack the running ones into the first blocks (targets never pass sources)",
+        "            pos = 0",
+        "            for blk in range(nact):",
+        "                for b in range(B):",
+        "                    if IDX[blk, b] >= 0:",
+        "                        tb = pos // B",
+        "                        tl = pos % B",
+        "                        if tb != blk or tl != b:",
+        f"                            for r in range({lane_rows}):",
+        "                                WA[tb, r * B + tl] = WA[blk, r * B + b]",
+        "                            for a_ in range(BUFA.shape[1]):",
+        "                                for d_ in range(BUFA.shape[2]):",
+        "                                    for s4 in range(4):",
+        "                                        BUFA[tb, a_, d_, s4, tl] = BUFA[blk, a_, d_, s4, b]",
+        "                            STA[tb, tl] = STA[blk, b]",
+        "                            THA[tb, tl] = THA[blk, b]",
+        "                            IDX[tb, tl] = IDX[blk, b]",
+        "                            IDX[blk, b] = -1",
+        "                        pos += 1",
+        "            nact = (pos + B - 1) // B",
+        "            if nact == 0:",
+        "                break",
+        "",
+        ]
+
+    src += compacting("sim", stage_plain) + function("sim_rec", stage_rec, True)
     return "\n".join(src)
 
 

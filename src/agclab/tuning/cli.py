@@ -95,6 +95,15 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
                    help="fpid: also tune the membership-function peaks (a_e1, a_e2, a_y per area)")
     g.add_argument("--no-early-termination", action="store_true",
                    help="simulate every trial to the end (same results, slower)")
+    r = p.add_argument_group("robust tuning (evaluate every candidate on a set of plants)")
+    r.add_argument("--robust", metavar="P1,P2,...|all",
+                   help="plant parameters to perturb one at a time in every area (Tg, Tt, Tr, Kr, "
+                        "Tp, Kp, R, B, T or 'all'); the plant set is the nominal plant plus each "
+                        "parameter at -/+ --robust-change")
+    r.add_argument("--robust-change", type=float, default=25.0, metavar="PERCENT",
+                   help="relative change of each perturbed parameter (default 25 %%)")
+    r.add_argument("--aggregate", choices=("worst", "mean"), default="worst",
+                   help="objective over the plant set: worst case (default) or mean")
     p.set_defaults(func=cmd_tune)
     return p
 
@@ -161,9 +170,27 @@ def problem_from_args(args):
         if not system.facts:
             raise OptionError(f"--ipfc: the system {system.name!r} has no FACTS devices")
         facts = True
-    return build_problem(system, controller, facts=facts, objective=objective, load=load,
-                         horizon=args.horizon, dt=args.dt,
-                         early_termination=not args.no_early_termination)
+    problem = build_problem(system, controller, facts=facts, objective=objective, load=load,
+                            horizon=args.horizon, dt=args.dt,
+                            early_termination=not args.no_early_termination)
+    if getattr(args, "robust", None):
+        from dataclasses import replace
+
+        from agclab.robustness import PARAMETERS, robust_plants
+        from agclab.tuning.problem import Aggregate
+
+        names = PARAMETERS if args.robust.strip().lower() == "all" else tuple(
+            n.strip() for n in args.robust.split(",") if n.strip())
+        unknown = [n for n in names if n not in PARAMETERS]
+        if unknown:
+            raise OptionError(f"--robust: unknown parameter(s) {', '.join(unknown)}; "
+                              f"allowed: {', '.join(PARAMETERS)} or all")
+        c = float(args.robust_change) / 100.0
+        if not (0.0 < c < 1.0):
+            raise OptionError(f"--robust-change must be a percentage in (0, 100), got {args.robust_change!r}")
+        plants = robust_plants(problem.compiled, names, (-c, c))
+        problem = replace(problem, plants=tuple(plants), aggregate=Aggregate(args.aggregate))
+    return problem
 
 
 def settings_from_args(args):

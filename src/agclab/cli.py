@@ -20,10 +20,24 @@ import numpy as np
 from .errors import AgclabError, OptionError, ParameterError
 
 __all__ = ["main", "build_parser", "system_from_args", "load_from_args", "params_from_args",
+           "CONTROLLER_CHOICES", "TUNABLE_CONTROLLER_CHOICES", "LOAD_CHOICES", "OBJECTIVE_CHOICES",
            "simulate_command"]
 
-_CONTROLLERS = ("none", "i", "pi", "pid", "fpid")
-_LOADS = ("step", "random", "case1", "case2", "case3")
+def _choices(enum) -> tuple[str, ...]:
+    return tuple(m.value for m in enum)
+
+
+from .controllers import ControllerKind as _CK  # noqa: E402  (enums only: cheap imports)
+from .loads import LoadKind as _LK  # noqa: E402
+from .objectives import Objective as _OB  # noqa: E402
+
+#: Command-line spellings, derived from the library's enums (the only place strings live).
+CONTROLLER_CHOICES = _choices(_CK)
+TUNABLE_CONTROLLER_CHOICES = tuple(c for c in CONTROLLER_CHOICES if c != _CK.NONE.value)
+LOAD_CHOICES = _choices(_LK)
+OBJECTIVE_CHOICES = _choices(_OB)
+_CONTROLLERS = CONTROLLER_CHOICES
+_LOADS = LOAD_CHOICES
 
 
 class _Parser(argparse.ArgumentParser):

@@ -16,9 +16,9 @@ from .errors import OptionError
 
 __all__ = ["add_robustness_parser", "cmd_robustness"]
 
-_CONTROLLERS = ("none", "i", "pi", "pid", "fpid")
-_LOADS = ("step", "random", "case1", "case2", "case3")
-_OBJECTIVES = ("itae", "iae", "itse", "ise", "itae_ft")
+from .cli import CONTROLLER_CHOICES as _CONTROLLERS  # noqa: E402
+from .cli import LOAD_CHOICES as _LOADS  # noqa: E402
+from .cli import OBJECTIVE_CHOICES as _OBJECTIVES  # noqa: E402
 
 
 def add_robustness_parser(subparsers) -> argparse.ArgumentParser:

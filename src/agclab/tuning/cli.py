@@ -19,9 +19,9 @@ from agclab.errors import AgclabError, OptionError
 
 __all__ = ["add_tune_parser", "add_compare_parser", "cmd_tune", "cmd_compare", "main"]
 
-_CONTROLLERS = ("i", "pi", "pid", "fpid")
-_OBJECTIVES = ("itae", "iae", "itse", "ise", "itae_ft")
-_LOADS = ("step", "random", "case1", "case2", "case3")
+from agclab.cli import LOAD_CHOICES as _LOADS  # noqa: E402
+from agclab.cli import OBJECTIVE_CHOICES as _OBJECTIVES  # noqa: E402
+from agclab.cli import TUNABLE_CONTROLLER_CHOICES as _CONTROLLERS  # noqa: E402
 _STRATEGIES = {"rand1bin": "RAND_1_BIN", "best1bin": "BEST_1_BIN",
                "current-to-best1bin": "CURRENT_TO_BEST_1_BIN"}
 _FMODES = ("constant", "dither", "dither-individual", "fuzzy")
@@ -132,13 +132,9 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _system(args):
-    if args.study is not None:
-        from agclab.builtin import load_builtin
+    from agclab.cli import system_from_args
 
-        return load_builtin(args.study)
-    from agclab.config import load_system
-
-    return load_system(args.config)
+    return system_from_args(args)
 
 
 def problem_from_args(args):

@@ -1,8 +1,9 @@
 """The batched kernel's bookkeeping: thresholds, lane packing, threads, padding.
 
 What is compared: ``simulate_population`` with and without per-candidate thresholds, with
-one and two threads, on permuted populations and on population sizes that leave padding
-lanes in the last block.  The kernel advances blocks of candidates in lockstep and packs
+one and two threads, on permuted populations, on population sizes that leave padding
+lanes in the last block (which then runs only its occupied 8-lane sub-blocks), and with
+the single-objective kernels of the tuning path (``only=True``).  The kernel advances blocks of candidates in lockstep and packs
 the running ones into the fewest blocks whenever some stop (a DE trial above its parent's
 objective, or a diverged loop), so a candidate may change lane and block mid-run.  Lanes
 never interact, so every number must be *bit-identical* to the unthresholded run: the
@@ -65,3 +66,19 @@ def test_all_stopped_early_returns_every_candidate(fpid):
     assert np.all(np.isin(res.status[~fin], [Status.PRUNED, Status.DIVERGED]))
     dv = res.status == Status.DIVERGED
     assert np.all(np.isinf(res.objectives[dv])) and np.all(np.isfinite(res.objectives[~dv]))
+
+
+@pytest.mark.parametrize("objective", list(ag.Objective))
+def test_single_objective_kernel_is_bit_identical(fpid, objective):
+    """``only=True`` integrates one objective: the same number to the bit, others NaN."""
+    cs, X, load, ref = fpid
+    n = 21  # one full block and one with 5 lanes (a single sub-block)
+    thr = ref.objectives[:n, objective.index] * np.where(np.arange(n) % 3 == 0, 0.5, 2.0)
+    full = ag.simulate_population(cs, X[:n], load, thresholds=thr, objective=objective, threads=1)
+    one = ag.simulate_population(cs, X[:n], load, thresholds=thr, objective=objective,
+                                 only=True, threads=2)
+    assert np.array_equal(one.status, full.status)
+    k = objective.index
+    assert np.array_equal(one.objectives[:, k], full.objectives[:, k])
+    others = np.delete(one.objectives, k, axis=1)
+    assert np.all(np.isnan(others))

@@ -367,65 +367,212 @@ def _emit_mf(L, x, a, iw0, iw1, m, inside: bool = False):
     L(f"{m}4 = (min(max(({x} - {a}) * {iw0}, 0.0), 1.0){hi})")
 
 
+class _Sym:
+    """A code expression that supports + - * with numbers and other expressions.
+
+    The centroid coefficients below are written once as formulas in the output peak
+    ``ay``: with a literal ``ay`` they are evaluated to numbers here, with a per-candidate
+    ``ay`` (tuned MFs) they become emitted expressions that LLVM simplifies.
+    """
+
+    __slots__ = ("e",)
+
+    def __init__(self, e: str):
+        self.e = e
+
+    @staticmethod
+    def _s(v) -> str:
+        return v.e if isinstance(v, _Sym) else _lit(float(v))
+
+    def __add__(self, o):
+        return _Sym(f"({self.e} + {_Sym._s(o)})")
+
+    def __radd__(self, o):
+        return _Sym(f"({_Sym._s(o)} + {self.e})")
+
+    def __sub__(self, o):
+        return _Sym(f"({self.e} - {_Sym._s(o)})")
+
+    def __rsub__(self, o):
+        return _Sym(f"({_Sym._s(o)} - {self.e})")
+
+    def __mul__(self, o):
+        return _Sym(f"({self.e} * {_Sym._s(o)})")
+
+    def __rmul__(self, o):
+        return _Sym(f"({_Sym._s(o)} * {self.e})")
+
+    def __truediv__(self, o):
+        return _Sym(f"({self.e} / {_Sym._s(o)})")
+
+    def __neg__(self):
+        return _Sym(f"(-{self.e})")
+
+
+def _centroid_coefficients(ay):
+    """Coefficients of the exact centroid as polynomials in the five clip levels.
+
+    The output sets have peaks (-1, -ay, 0, ay, 1); segment j = 0..3 spans [q_j, q_j + w_j]
+    between peaks j and j + 1, w = (1 - ay, ay, ay, 1 - ay), q = (-1, -ay, 0, ay).  On
+    segment j the aggregate is f(s) = max(min(c_j, 1 - s), min(c_{j+1}, s)), s in [0, 1],
+    and by inclusion-exclusion, with o_j = g - g^2 and g = min(c_j, c_{j+1}, 1/2)::
+
+        int f ds   = I(c_j) + I(c_{j+1}) - o_j,            I(c) = c - c^2/2
+        int s f ds = P(c_j) + Q(c_{j+1}) - o_j / 2,        P(c) = (1 - (1 - c)^3)/6,
+                                                            Q(c) = c/2 - c^3/6
+
+    The area is den = sum_j w_j int f ds and the first moment num = sum_j w_j (q_j int f ds
+    + w_j int s f ds).  Collected per level k (P + Q = I)::
+
+        den = sum_k c_k (d1_k + d2_k c_k)               - sum_j w_j o_j
+        num = sum_k c_k (n1_k + c_k (n2_k + n3_k c_k)) - sum_j v_j o_j,   v_j = w_j q_j + w_j^2/2
+
+    Returns ``(d1, d2, n1, n2, n3, w, v)``: lists of numbers (literal ``ay``) or
+    :class:`_Sym` expressions.
+    """
+    wo = 1.0 - ay
+    w = [wo, ay, ay, wo]
+    q = [-1.0, -ay, 0.0, ay]
+    wq = [w[j] * q[j] for j in range(4)]
+    d1, d2, n1, n2, n3 = [], [], [], [], []
+    for k in range(5):
+        left, right = k - 1, k  # the segments that end / start at peak k
+        alpha = (w[left] if left >= 0 else 0.0) + (w[right] if right <= 3 else 0.0)
+        beta = (wq[left] if left >= 0 else 0.0) + (wq[right] if right <= 3 else 0.0)
+        gamma = w[right] * w[right] if right <= 3 else 0.0  # weight of P(c_k)
+        delta = w[left] * w[left] if left >= 0 else 0.0     # weight of Q(c_k)
+        d1.append(alpha)
+        d2.append(-0.5 * alpha)
+        n1.append(beta + 0.5 * gamma + 0.5 * delta)
+        n2.append(-0.5 * beta - 0.5 * gamma)
+        n3.append((gamma - delta) * (1.0 / 6.0))
+    v = [wq[j] + 0.5 * w[j] * w[j] for j in range(4)]
+    return d1, d2, n1, n2, n3, w, v
+
+
+def _rule_terms(rules: np.ndarray) -> tuple[str, list[tuple[tuple[int, ...], list[tuple[int, tuple[int, ...]]]]]]:
+    """Factor the max-min rule aggregation (distributivity of the min/max lattice).
+
+    ``max_j min(mu_i, nu_j) = min(mu_i, max_j nu_j)``: for each output set, the rules of
+    one row (or one column) collapse to a single min.  Returns the orientation with fewer
+    operations (``"row"``: factor over e1's sets) and, per output set, its terms
+    ``(i, (j, ...))``.  Exact: min and max do not round.
+    """
+    best = None
+    for orient, R in (("row", rules), ("col", rules.T)):
+        per_out = []
+        groups = set()
+        for k in range(5):
+            terms = []
+            for i in range(5):
+                cols = tuple(int(j) for j in np.nonzero(R[i] == k)[0])
+                if cols:
+                    terms.append((i, cols))
+                    if len(cols) > 1:
+                        groups.add(cols)
+            per_out.append(terms)
+        cost = sum(len(g) - 1 for g in groups) + sum(2 * len(t) - 1 for t in per_out if t)
+        if best is None or cost < best[0]:
+            best = (cost, orient, per_out)
+    return best[1], best[2]
+
+
+def _is_zero(v) -> bool:
+    return not isinstance(v, _Sym) and float(v) == 0.0
+
+
+def _times(coef, x: str) -> str:
+    """``coef * x`` as code ('' when the literal coefficient is 0)."""
+    if _is_zero(coef):
+        return ""
+    if not isinstance(coef, _Sym) and float(coef) == 1.0:
+        return x
+    return f"{_Sym._s(coef)} * {x}"
+
+
+def _horner(x: str, coefs) -> str:
+    """``x * (a1 + x * (a2 + x * a3 ...))`` as code, literal zeros dropped ('' if all 0)."""
+    coefs = list(coefs)
+    while coefs and _is_zero(coefs[-1]):
+        coefs.pop()
+    if not coefs:
+        return ""
+    inner = _Sym._s(coefs[-1])
+    for a in reversed(coefs[:-1]):
+        inner = f"{x} * {inner}" if _is_zero(a) else f"({_Sym._s(a)} + {x} * {inner})"
+    return f"{x} * {inner}" if inner[0] == "(" or inner[0].isalpha() else f"{inner} * {x}"
+
+
 def _emit_flc(L, e1, e2, mf, y, tag, inside: bool = False):
     """Emit the Mamdani FLC of spec section 2 with the exact centroid, inline.
 
     Memberships: five triangles at (-1, -a, 0, a, 1), feet at the neighbouring peaks,
     zero outside [-1, 1].  AND = min, implication = min, aggregation = max over the 25
-    rules of :data:`~agclab.compiled.DEFAULT_RULES`.  On each output segment [q, q + w]
-    between neighbouring peaks only two sets are non-zero; with s = (y - q)/w the
-    aggregate is f(s) = max(min(cj, 1 - s), min(ck, s)), and by inclusion-exclusion
-    (min of the two = min(cj, ck, s, 1 - s)) with g = min(cj, ck, 1/2)::
-
-        int_0^1 f ds   = I(cj) + I(ck) - (g - g^2),               I(v) = v - v^2/2
-        int_0^1 s f ds = (1 - (1 - cj)^3)/6 + ck/2 - ck^3/6 - (g - g^2)/2
-
-    The centroid is sum w (q A + w M) / sum w A, 0 when no rule fires.  Inline code
-    (no calls) keeps the loop over the block vectorisable.
+    rules of :data:`~agclab.compiled.DEFAULT_RULES`, factored as in :func:`_rule_terms`
+    (33 min/max instead of 45).  The centroid of the clipped, max-aggregated output sets
+    is integrated exactly, as polynomials in the clip levels (:func:`_centroid_coefficients`);
+    0 when no rule fires.  Inline code (no calls) keeps the loop over the block
+    vectorisable.
     """
     a1, p1, q1, a2, p2, q2, ay = mf
     mx, my = f"fa{tag}_", f"fb{tag}_"
     _emit_mf(L, e1, a1, p1, q1, mx, inside)
     _emit_mf(L, e2, a2, p2, q2, my, inside)
-    groups = {}
     from .compiled import DEFAULT_RULES
-    for i in range(5):
-        for j in range(5):
-            groups.setdefault(int(DEFAULT_RULES[i, j]), []).append(f"min({mx}{i}, {my}{j})")
+    orient, per_out = _rule_terms(DEFAULT_RULES)
+    outer, inner = (mx, my) if orient == "row" else (my, mx)
+    made: dict[tuple[int, ...], str] = {}
     cl = []
     for k in range(5):
-        terms = groups.get(k, [])
+        terms = []
+        for i, cols in per_out[k]:
+            if len(cols) == 1:
+                v = f"{inner}{cols[0]}"
+            else:
+                v = made.get(cols)
+                if v is None:
+                    v = made[cols] = f"nv{tag}_{''.join(map(str, cols))}"
+                    expr = f"{inner}{cols[0]}"
+                    for j in cols[1:]:
+                        expr = f"max({expr}, {inner}{j})"
+                    L(f"{v} = {expr}")
+            terms.append(f"min({outer}{i}, {v})")
         expr = terms[0] if terms else "0.0"
         for t_ in terms[1:]:
             expr = f"max({expr}, {t_})"
         name = f"cl{tag}_{k}"
         L(f"{name} = {expr}")
         cl.append(name)
-    wy = f"(1.0 - {ay})"
-    segs = ((cl[0], cl[1], "-1.0", wy), (cl[1], cl[2], f"(-{ay})", ay),
-            (cl[2], cl[3], "0.0", ay), (cl[3], cl[4], ay, wy))
-    dens, nums = [], []
-    for j, (cj, ck, q, w) in enumerate(segs):
-        g, ov, A, r, M = (f"{n}{tag}_{j}" for n in ("sg", "so", "sA", "sr", "sM"))
-        L(f"{g} = min(min({cj}, {ck}), 0.5)")
-        L(f"{ov} = {g} - {g} * {g}")
-        L(f"{A} = {cj} - 0.5 * {cj} * {cj} + {ck} - 0.5 * {ck} * {ck} - {ov}")
-        L(f"{r} = 1.0 - {cj}")
-        L(f"{M} = (1.0 - {r} * {r} * {r}) * (1.0 / 6.0) + 0.5 * {ck} - {ck} * {ck} * {ck} * (1.0 / 6.0) - 0.5 * {ov}")
-        dens.append(f"{w} * {A}")
-        nums.append(f"{w} * ({q} * {A} + {w} * {M})")
+    try:
+        ayv = float(ay)
+    except ValueError:
+        ayv = _Sym(ay)
+    d1, d2, n1, n2, n3, w, v = _centroid_coefficients(ayv)
+    dens = [_horner(c, (d1[k], d2[k])) for k, c in enumerate(cl)]
+    nums = [_horner(c, (n1[k], n2[k], n3[k])) for k, c in enumerate(cl)]
+    for j in range(4):
+        g, ov = f"sg{tag}_{j}", f"so{tag}_{j}"
+        L(f"{g} = min(min({cl[j]}, {cl[j + 1]}), 0.5)")
+        L(f"{ov} = {g} * (1.0 - {g})")
+        dens.append(_times(-w[j], ov))
+        nums.append(_times(-v[j], ov))
+    dens = [t for t in dens if t] or ["0.0"]
+    nums = [t for t in nums if t] or ["0.0"]
     L(f"den{tag} = " + " + ".join(dens))
     L(f"num{tag} = " + " + ".join(nums))
     L(f"{y} = num{tag} / den{tag} if den{tag} > 0.0 else 0.0")
 
 
-def _emit_stage(em: _Emitter, ind: str, record: bool) -> list[str]:
+def _emit_stage(em: _Emitter, ind: str, record: bool, only: int | None = None) -> list[str]:
     """Emit one RK4 stage for candidate ``b``: states from ``XS``, derivatives into ``A``.
 
     The enclosing loop over the stages sets ``tq`` (stage time), ``wt`` (quadrature
-    weight h/6 or h/3), ``keep``/``aw`` (A = keep * A + aw * k), ``nxt`` (offset of the
-    next stage's input) and the loads ``ld{a}``.  With ``record``, the stage-0 signals
-    are stored in the signal rows of ``W`` (copied to ``REC`` on recorded steps).
+    weight h/6 or h/3), ``aw`` (A += aw * k; the update zeroes A, so no stage reads a
+    stale accumulator), ``nxt`` (offset of the next stage's input) and the loads
+    ``ld{a}``.  With ``record``, the stage-0 signals are stored in the signal rows of
+    ``W`` (copied to ``REC`` on recorded steps).  ``only``: integrate that objective
+    alone (index into :class:`~agclab.objectives.Objective`), so the stage does not pay
+    for the four a tuning run never reads.
     """
     cs = em.cs
     n = cs.n_states
@@ -441,9 +588,11 @@ def _emit_stage(em: _Emitter, ind: str, record: bool) -> list[str]:
             L(f"{em.w(em.oS + r)} = {sg[name]}")
     # objective integrals: the RK4 weights at the stage times t, t+h/2, t+h/2, t+h
     for r, expr in enumerate(("wt * tq * ia", "wt * ia", "wt * tq * iq", "wt * iq", "wt * tq * if_")):
-        L(f"{em.w(em.oJ + r)} += {expr}")
+        if only is None or r == only:
+            L(f"{em.w(em.oJ + r)} += {expr}")
     for i in range(n):
-        L(f"{em.w(em.oA + i)} = keep * {em.w(em.oA + i)} + aw * k{i}")
+        # A = 0 + k, A + 2k, A + 2k, A + k: the same roundings as keep * A + aw * k
+        L(f"{em.w(em.oA + i)} += aw * k{i}")
         L(f"{em.w(em.oXS + i)} = {em.w(em.oX + i)} + nxt * k{i}")
     return out
 
@@ -462,6 +611,7 @@ def _emit_update(em: _Emitter, ind: str) -> list[str]:
     for i in range(n):
         out.append(f"{ind}{em.w(em.oX + i)} = 0.0 if bad else n{i}")
         out.append(f"{ind}{em.w(em.oXS + i)} = 0.0 if bad else n{i}")
+        out.append(f"{ind}{em.w(em.oA + i)} = 0.0")
     for r in range(5):
         out.append(f"{ind}{em.w(em.oJ + r)} = 0.0 if bad else {em.w(em.oJ + r)}")
     return out
@@ -470,12 +620,14 @@ def _emit_update(em: _Emitter, ind: str) -> list[str]:
 def generate_source(cs: CompiledSystem, dt: float) -> str:
     """Python source of the kernels of ``cs`` at time step ``dt`` (delays in whole steps).
 
-    Two functions with one body, both built from the same emitted stage:
+    Kernels with one body, all built from the same emitted stage:
 
     * ``sim`` (``stride = 0``): the batched mode, objectives and status only; its stage
       stores no signals (34 % faster on FPID + IPFC than storing them), and at every check
       point it packs the candidates still running into the fewest blocks, so candidates
       that passed their thresholds or diverged stop costing time;
+    * ``sim_o0`` ... ``sim_o4``: ``sim`` integrating one objective only (the tuning
+      path: the other four columns of ``Jout`` are left 0);
     * ``sim_rec`` (``stride >= 1``): also writes every signal into ``REC`` every
       ``stride`` steps and at t = T (the trajectory mode).
 
@@ -487,6 +639,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     cs_d = _with_ainfo(cs, ainfo)
     em = _Emitter(cs_d)
     stage_plain = _emit_stage(em, " " * 20, record=False)
+    stage_only = [_emit_stage(em, " " * 20, record=False, only=k) for k in range(5)]
     stage_rec = _emit_stage(em, " " * 20, record=True)
     update = _emit_update(em, " " * 16)
     coef_loads = [f"c{r} = {em.w(r)}" for r in sorted(em.used)]
@@ -542,8 +695,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         f"{ind}        break",
         f"{ind}    tq = t0 if st == 0 else (t0 + h if st == 3 else t0 + half)",
         f"{ind}    wt = 0.0 if last else (h6 if (st == 0 or st == 3) else 2.0 * h6)",
-        f"{ind}    keep = 0.0 if st == 0 else 1.0",
-        f"{ind}    aw = 2.0 if (st == 1 or st == 2) else 1.0",
+                f"{ind}    aw = 2.0 if (st == 1 or st == 2) else 1.0",
         f"{ind}    nxt = half if st < 2 else (h if st == 2 else 0.0)",
         f"{ind}    rec_now = record and st == 0",
         *[f"{ind}    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (tq - TS[seg])) if seg >= 0 else 0.0"
@@ -583,11 +735,15 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         ]
 
     def compacting(name, stage):
-        """The batched kernel: all blocks advance in lockstep, and at every check point the
-        candidates still running are packed into the fewest blocks, so those that passed
-        their thresholds (or diverged) stop costing time.  Lanes never interact, so a
-        candidate's numbers do not depend on which lane or block it runs in."""
+        """The batched kernel: each block runs alone from one check point to the next (its
+        work array stays in L1), and at every check point the candidates still running are
+        packed into the fewest blocks, so those that passed their thresholds (or diverged)
+        stop costing time; a part-full last block runs only the SUB-lane groups that hold
+        candidates (its loop has a runtime trip count of 8 or 16: half the cost when <= 8
+        remain).  Lanes never interact, so a candidate's numbers do not depend on which
+        lane or block it runs in."""
         lane_rows = em.size
+        sub = kernels.SUB_BLOCK
         return [
         "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
         f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, stout):",
@@ -613,30 +769,41 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "            THA[blk, b] = thr[src]",
         "            for r in range(n_coef):",
         "                WA[blk, r * B + b] = coef[r, src]",
-        "    seg = -1",
+        "    seg0 = -1",
         "    nact = nblk",
-        "    for step in range(n_steps):",
-        "        t0 = step * h",
-        "        while seg + 1 < n_seg and TS[seg + 1] <= t0 + 1e-9:",
-        "            seg += 1",
-        *[f"        slot{a} = step % {int(delays[a])}" for a in range(n_a) if delays[a] > 0],
+        f"    SUB = {sub}  # lanes of one vectorised sub-block; a block is B // SUB of them",
+        "    # the last block may be part full: it runs only the sub-blocks that hold lanes",
+        "    ns_last = (P - (nblk - 1) * B + SUB - 1) // SUB",
+        "    # each block runs alone from one check point to the next, so its work array",
+        "    # stays in L1; lanes never interact, so the order changes no number",
+        "    for step0 in range(0, n_steps, check_every):",
+        "        step1 = min(step0 + check_every, n_steps)",
         "        for blk in range(nact):",
         "            W = WA[blk]",
         "            ST = STA[blk]",
         "            BUF = BUFA[blk]",
-        "            for st in range(4):",
-        "                tq = t0 if st == 0 else (t0 + h if st == 3 else t0 + half)",
-        "                wt = h6 if (st == 0 or st == 3) else 2.0 * h6",
-        "                keep = 0.0 if st == 0 else 1.0",
-        "                aw = 2.0 if (st == 1 or st == 2) else 1.0",
-        "                nxt = half if st < 2 else (h if st == 2 else 0.0)",
-        *[f"                ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (tq - TS[seg])) if seg >= 0 else 0.0"
+        "            seg = seg0",
+        "            nl = B if blk < nact - 1 else ns_last * SUB",
+        "            for step in range(step0, step1):",
+        "                t0 = step * h",
+        "                while seg + 1 < n_seg and TS[seg + 1] <= t0 + 1e-9:",
+        "                    seg += 1",
+        *[f"                slot{a} = step % {int(delays[a])}" for a in range(n_a) if delays[a] > 0],
+        "                for st in range(4):",
+        "                    tq = t0 if st == 0 else (t0 + h if st == 3 else t0 + half)",
+        "                    wt = h6 if (st == 0 or st == 3) else 2.0 * h6",
+        "                    aw = 2.0 if (st == 1 or st == 2) else 1.0",
+        "                    nxt = half if st < 2 else (h if st == 2 else 0.0)",
+        *[f"                    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (tq - TS[seg])) if seg >= 0 else 0.0"
           for a in range(n_a)],
-        "                for b in range(B):",
-        *[f"                    {ln}" for ln in coef_loads],
-        *stage,
-        "            for b in range(B):",
-        *update,
+        "                    for b in range(nl):",
+        *[f"                        {ln}" for ln in coef_loads],
+        *["    " + ln for ln in stage],
+        "                for b in range(nl):",
+        *["    " + ln for ln in update],
+        "        step = step1 - 1",
+        "        while seg0 + 1 < n_seg and TS[seg0 + 1] <= step * h + 1e-9:",
+        "            seg0 += 1",
         "        if (step + 1) % check_every == 0 or step == n_steps - 1:",
         "            # retire finished lanes (diverged, or above their threshold) ...",
         "            last = step == n_steps - 1",
@@ -673,12 +840,16 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "                            IDX[blk, b] = -1",
         "                        pos += 1",
         "            nact = (pos + B - 1) // B",
+        "            ns_last = (pos - (nact - 1) * B + SUB - 1) // SUB",
         "            if nact == 0:",
         "                break",
         "",
         ]
 
-    src += compacting("sim", stage_plain) + function("sim_rec", stage_rec, True)
+    src += compacting("sim", stage_plain)
+    for k, stage_k in enumerate(stage_only):  # numba compiles only the ones called
+        src += compacting(f"sim_o{k}", stage_k)
+    src += function("sim_rec", stage_rec, True)
     return "\n".join(src)
 
 

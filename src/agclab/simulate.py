@@ -15,7 +15,7 @@ from typing import Mapping
 import numpy as np
 
 from .codegen import get_kernels
-from .kernels import BLOCK
+from .kernels import BLOCK, SUB_BLOCK
 from .compiled import CompiledSystem
 from .errors import ParameterError
 from .loads import LoadScenario
@@ -71,14 +71,30 @@ def default_threads() -> int:
 
 
 def _chunks(P: int, threads: int | None) -> list[tuple[int, int]]:
-    """Split P candidates into at most ``threads`` ranges of whole blocks."""
+    """Split P candidates into at most ``threads`` ranges of whole sub-blocks.
+
+    The kernels run a part-full block on only the 8-lane sub-blocks that hold
+    candidates, so ranges of whole sub-blocks balance the threads more finely than
+    ranges of whole blocks (50 candidates: 32 + 18 lanes = 4 + 3 sub-blocks).
+    """
     n = default_threads() if threads is None else max(1, int(threads))
-    B = BLOCK
-    n_blocks = (P + B - 1) // B
-    n = min(n, n_blocks)
-    edges = [round(i * n_blocks / n) * B for i in range(n + 1)]
+    U = SUB_BLOCK
+    n_units = (P + U - 1) // U
+    n = min(n, n_units)
+    edges = [round(i * n_units / n) * U for i in range(n + 1)]
     edges[-1] = P
     return [(edges[i], min(edges[i + 1], P)) for i in range(n) if edges[i] < P]
+
+
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _pool(n: int) -> ThreadPoolExecutor:
+    """A thread pool kept for the process (a DE run calls the simulator 101 times)."""
+    global _POOL
+    if _POOL is None or _POOL._max_workers < n:
+        _POOL = ThreadPoolExecutor(n, thread_name_prefix="agclab-sim")
+    return _POOL
 
 
 def _steps(horizon: float, dt: float, substeps: int) -> tuple[int, float, int]:
@@ -130,7 +146,8 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
                         plant: Mapping[str, float | np.ndarray] | None = None,
                         coef: np.ndarray | None = None, bound: float = DIVERGENCE_BOUND,
                         df_limit: float = DF_LIMIT, check_every: int = 50,
-                        threads: int | None = None, substeps: int = 1) -> PopulationResult:
+                        threads: int | None = None, substeps: int = 1,
+                        only: bool = False) -> PopulationResult:
     """Simulate a population and return its objectives, without storing trajectories.
 
     Parameters
@@ -162,6 +179,10 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         FLC's piecewise-linear sets) make RK4's error fall with h^2 rather than h^4 on a
         fuzzy loop; ``substeps = 4`` brings FPID signals to about 1e-6 of the exact
         solution at four times the cost (see tests/test_reference_solve_ivp.py).
+    only : bool
+        Integrate ``objective`` alone (the tuning path, 5-15 % faster); the other
+        columns of the result are NaN.  The value of ``objective`` is bit-identical
+        either way.
 
     Returns
     -------
@@ -183,20 +204,24 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
     coef = np.ascontiguousarray(coef, dtype=float)
     args = (load.times, load.values, load.slopes, h, n_steps * k)
     tail = (objective.index, float(bound), float(df_limit), max(1, int(check_every)) * k)
+    kernel = getattr(mod, f"sim_o{objective.index}") if only else mod.sim
 
     def run(lo: int, hi: int):
         c = np.ascontiguousarray(coef[:, lo:hi])
         Jc = np.empty((hi - lo, N_OBJECTIVES))
         sc = np.empty(hi - lo, dtype=np.int8)
-        mod.sim(c, *args, np.ascontiguousarray(thr[lo:hi]), *tail, 0, _NO_REC, Jc, sc)
+        kernel(c, *args, np.ascontiguousarray(thr[lo:hi]), *tail, 0, _NO_REC, Jc, sc)
+        if only:
+            keep = Jc[:, objective.index].copy()
+            Jc[:] = np.nan
+            Jc[:, objective.index] = keep
         return Jc, sc
 
     chunks = _chunks(P, threads)
     if len(chunks) == 1:
         J, st = run(*chunks[0])
     else:  # the kernel releases the GIL: one thread per core, blocks split evenly
-        with ThreadPoolExecutor(len(chunks)) as ex:
-            parts = list(ex.map(lambda c: run(*c), chunks))
+        parts = list(_pool(len(chunks)).map(lambda c: run(*c), chunks))
         J = np.concatenate([p_[0] for p_ in parts])
         st = np.concatenate([p_[1] for p_ in parts])
     return PopulationResult(J, st)

@@ -265,7 +265,8 @@ class TuningProblem:
         P = F.shape[0]
         if not self.plants:
             res = simulate_population(self.compiled, F, self.load, horizon=self.horizon, dt=self.dt,
-                                      thresholds=thr, objective=self.objective, **self._sim_kw())
+                                      thresholds=thr, objective=self.objective, only=True,
+                                      **self._sim_kw())
             v = np.array(res.objective(self.objective), dtype=float)
             v[~np.asarray(res.stable)] = np.inf
             v[np.isnan(v)] = np.inf
@@ -282,7 +283,7 @@ class TuningProblem:
             scale = float(K) if self.aggregate is Aggregate.MEAN else 1.0
             thrK = np.tile(thr * scale, K)
         res = simulate_population(self.compiled, FK, self.load, horizon=self.horizon, dt=self.dt,
-                                  thresholds=thrK, objective=self.objective, plant=plant,
+                                  thresholds=thrK, objective=self.objective, plant=plant, only=True,
                                   **self._sim_kw())
         v = np.array(res.objective(self.objective), dtype=float)
         v[~np.asarray(res.stable)] = np.inf

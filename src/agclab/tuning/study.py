@@ -574,7 +574,8 @@ def _warm_up(problem) -> None:
         F = problem.full(np.asarray(problem.lower)[None, :])
         for thr in (None, np.full(1, np.inf)):  # both kernel specialisations
             simulate_population(problem.compiled, F, problem.load, horizon=problem.dt,
-                                dt=problem.dt, thresholds=thr, objective=problem.objective)
+                                dt=problem.dt, thresholds=thr, objective=problem.objective,
+                                only=True)
     except AgclabError:
         pass
 

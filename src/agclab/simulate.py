@@ -86,6 +86,11 @@ def _chunks(P: int, threads: int | None) -> list[tuple[int, int]]:
     return [(edges[i], min(edges[i + 1], P)) for i in range(n) if edges[i] < P]
 
 
+def _chunks_sizes(sizes: list[int]) -> list[tuple[int, int]]:
+    edges = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+    return [(int(edges[i]), int(edges[i + 1])) for i in range(len(sizes)) if sizes[i] > 0]
+
+
 _POOL: ThreadPoolExecutor | None = None
 
 
@@ -220,10 +225,28 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
     chunks = _chunks(P, threads)
     if len(chunks) == 1:
         J, st = run(*chunks[0])
-    else:  # the kernel releases the GIL: one thread per core, blocks split evenly
-        parts = list(_pool(len(chunks)).map(lambda c: run(*c), chunks))
-        J = np.concatenate([p_[0] for p_ in parts])
-        st = np.concatenate([p_[1] for p_ in parts])
+        return PopulationResult(J, st)
+    # The kernel releases the GIL: one thread per core.  With thresholds, the candidates
+    # most likely to run the whole horizon are those with the highest thresholds (a DE
+    # trial against a poor parent); dealing them out in that order splits the long
+    # runners evenly over the threads, which is what bounds a generation's wall time.
+    # Lanes never interact, so the order changes no number.
+    if thresholds is not None:
+        order = np.argsort(-thr, kind="stable")
+        n = len(chunks)
+        order = np.concatenate([order[i::n] for i in range(n)])
+        coef, thr = coef[:, order], thr[order]
+        chunks = _chunks_sizes([len(range(i, P, n)) for i in range(n)])
+    else:
+        order = None
+    futures = [_pool(len(chunks) - 1).submit(run, *c) for c in chunks[1:]]
+    parts = [run(*chunks[0])] + [f.result() for f in futures]  # this thread runs one part
+    J = np.concatenate([p_[0] for p_ in parts])
+    st = np.concatenate([p_[1] for p_ in parts])
+    if order is not None:
+        Ju, su = np.empty_like(J), np.empty_like(st)
+        Ju[order], su[order] = J, st
+        J, st = Ju, su
     return PopulationResult(J, st)
 
 

@@ -65,7 +65,11 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
                    help="keep the runs already in DIR/runs.jsonl and run only the missing ones")
     par = p.add_mutually_exclusive_group()
     par.add_argument("--workers", type=int, metavar="N",
-                     help="local worker processes (default: one per core)")
+                     help="local worker processes, one run at a time each (default: none; "
+                          "the runs share this process's simulator in lockstep groups)")
+    par.add_argument("--lockstep", type=int, metavar="K",
+                     help="runs per lockstep group in this process (default 10; 1 = one "
+                          "after the other); the same results, less time")
     par.add_argument("--dask", metavar="ADDRESS|local",
                      help="run on a Dask scheduler, or 'local' for a LocalCluster")
     p.add_argument("--json", action="store_true",
@@ -281,6 +285,8 @@ def cmd_tune(args) -> int:
         raise OptionError(f"--runs: {args.runs}; need an integer >= 1")
     if args.workers is not None and args.workers < 1:
         raise OptionError(f"--workers: {args.workers}; need an integer >= 1")
+    if args.lockstep is not None and args.lockstep < 1:
+        raise OptionError(f"--lockstep: {args.lockstep}; need an integer >= 1 (runs per group)")
     problem = problem_from_args(args)
     optimizer, settings = settings_from_args(args)
     reporter = None
@@ -288,7 +294,8 @@ def cmd_tune(args) -> int:
         label = f"{args.optimizer} {args.controller}{'+ipfc' if args.ipfc else ''}"
         reporter = LiveReporter(label)
     res = run_study(problem, optimizer, settings, runs=args.runs, seed=args.seed, out=args.out,
-                    resume=args.resume, workers=args.workers, dask=args.dask, reporter=reporter)
+                    resume=args.resume, workers=args.workers, dask=args.dask, reporter=reporter,
+                    lockstep=args.lockstep)
     d = res.to_dict()
     if args.json:
         sys.stdout.write(json.dumps(d, allow_nan=False) + "\n")

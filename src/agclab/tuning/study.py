@@ -371,6 +371,12 @@ def run_task(problem, optimizer: Optimizer, settings, seed: int, index: int,
     """
     if threads is not None and hasattr(problem, "with_threads"):
         problem = problem.with_threads(max(1, int(threads)))
+    return _run_one(problem, problem, optimizer, settings, seed, index, queue)
+
+
+def _run_one(objective, problem, optimizer: Optimizer, settings, seed: int, index: int,
+             queue=None) -> dict[str, Any]:
+    """One optimisation of ``objective`` (``problem`` itself, or its lockstep proxy)."""
     from agclab.tuning import minimize
 
     cb = None
@@ -382,7 +388,7 @@ def run_task(problem, optimizer: Optimizer, settings, seed: int, index: int,
                 pass
             return None
 
-    r = minimize(problem, problem.lower, problem.upper, optimizer, settings, seed=seed,
+    r = minimize(objective, problem.lower, problem.upper, optimizer, settings, seed=seed,
                  names=problem.names, callback=cb)
     return _record(index, r, problem.full_params(r.x))
 
@@ -432,6 +438,7 @@ def run_study(
     workers: int | None = None,
     dask: str | None = None,
     reporter: Reporter | None = None,
+    lockstep: int | None = None,
 ) -> StudyResult:
     """Run (or resume) a multi-run study.
 
@@ -451,11 +458,19 @@ def run_study(
         Keep the runs already in ``out/runs.jsonl`` and run only the missing ones.
         Without it, a folder that already holds runs is an error.
     workers : int, optional
-        Local processes (default: one per core, at most one per pending run).
+        Local worker processes, each running one run at a time on ``cores // workers``
+        simulator threads.  Default: none; the runs go through this process in lockstep
+        groups (see ``lockstep``) on all cores.
     dask : str, optional
         A ``distributed`` scheduler address, or ``"local"`` for a ``LocalCluster``.
     reporter : Reporter, optional
         Progress sink.
+    lockstep : int, optional
+        Runs per lockstep group in this process (default :data:`LOCKSTEP`; 1 = one run
+        after the other).  The runs of a group evaluate their generations in one
+        simulator call (:mod:`agclab.tuning.lockstep`): the same results to the bit, in
+        less time; each run is written as soon as it finishes, and runs of one group
+        finish together.
 
     Returns
     -------
@@ -481,6 +496,8 @@ def run_study(
         raise TuningError(f"workers: {workers!r}; need an integer >= 1")
     if workers is not None and dask is not None:
         raise TuningError("choose either workers or dask, not both")
+    if lockstep is not None and (not isinstance(lockstep, (int, np.integer)) or lockstep < 1):
+        raise TuningError(f"lockstep: {lockstep!r}; need an integer >= 1 (runs per group)")
     reporter = reporter or Reporter()
     t0 = time.perf_counter()
     seeds = derive_seeds(seed, runs)
@@ -528,18 +545,16 @@ def run_study(
         if pending:
             if dask is not None:
                 _run_dask(problem, optimizer, settings, seeds, pending, dask, finished)
-            else:
+            elif workers is not None and min(workers, len(pending)) > 1:
                 cores = cpu_count()
-                w = min(workers or cores, len(pending))
-                if w <= 1:
-                    q = _DirectQueue(reporter) if reporter.wants_generations else None
-                    for k in pending:
-                        finished(run_task(problem, optimizer, settings, seeds[k], k,
-                                          threads=None, queue=q))
-                else:
-                    _warm_up(problem)
-                    _run_processes(problem, optimizer, settings, seeds, pending, w,
-                                   max(1, cores // w), finished, reporter)
+                w = min(workers, len(pending))
+                _warm_up(problem)
+                _run_processes(problem, optimizer, settings, seeds, pending, w,
+                               max(1, cores // w), finished, reporter)
+            else:
+                q = _DirectQueue(reporter) if reporter.wants_generations else None
+                _run_groups(problem, optimizer, settings, seeds, pending,
+                            LOCKSTEP if lockstep is None else int(lockstep), finished, q)
     finally:
         reporter.close()
 
@@ -582,10 +597,48 @@ def _warm_up(problem) -> None:
 
 class _DirectQueue:
     def __init__(self, reporter: Reporter):
+        import threading
+
         self.reporter = reporter
+        self._lock = threading.Lock()  # lockstep runs report from their own threads
 
     def put(self, item) -> None:
-        self.reporter.generation(*item)
+        with self._lock:
+            self.reporter.generation(*item)
+
+
+#: Default runs per lockstep group: 10 runs of NP = 50 fill 32 blocks of 16 lanes per
+#: generation (both cores busy to the end of every generation), and a kill loses at most
+#: one group's work.
+LOCKSTEP = 10
+
+
+def _groups(pending: Sequence[int], size: int) -> list[list[int]]:
+    """Split the pending runs into groups of at most ``size``, as even as possible."""
+    n = max(1, math.ceil(len(pending) / size))
+    base, extra = divmod(len(pending), n)
+    out, i = [], 0
+    for g in range(n):
+        m = base + (1 if g < extra else 0)
+        out.append(list(pending[i:i + m]))
+        i += m
+    return [g for g in out if g]
+
+
+def _run_groups(problem, optimizer, settings, seeds, pending, size: int, finished, queue) -> None:
+    """Run the pending runs in this process, ``size`` at a time in lockstep."""
+    from agclab.tuning.lockstep import run_lockstep
+
+    for group in _groups(pending, size):
+        if len(group) == 1:
+            k = group[0]
+            finished(_run_one(problem, problem, optimizer, settings, seeds[k], k, queue))
+            continue
+        run_lockstep(
+            problem, group,
+            lambda objective, k: _run_one(objective, problem, optimizer, settings, seeds[k], k,
+                                          queue),
+            done=lambda k, rec: finished(rec))
 
 
 def _run_processes(problem, optimizer, settings, seeds, pending, workers, threads, finished,

@@ -113,7 +113,7 @@ _KILL_SCRIPT = textwrap.dedent(
     from agclab.tuning.study import run_study
     p = build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon={H})
     run_study(p, Optimizer.DE, DESettings(pop_size=8, generations=40), runs=6, seed=4,
-              out=sys.argv[1], workers=1)
+              out=sys.argv[1], lockstep=2)
     """
 )
 
@@ -145,10 +145,30 @@ def test_resume_after_kill_gives_the_same_runs(problem, tmp_path):
 
 
 def test_processes_give_the_same_runs(problem, tmp_path):
-    a = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, workers=1)
+    a = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, lockstep=1)
     b = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, workers=2, out=tmp_path)
     assert strip(a.records()) == strip(b.records())
     assert strip(lines(tmp_path)) == strip(a.records())
+
+
+@pytest.mark.parametrize("optimizer, settings", [
+    (Optimizer.DE, DESettings(pop_size=8, generations=6)),
+    (Optimizer.DE, DESettings(pop_size=8, generations=30, target=1.75)),  # runs stop apart
+    (Optimizer.PSO, PSOSettings(swarm_size=8, generations=5)),
+])
+def test_lockstep_groups_give_the_same_runs(problem, optimizer, settings):
+    """Runs evaluated together in one simulator call per generation (lockstep) are
+    bit-identical to runs made one after the other: lanes never interact and each run
+    has its own generator.  Groups of 3 + 2 and one group of 5."""
+    one = run_study(problem, optimizer, settings, runs=5, seed=3, lockstep=1)
+    for k in (3, 5):
+        grp = run_study(problem, optimizer, settings, runs=5, seed=3, lockstep=k)
+        assert strip(grp.records()) == strip(one.records())
+
+
+def test_lockstep_checks_its_argument(problem):
+    with pytest.raises(Exception, match="lockstep"):
+        run_study(problem, Optimizer.DE, SETTINGS, runs=2, lockstep=0)
 
 
 def test_dask_local_cluster_gives_the_same_runs(problem, tmp_path):

@@ -50,6 +50,7 @@ __all__ = [
     "GenerationInfo",
     "accepts_thresholds",
     "evaluate",
+    "drive",
     "check_bounds",
     "apply_bounds",
     "agclab_version",
@@ -145,6 +146,22 @@ def accepts_thresholds(objective: Callable[..., Any]) -> bool:
         ):
             return True
     return False
+
+
+def drive(steps, objective: Callable[..., Any], use_thresholds: bool):
+    """Run an optimiser's ask/tell generator against ``objective``; return its result.
+
+    The optimisers are written as generators (``de_steps``, ``pso_steps``) that yield
+    ``(X, thresholds)`` evaluation requests and receive the values; this loop answers
+    them with :func:`evaluate`.  :mod:`agclab.tuning.lockstep` answers the requests of
+    several runs with one batched call instead.
+    """
+    try:
+        X, thr = next(steps)
+        while True:
+            X, thr = steps.send(evaluate(objective, X, thr, use_thresholds))
+    except StopIteration as stop:
+        return stop.value
 
 
 def evaluate(

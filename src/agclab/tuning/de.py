@@ -69,7 +69,7 @@ import enum
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Generator, Mapping, Sequence
 
 import numpy as np
 
@@ -83,6 +83,7 @@ from agclab.tuning.base import (
     agclab_version,
     apply_bounds,
     check_bounds,
+    drive,
     evaluate,
     make_rng,
 )
@@ -93,6 +94,7 @@ __all__ = [
     "FMode",
     "DESettings",
     "differential_evolution",
+    "de_steps",
     "sample_indices",
     "mutation",
     "binomial_crossover",
@@ -450,13 +452,35 @@ def differential_evolution(
     -------
     RunResult
     """
+    use_thr = _accepts_thresholds(objective) if accepts_thresholds is None else bool(accepts_thresholds)
+    return drive(de_steps(lower, upper, settings, seed=seed, names=names, init=init,
+                          callback=callback), objective, use_thr)
+
+
+def de_steps(
+    lower: Any,
+    upper: Any,
+    settings: DESettings | None = None,
+    *,
+    seed: int | np.random.Generator | None = None,
+    names: Sequence[str] | None = None,
+    init: Any = None,
+    callback: ProgressCallback | None = None,
+) -> Generator[tuple[np.ndarray, np.ndarray | None], np.ndarray, RunResult]:
+    """Differential evolution as an ask/tell generator (what :func:`differential_evolution`
+    runs).
+
+    Yields ``(X, thresholds)``: the candidates to evaluate and, for trials, their
+    parents' values (``None`` for the initial population); receives their values
+    (``+inf`` for infeasible, NaN already replaced); returns the :class:`RunResult`.
+    Parameters as :func:`differential_evolution`.
+    """
     s = settings if settings is not None else DESettings()
     t0 = time.perf_counter()
     rng, seed_used = make_rng(seed)
     lo, hi = check_bounds(lower, upper)
     D = lo.size
     names_t = _names(names, D)
-    use_thr = _accepts_thresholds(objective) if accepts_thresholds is None else bool(accepts_thresholds)
     NP = s.pop_size
 
     X = lo + rng.random((NP, D)) * (hi - lo)
@@ -465,7 +489,7 @@ def differential_evolution(
         if I.shape[1] != D or I.shape[0] > NP:
             raise TuningError(f"init: shape {I.shape}; need (k, {D}) with k <= {NP}")
         X[: I.shape[0]] = np.clip(I, lo, hi)
-    fX = evaluate(objective, X, None, use_thr)
+    fX = yield X, None
     evals = NP
     hist_b = [float(fX.min())]
     hist_m = [float(np.median(fX))]
@@ -501,7 +525,7 @@ def differential_evolution(
             u = rng.random((NP, D)) if s.bounds in (BoundHandling.BOUNCE_BACK, BoundHandling.RANDOM) else None
             V = apply_bounds(V, lo, hi, s.bounds, base=base, u=u)
             U = binomial_crossover(X, V, cr_rand, jrand, s.CR)
-            fU = evaluate(objective, U[:n], fX[:n], use_thr)
+            fU = yield U[:n], fX[:n]
             sel = selection(fX[:n], fU)
             idx = np.flatnonzero(sel)
             X[idx] = U[idx]

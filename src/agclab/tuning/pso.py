@@ -46,7 +46,7 @@ import enum
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Generator, Mapping, Sequence
 
 import numpy as np
 
@@ -60,6 +60,7 @@ from agclab.tuning.base import (
     agclab_version,
     apply_bounds,
     check_bounds,
+    drive,
     evaluate,
     make_rng,
 )
@@ -70,6 +71,7 @@ __all__ = [
     "PSOVariant",
     "PSOSettings",
     "particle_swarm",
+    "pso_steps",
     "inertia_weight",
     "pso_velocity",
     "pso_position",
@@ -308,13 +310,29 @@ def particle_swarm(
     -------
     RunResult
     """
+    use_thr = _accepts_thresholds(objective) if accepts_thresholds is None else bool(accepts_thresholds)
+    return drive(pso_steps(lower, upper, settings, seed=seed, names=names, init=init,
+                           callback=callback), objective, use_thr)
+
+
+def pso_steps(
+    lower: Any,
+    upper: Any,
+    settings: PSOSettings | None = None,
+    *,
+    seed: int | np.random.Generator | None = None,
+    names: Sequence[str] | None = None,
+    init: Any = None,
+    callback: ProgressCallback | None = None,
+) -> Generator[tuple[np.ndarray, np.ndarray | None], np.ndarray, RunResult]:
+    """PSO as an ask/tell generator (what :func:`particle_swarm` runs); the protocol of
+    :func:`agclab.tuning.de.de_steps` (thresholds: the particles' personal bests)."""
     s = settings if settings is not None else PSOSettings()
     t0 = time.perf_counter()
     rng, seed_used = make_rng(seed)
     lo, hi = check_bounds(lower, upper)
     D = lo.size
     names_t = _names(names, D)
-    use_thr = _accepts_thresholds(objective) if accepts_thresholds is None else bool(accepts_thresholds)
     S = s.swarm_size
     vmax = s.vmax_fraction * (hi - lo)
 
@@ -325,7 +343,7 @@ def particle_swarm(
             raise TuningError(f"init: shape {I.shape}; need (k, {D}) with k <= {S}")
         X[: I.shape[0]] = np.clip(I, lo, hi)
     V = np.zeros((S, D))
-    fX = evaluate(objective, X, None, use_thr)
+    fX = yield X, None
     P, fP = X.copy(), fX.copy()
     evals = S
     hist_b = [float(fP.min())]
@@ -360,7 +378,7 @@ def particle_swarm(
             V = pso_velocity(V, X, P, gb, w, s.c1, s.c2, r1, r2, vmax)
             u = rng.random((S, D)) if s.bounds is BoundHandling.RANDOM else None
             X, V = pso_position(X, V, lo, hi, s.bounds, u)
-            fX = evaluate(objective, X[:n], fP[:n], use_thr)
+            fX = yield X[:n], fP[:n]
             imp = np.flatnonzero((fX < fP[:n]) | np.isinf(fP[:n]))
             P[imp] = X[imp]
             fP[imp] = fX[imp]

@@ -376,21 +376,37 @@ def run_task(problem, optimizer: Optimizer, settings, seed: int, index: int,
 
 def _run_one(objective, problem, optimizer: Optimizer, settings, seed: int, index: int,
              queue=None) -> dict[str, Any]:
-    """One optimisation of ``objective`` (``problem`` itself, or its lockstep proxy)."""
+    """One optimisation of ``objective`` (the problem) and its record."""
     from agclab.tuning import minimize
 
-    cb = None
-    if queue is not None:
-        def cb(info: GenerationInfo):
-            try:
-                queue.put((index, info.generation, info.evaluations, info.best))
-            except Exception:  # a broken progress channel must not kill a run
-                pass
-            return None
-
     r = minimize(objective, problem.lower, problem.upper, optimizer, settings, seed=seed,
-                 names=problem.names, callback=cb)
+                 names=problem.names, callback=_progress(queue, index))
     return _record(index, r, problem.full_params(r.x))
+
+
+def _progress(queue, index: int):
+    """A generation callback that forwards progress to ``queue`` (or None)."""
+    if queue is None:
+        return None
+
+    def cb(info: GenerationInfo):
+        try:
+            queue.put((index, info.generation, info.evaluations, info.best))
+        except Exception:  # a broken progress channel must not kill a run
+            pass
+        return None
+
+    return cb
+
+
+def _steps(problem, optimizer: Optimizer, settings, seed: int, index: int, queue=None):
+    """The ask/tell generator of one run (for :func:`agclab.tuning.lockstep.run_lockstep`)."""
+    from agclab.tuning.de import de_steps
+    from agclab.tuning.pso import pso_steps
+
+    make = de_steps if optimizer is Optimizer.DE else pso_steps
+    return make(problem.lower, problem.upper, settings, seed=seed, names=problem.names,
+                callback=_progress(queue, index))
 
 
 class Reporter:
@@ -597,14 +613,10 @@ def _warm_up(problem) -> None:
 
 class _DirectQueue:
     def __init__(self, reporter: Reporter):
-        import threading
-
         self.reporter = reporter
-        self._lock = threading.Lock()  # lockstep runs report from their own threads
 
     def put(self, item) -> None:
-        with self._lock:
-            self.reporter.generation(*item)
+        self.reporter.generation(*item)
 
 
 #: Default runs per lockstep group: 10 runs of NP = 50 fill 32 blocks of 16 lanes per
@@ -627,18 +639,19 @@ def _groups(pending: Sequence[int], size: int) -> list[list[int]]:
 
 def _run_groups(problem, optimizer, settings, seeds, pending, size: int, finished, queue) -> None:
     """Run the pending runs in this process, ``size`` at a time in lockstep."""
+    from agclab.tuning.base import accepts_thresholds
     from agclab.tuning.lockstep import run_lockstep
 
+    use_thr = accepts_thresholds(problem)
     for group in _groups(pending, size):
         if len(group) == 1:
             k = group[0]
             finished(_run_one(problem, problem, optimizer, settings, seeds[k], k, queue))
             continue
-        run_lockstep(
-            problem, group,
-            lambda objective, k: _run_one(objective, problem, optimizer, settings, seeds[k], k,
-                                          queue),
-            done=lambda k, rec: finished(rec))
+        steps = [_steps(problem, optimizer, settings, seeds[k], k, queue) for k in group]
+        run_lockstep(problem, steps,
+                     done=lambda j, r: finished(_record(group[j], r, problem.full_params(r.x))),
+                     use_thresholds=use_thr)
 
 
 def _run_processes(problem, optimizer, settings, seeds, pending, workers, threads, finished,

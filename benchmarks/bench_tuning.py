@@ -6,7 +6,8 @@ Prints (and with ``--json FILE`` saves):
    100 generations, F = 0.5, CR = 0.98: 5050 evaluations) for FPID + IPFC and for
    I + IPFC, on one core and on all cores, with and without early termination;
 2. a whole warm ``agclab tune`` process for one FPID + IPFC run;
-3. the paper's 30-run study for FPID + IPFC (and I + IPFC) over all cores;
+3. the paper's 30-run study for FPID + IPFC (and I + IPFC) over all cores: the default
+   backend (lockstep groups in one process) beside one-run-at-a-time worker processes;
 4. SciPy's ``differential_evolution`` driving a competent ``solve_ivp`` objective
    (linear I + IPFC loop as a matrix right-hand side, RK45, rtol 1e-6, atol 1e-9, a
    terminal divergence event), its time per evaluation measured on a small budget,
@@ -35,7 +36,7 @@ import numpy as np
 from agclab import ControllerKind, load_builtin
 from agclab.tuning import DESettings, Optimizer, differential_evolution
 from agclab.tuning.problem import build_problem
-from agclab.tuning.study import cpu_count, run_study
+from agclab.tuning.study import LOCKSTEP, cpu_count, run_study
 
 
 def machine() -> str:
@@ -238,16 +239,28 @@ def main(argv=None) -> int:
 
     if not args.no_study:
         runs = 6 if args.quick else 30
-        print(f"\nthe paper's {runs}-run study (seeds from study seed 0), {cores} worker processes:")
+        print(f"\nthe paper's {runs}-run study (seeds from study seed 0), default backend: this "
+              f"process, lockstep groups of {LOCKSTEP}, {cores} simulator threads; beside it "
+              f"{cores} worker processes running one run at a time (identical records):")
         for name in ("fpid", "i"):
-            t = time.perf_counter()
-            res = run_study(probs[name], Optimizer.DE, DESettings(), runs=runs, seed=0)
-            wall = time.perf_counter() - t
-            s = res.summary
-            out["study"][f"{name}+ipfc"] = {"runs": runs, "wall_s": wall, "best": s.best,
+            walls = {}
+            for label, kw in (("lockstep", {}), ("processes", {"workers": cores})):
+                t = time.perf_counter()
+                res = run_study(probs[name], Optimizer.DE, DESettings(), runs=runs, seed=0, **kw)
+                walls[label] = time.perf_counter() - t
+                if label == "lockstep":
+                    s = res.summary
+                    recs = [{k: v for k, v in r.items() if k != "wall_s"} for r in res.records()]
+                else:
+                    same = recs == [{k: v for k, v in r.items() if k != "wall_s"} for r in res.records()]
+            out["study"][f"{name}+ipfc"] = {"runs": runs, "wall_s": walls["lockstep"],
+                                            "wall_s_processes": walls["processes"],
+                                            "identical_records": same, "best": s.best,
                                             "mean": s.mean, "median": s.median, "std": s.std,
                                             "worst": s.worst, "evaluations": res.evaluations}
-            print(f"  {name + ' + ipfc':<12} {wall:6.2f} s   ITAE best {s.best:.4f}  median "
+            print(f"  {name + ' + ipfc':<12} {walls['lockstep']:6.2f} s  (processes "
+                  f"{walls['processes']:6.2f} s: ratio {walls['processes'] / walls['lockstep']:.2f}, "
+                  f"identical records: {same})   ITAE best {s.best:.4f}  median "
                   f"{s.median:.4f}  mean {s.mean:.4f}  std {s.std:.4f}  worst {s.worst:.4f}")
 
     it, ps = (1, 1) if args.quick else (2, 2)

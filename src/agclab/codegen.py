@@ -608,12 +608,13 @@ def _emit_update(em: _Emitter, ind: str) -> list[str]:
     out.append(f"{ind}dfm = " + " + ".join(f"(0.0 if abs(n{i}) <= df_limit else 1.0)" for i in dfs))
     out.append(f"{ind}bad = (not (nrm < bound)) | (dfm > 0.0) | (ST[b] == 1)")
     out.append(f"{ind}ST[b] = 1 if bad else ST[b]")
+    # a diverged lane is flagged, not reset: it runs on (to inf or NaN, which cost no
+    # more than finite numbers) until the next check point retires it, and its numbers
+    # are never reported (+inf objectives, NaN signals)
     for i in range(n):
-        out.append(f"{ind}{em.w(em.oX + i)} = 0.0 if bad else n{i}")
-        out.append(f"{ind}{em.w(em.oXS + i)} = 0.0 if bad else n{i}")
+        out.append(f"{ind}{em.w(em.oX + i)} = n{i}")
+        out.append(f"{ind}{em.w(em.oXS + i)} = n{i}")
         out.append(f"{ind}{em.w(em.oA + i)} = 0.0")
-    for r in range(5):
-        out.append(f"{ind}{em.w(em.oJ + r)} = 0.0 if bad else {em.w(em.oJ + r)}")
     return out
 
 

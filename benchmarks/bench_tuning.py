@@ -7,7 +7,8 @@ Prints (and with ``--json FILE`` saves):
    I + IPFC, on one core and on all cores, with and without early termination;
 2. a whole warm ``agclab tune`` process for one FPID + IPFC run;
 3. the paper's 30-run study for FPID + IPFC (and I + IPFC) over all cores: the default
-   backend (lockstep groups in one process) beside one-run-at-a-time worker processes;
+   backend (worker processes running lockstep groups) beside one run at a time per worker
+   and beside lockstep groups in one process;
 4. SciPy's ``differential_evolution`` driving a competent ``solve_ivp`` objective
    (linear I + IPFC loop as a matrix right-hand side, RK45, rtol 1e-6, atol 1e-9, a
    terminal divergence event), its time per evaluation measured on a small budget,
@@ -239,29 +240,33 @@ def main(argv=None) -> int:
 
     if not args.no_study:
         runs = 6 if args.quick else 30
-        print(f"\nthe paper's {runs}-run study (seeds from study seed 0), default backend: this "
-              f"process, lockstep groups of {LOCKSTEP}, {cores} simulator threads; beside it "
-              f"{cores} worker processes running one run at a time (identical records):")
+        print(f"\nthe paper's {runs}-run study (seeds from study seed 0): the default backend "
+              f"({cores} worker processes, lockstep groups of at most {LOCKSTEP} runs) beside "
+              f"the same workers running one run at a time (lockstep 1) and this process "
+              f"alone (workers 1, lockstep groups, {cores} simulator threads); all three must "
+              f"give identical records:")
+        variants = (("default", {}), ("one run at a time", {"lockstep": 1}),
+                    ("in-process", {"workers": 1}))
         for name in ("fpid", "i"):
-            walls = {}
-            for label, kw in (("lockstep", {}), ("processes", {"workers": cores})):
+            walls, recs = {}, {}
+            for label, kw in variants:
                 t = time.perf_counter()
                 res = run_study(probs[name], Optimizer.DE, DESettings(), runs=runs, seed=0, **kw)
                 walls[label] = time.perf_counter() - t
-                if label == "lockstep":
+                recs[label] = [{k: v for k, v in r.items() if k != "wall_s"} for r in res.records()]
+                if label == "default":
                     s = res.summary
-                    recs = [{k: v for k, v in r.items() if k != "wall_s"} for r in res.records()]
-                else:
-                    same = recs == [{k: v for k, v in r.items() if k != "wall_s"} for r in res.records()]
-            out["study"][f"{name}+ipfc"] = {"runs": runs, "wall_s": walls["lockstep"],
-                                            "wall_s_processes": walls["processes"],
-                                            "identical_records": same, "best": s.best,
-                                            "mean": s.mean, "median": s.median, "std": s.std,
-                                            "worst": s.worst, "evaluations": res.evaluations}
-            print(f"  {name + ' + ipfc':<12} {walls['lockstep']:6.2f} s  (processes "
-                  f"{walls['processes']:6.2f} s: ratio {walls['processes'] / walls['lockstep']:.2f}, "
-                  f"identical records: {same})   ITAE best {s.best:.4f}  median "
-                  f"{s.median:.4f}  mean {s.mean:.4f}  std {s.std:.4f}  worst {s.worst:.4f}")
+                    evaluations = res.evaluations
+            same = all(recs[l] == recs["default"] for l, _ in variants)
+            out["study"][f"{name}+ipfc"] = {"runs": runs, "wall_s": walls["default"],
+                                            "wall_s_variants": walls, "identical_records": same,
+                                            "best": s.best, "mean": s.mean, "median": s.median,
+                                            "std": s.std, "worst": s.worst,
+                                            "evaluations": evaluations}
+            others = ", ".join(f"{l} {walls[l]:.2f} s" for l, _ in variants[1:])
+            print(f"  {name + ' + ipfc':<12} {walls['default']:6.2f} s  ({others}; identical "
+                  f"records: {same})\n               ITAE best {s.best:.4f}  median {s.median:.4f}  "
+                  f"mean {s.mean:.4f}  std {s.std:.4f}  worst {s.worst:.4f}")
 
     it, ps = (1, 1) if args.quick else (2, 2)
     print(f"\nscipy.optimize.differential_evolution on solve_ivp (I + IPFC, RK45, rtol 1e-6), "

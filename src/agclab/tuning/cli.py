@@ -65,11 +65,11 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
                    help="keep the runs already in DIR/runs.jsonl and run only the missing ones")
     par = p.add_mutually_exclusive_group()
     par.add_argument("--workers", type=int, metavar="N",
-                     help="local worker processes, one run at a time each (default: none; "
-                          "the runs share this process's simulator in lockstep groups)")
-    par.add_argument("--lockstep", type=int, metavar="K",
-                     help="runs per lockstep group in this process (default 10; 1 = one "
-                          "after the other); the same results, less time")
+                     help="local worker processes (default: one per core; 1 = this process)")
+    p.add_argument("--lockstep", type=int, metavar="K",
+                   help="at most K runs per lockstep group, sharing one simulator call per "
+                        "generation (default 10; 1 = one run at a time): the same results, "
+                        "less time")
     par.add_argument("--dask", metavar="ADDRESS|local",
                      help="run on a Dask scheduler, or 'local' for a LocalCluster")
     p.add_argument("--json", action="store_true",

@@ -29,7 +29,9 @@ Backends
 --------
 ``workers = 1`` runs in this process with all of the machine's cores for the
 simulator's threads.  ``workers > 1`` (default: one per core) uses a pool of spawned
-processes, each with ``cores // workers`` simulator threads.  ``dask = ADDRESS`` submits
+processes, each with ``cores // workers`` simulator threads.  Either way the runs go in
+lockstep groups (``lockstep``, :mod:`agclab.tuning.lockstep`): the runs of a group share
+one simulator call per generation.  ``dask = ADDRESS`` submits
 each run as a task to a ``distributed`` scheduler; ``dask = "local"`` starts a
 ``LocalCluster`` with one single-threaded worker process per core.
 """
@@ -474,19 +476,20 @@ def run_study(
         Keep the runs already in ``out/runs.jsonl`` and run only the missing ones.
         Without it, a folder that already holds runs is an error.
     workers : int, optional
-        Local worker processes, each running one run at a time on ``cores // workers``
-        simulator threads.  Default: none; the runs go through this process in lockstep
-        groups (see ``lockstep``) on all cores.
+        Local worker processes (default: one per core, at most one per pending run), each
+        with ``cores // workers`` simulator threads; ``1`` runs everything in this process
+        on all cores.
     dask : str, optional
         A ``distributed`` scheduler address, or ``"local"`` for a ``LocalCluster``.
     reporter : Reporter, optional
         Progress sink.
     lockstep : int, optional
-        Runs per lockstep group in this process (default :data:`LOCKSTEP`; 1 = one run
-        after the other).  The runs of a group evaluate their generations in one
-        simulator call (:mod:`agclab.tuning.lockstep`): the same results to the bit, in
-        less time; each run is written as soon as it finishes, and runs of one group
-        finish together.
+        At most this many runs per lockstep group (default :data:`LOCKSTEP`; 1 = one run
+        at a time).  The runs of a group evaluate their generations in one simulator call
+        (:mod:`agclab.tuning.lockstep`): the same results to the bit, in less time.  With
+        worker processes the groups are sized so that every worker gets the same number
+        (30 runs on 2 workers: 8 + 8 + 7 + 7); a group's runs are written together when it
+        finishes, so a kill loses at most the groups in flight.
 
     Returns
     -------
@@ -561,16 +564,17 @@ def run_study(
         if pending:
             if dask is not None:
                 _run_dask(problem, optimizer, settings, seeds, pending, dask, finished)
-            elif workers is not None and min(workers, len(pending)) > 1:
-                cores = cpu_count()
-                w = min(workers, len(pending))
-                _warm_up(problem)
-                _run_processes(problem, optimizer, settings, seeds, pending, w,
-                               max(1, cores // w), finished, reporter)
             else:
-                q = _DirectQueue(reporter) if reporter.wants_generations else None
-                _run_groups(problem, optimizer, settings, seeds, pending,
-                            LOCKSTEP if lockstep is None else int(lockstep), finished, q)
+                cores = cpu_count()
+                w = min(cores if workers is None else int(workers), len(pending))
+                size = LOCKSTEP if lockstep is None else int(lockstep)
+                if w <= 1:
+                    q = _DirectQueue(reporter) if reporter.wants_generations else None
+                    _run_groups(problem, optimizer, settings, seeds, pending, size, finished, q)
+                else:
+                    _warm_up(problem)
+                    _run_processes(problem, optimizer, settings, seeds, pending, w,
+                                   max(1, cores // w), finished, reporter, size)
     finally:
         reporter.close()
 
@@ -637,6 +641,26 @@ def _groups(pending: Sequence[int], size: int) -> list[list[int]]:
     return [g for g in out if g]
 
 
+def _worker_groups(pending: Sequence[int], size: int, workers: int) -> list[list[int]]:
+    """Groups of at most ``size`` runs, their number a multiple of ``workers`` where the
+    runs allow (30 runs, 2 workers, size 10: 4 groups of 8, 8, 7, 7, two per worker)."""
+    n = workers * max(1, math.ceil(len(pending) / (workers * size)))
+    return _groups(pending, max(1, math.ceil(len(pending) / n)))
+
+
+def run_group_task(problem, optimizer: Optimizer, settings, seeds: Sequence[int],
+                   indices: Sequence[int], threads: int | None = None,
+                   queue=None, size: int | None = None) -> list[dict[str, Any]]:
+    """Run a group of runs in lockstep in a worker and return their records (picklable)."""
+    if threads is not None and hasattr(problem, "with_threads"):
+        problem = problem.with_threads(max(1, int(threads)))
+    out: list[dict[str, Any]] = []
+    seed_of = dict(zip(indices, seeds))
+    _run_groups(problem, optimizer, settings, seed_of, list(indices),
+                len(indices) if size is None else size, out.append, queue)
+    return out
+
+
 def _run_groups(problem, optimizer, settings, seeds, pending, size: int, finished, queue) -> None:
     """Run the pending runs in this process, ``size`` at a time in lockstep."""
     from agclab.tuning.base import accepts_thresholds
@@ -655,7 +679,7 @@ def _run_groups(problem, optimizer, settings, seeds, pending, size: int, finishe
 
 
 def _run_processes(problem, optimizer, settings, seeds, pending, workers, threads, finished,
-                   reporter: Reporter) -> None:
+                   reporter: Reporter, size: int = 1) -> None:
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -665,14 +689,18 @@ def _run_processes(problem, optimizer, settings, seeds, pending, workers, thread
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
     clean = False
     try:
-        futs = {ex.submit(run_task, problem, optimizer, settings, seeds[k], k, threads, q): k
-                for k in pending}
+        # each task is a lockstep group (one run when size = 1); a group's runs are
+        # written together when it finishes
+        groups = _worker_groups(pending, size, workers)
+        futs = {ex.submit(run_group_task, problem, optimizer, settings, [seeds[k] for k in g],
+                          g, threads, q): g[0] for g in groups}
         todo = set(futs)
         while todo:
             done, todo = wait(todo, timeout=0.1, return_when=FIRST_COMPLETED)
             _drain(q, reporter)
             for f in sorted(done, key=lambda f: futs[f]):
-                finished(f.result())
+                for rec in f.result():
+                    finished(rec)
         clean = True
     finally:
         if clean:

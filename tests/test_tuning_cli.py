@@ -50,6 +50,18 @@ def test_tune_json_contract(capsys, tmp_path):
     assert d2["runs"] == d["runs"] and d2["resumed"] == 2
 
 
+def test_lockstep_option_keeps_the_runs(capsys):
+    """``--lockstep 1`` (one run at a time) and ``--lockstep 3`` give the same records."""
+    argv = ["tune", "--study", "seed-paper", "--runs", "3", "--pop", "6", "--generations", "3",
+            "--horizon", "5", "--workers", "1", "--controller", "i", "--ipfc", "--json"]
+    runs = []
+    for k in ("1", "3"):
+        rc, out, err = run(capsys, *argv, "--lockstep", k)
+        assert rc == 0, err
+        runs.append([{n: v for n, v in r.items() if n != "wall_s"} for r in json.loads(out)["runs"]])
+    assert runs[0] == runs[1]
+
+
 def test_tune_pso_and_human_output(capsys, tmp_path):
     # (every test here uses I + IPFC: each controller/device set is one generated kernel to
     # compile on a fresh machine)
@@ -82,6 +94,7 @@ def test_compare_cli(capsys, tmp_path):
         (["tune", "--config", "/no/such/file.toml", "--controller", "i"], "file.toml"),
         (["tune", "--study", "seed-paper", "--controller", "i", "--horizon", "0.015"], "horizon"),
         (["compare", "/no/a", "/no/b"], "not a study folder"),
+        (["tune", "--study", "seed-paper", "--controller", "i", "--lockstep", "0"], "--lockstep"),
     ],
 )
 def test_user_errors_are_one_line_and_status_2(capsys, argv, message):

@@ -66,12 +66,12 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
     par = p.add_mutually_exclusive_group()
     par.add_argument("--workers", type=int, metavar="N",
                      help="local worker processes (default: one per core; 1 = this process)")
+    par.add_argument("--dask", metavar="ADDRESS|local",
+                     help="run on a Dask scheduler, or 'local' for a LocalCluster")
     p.add_argument("--lockstep", type=int, metavar="K",
                    help="at most K runs per lockstep group, sharing one simulator call per "
                         "generation (default 10; 1 = one run at a time): the same results, "
                         "less time")
-    par.add_argument("--dask", metavar="ADDRESS|local",
-                     help="run on a Dask scheduler, or 'local' for a LocalCluster")
     p.add_argument("--json", action="store_true",
                    help="print the summary as one JSON object")
     g = p.add_argument_group("further options")

@@ -174,14 +174,20 @@ def scipy_baseline(problem, budget_iter: int, popsize: int):
 # --------------------------------------------------------------------------- agclab
 
 
-def one_run(problem, threads: int, early: bool) -> dict:
+def one_run(problem, threads: int, early: bool, reps: int = 3) -> dict:
+    """The same seeded run ``reps`` times: the median ``wall_s`` (the shared machine's
+    load moves single timings by up to 1.5x; the results are identical every time)."""
     p = problem.with_threads(threads)
-    c0 = time.process_time()
-    r = differential_evolution(p, p.lower, p.upper, DESettings(), seed=0,
-                               accepts_thresholds=early)
-    cpu = time.process_time() - c0
-    return {"wall_s": r.wall_s, "cpu_s": cpu, "evaluations": r.evaluations,
-            "objective": r.objective, "per_eval_s": r.wall_s / r.evaluations}
+    walls, cpus = [], []
+    for _ in range(reps):
+        c0 = time.process_time()
+        r = differential_evolution(p, p.lower, p.upper, DESettings(), seed=0,
+                                   accepts_thresholds=early)
+        cpus.append(time.process_time() - c0)
+        walls.append(r.wall_s)
+    wall, cpu = float(np.median(walls)), float(np.median(cpus))
+    return {"wall_s": wall, "wall_s_all": walls, "cpu_s": cpu, "evaluations": r.evaluations,
+            "objective": r.objective, "per_eval_s": wall / r.evaluations}
 
 
 def cli_process(controller: str, tmp: str) -> float:
@@ -220,12 +226,13 @@ def main(argv=None) -> int:
         p(X0, thresholds=np.full(2, np.inf))
     out: dict = {"machine": machine(), "cores": cores, "runs": {}, "study": {}, "cli": {}}
     print(f"machine: {out['machine']}")
-    print("\none paper-sized DE run (NP = 50, G = 100, 5050 evaluations), wall_s of the run:")
+    print("\none paper-sized DE run (NP = 50, G = 100, 5050 evaluations), wall_s of the run "
+          "(median of 3 repeats; 1 with --quick):")
     print(f"  {'loop':<12}{'cores':>6}{'early stop':>12}{'wall s':>9}{'cpu s':>8}{'us/eval':>9}{'ITAE':>10}")
     for name, p in probs.items():
         for threads in sorted({1, cores}):
             for early in (True, False):
-                r = one_run(p, threads, early)
+                r = one_run(p, threads, early, reps=1 if args.quick else 3)
                 out["runs"][f"{name}+ipfc/{threads}/{'early' if early else 'full'}"] = r
                 print(f"  {name + ' + ipfc':<12}{threads:>6}{'yes' if early else 'no':>12}"
                       f"{r['wall_s']:>9.3f}{r['cpu_s']:>8.2f}{r['per_eval_s'] * 1e6:>9.1f}"

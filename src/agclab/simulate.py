@@ -91,15 +91,16 @@ def _chunks_sizes(sizes: list[int]) -> list[tuple[int, int]]:
     return [(int(edges[i]), int(edges[i + 1])) for i in range(len(sizes)) if sizes[i] > 0]
 
 
-_POOL: ThreadPoolExecutor | None = None
+_POOL: tuple[int, ThreadPoolExecutor] | None = None
 
 
 def _pool(n: int) -> ThreadPoolExecutor:
-    """A thread pool kept for the process (a DE run calls the simulator 101 times)."""
+    """A thread pool of at least ``n`` threads, kept for the process (a DE run calls the
+    simulator 101 times; starting threads each time cost more than some generations)."""
     global _POOL
-    if _POOL is None or _POOL._max_workers < n:
-        _POOL = ThreadPoolExecutor(n, thread_name_prefix="agclab-sim")
-    return _POOL
+    if _POOL is None or _POOL[0] < n:
+        _POOL = (n, ThreadPoolExecutor(n, thread_name_prefix="agclab-sim"))
+    return _POOL[1]
 
 
 def _steps(horizon: float, dt: float, substeps: int) -> tuple[int, float, int]:
@@ -185,8 +186,8 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         fuzzy loop; ``substeps = 4`` brings FPID signals to about 1e-6 of the exact
         solution at four times the cost (see tests/test_reference_solve_ivp.py).
     only : bool
-        Integrate ``objective`` alone (the tuning path, 5-15 % faster); the other
-        columns of the result are NaN.  The value of ``objective`` is bit-identical
+        Integrate ``objective`` alone (the tuning path, a few per cent faster); the
+        other columns of the result are NaN.  The value of ``objective`` is bit-identical
         either way.
 
     Returns

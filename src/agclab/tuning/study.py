@@ -373,15 +373,15 @@ def run_task(problem, optimizer: Optimizer, settings, seed: int, index: int,
     """
     if threads is not None and hasattr(problem, "with_threads"):
         problem = problem.with_threads(max(1, int(threads)))
-    return _run_one(problem, problem, optimizer, settings, seed, index, queue)
+    return _run_one(problem, optimizer, settings, seed, index, queue)
 
 
-def _run_one(objective, problem, optimizer: Optimizer, settings, seed: int, index: int,
+def _run_one(problem, optimizer: Optimizer, settings, seed: int, index: int,
              queue=None) -> dict[str, Any]:
-    """One optimisation of ``objective`` (the problem) and its record."""
+    """One optimisation of ``problem`` and its record."""
     from agclab.tuning import minimize
 
-    r = minimize(objective, problem.lower, problem.upper, optimizer, settings, seed=seed,
+    r = minimize(problem, problem.lower, problem.upper, optimizer, settings, seed=seed,
                  names=problem.names, callback=_progress(queue, index))
     return _record(index, r, problem.full_params(r.x))
 
@@ -670,7 +670,7 @@ def _run_groups(problem, optimizer, settings, seeds, pending, size: int, finishe
     for group in _groups(pending, size):
         if len(group) == 1:
             k = group[0]
-            finished(_run_one(problem, problem, optimizer, settings, seeds[k], k, queue))
+            finished(_run_one(problem, optimizer, settings, seeds[k], k, queue))
             continue
         steps = [_steps(problem, optimizer, settings, seeds[k], k, queue) for k in group]
         run_lockstep(problem, steps,

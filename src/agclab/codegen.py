@@ -367,6 +367,18 @@ def _emit_mf(L, x, a, iw0, iw1, m, inside: bool = False):
     L(f"{m}4 = (min(max(({x} - {a}) * {iw0}, 0.0), 1.0){hi})")
 
 
+def _binary(op: str):
+    """The method pair (x op o, o op x) of :class:`_Sym` for one operator."""
+
+    def fwd(self, o):
+        return _Sym(f"({self.e} {op} {_Sym._s(o)})")
+
+    def rev(self, o):
+        return _Sym(f"({_Sym._s(o)} {op} {self.e})")
+
+    return fwd, rev
+
+
 class _Sym:
     """A code expression that supports + - * with numbers and other expressions.
 
@@ -384,26 +396,9 @@ class _Sym:
     def _s(v) -> str:
         return v.e if isinstance(v, _Sym) else _lit(float(v))
 
-    def __add__(self, o):
-        return _Sym(f"({self.e} + {_Sym._s(o)})")
-
-    def __radd__(self, o):
-        return _Sym(f"({_Sym._s(o)} + {self.e})")
-
-    def __sub__(self, o):
-        return _Sym(f"({self.e} - {_Sym._s(o)})")
-
-    def __rsub__(self, o):
-        return _Sym(f"({_Sym._s(o)} - {self.e})")
-
-    def __mul__(self, o):
-        return _Sym(f"({self.e} * {_Sym._s(o)})")
-
-    def __rmul__(self, o):
-        return _Sym(f"({_Sym._s(o)} * {self.e})")
-
-    def __truediv__(self, o):
-        return _Sym(f"({self.e} / {_Sym._s(o)})")
+    __add__, __radd__ = _binary("+")
+    __sub__, __rsub__ = _binary("-")
+    __mul__, __rmul__ = _binary("*")
 
     def __neg__(self):
         return _Sym(f"(-{self.e})")

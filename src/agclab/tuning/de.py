@@ -84,7 +84,6 @@ from agclab.tuning.base import (
     apply_bounds,
     check_bounds,
     drive,
-    evaluate,
     make_rng,
 )
 from agclab.tuning.result import Optimizer, RunResult

@@ -61,7 +61,6 @@ from agclab.tuning.base import (
     apply_bounds,
     check_bounds,
     drive,
-    evaluate,
     make_rng,
 )
 from agclab.tuning.de import _finite, _is_int, _names

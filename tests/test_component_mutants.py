@@ -537,7 +537,7 @@ def test_units_validated_by_the_model():
     with pytest.raises(ConfigError, match=r"^grc: a .*NoLimit unit declares no rate-limited state, so it "
                                           r"cannot take a GRC$"):
         Unit(kind=NoLimit, grc=0.001)
-    with pytest.raises(ConfigError, match=r"^kind: "):
+    with pytest.raises(ConfigError, match=r"^kind: .*'no-such-unit'"):
         Unit(kind="no-such-unit")
     mods = Unit(grc=0.001, deadband=0.0004).modifiers()
     assert [m[0] for m in mods] == ["grc", "deadband"]
@@ -604,6 +604,13 @@ def test_areas_lines_and_systems_validated_by_the_model():
     with pytest.raises(ConfigError, match=r"^lines\[0\]"):
         s.replace(lines=(TieLine(0, 0),))
     assert System("one", (A[0],)).lines == ()
+    with pytest.raises(ConfigError, match=r"^lines: the tie-line graph is not connected: \['a1'\] cannot be reached "
+                                          r"from a0$"):
+        System("s", A[:2])
+    # lists become tuples (the system is hashable and cannot change)
+    s = System("s", list(A[:2]), [TieLine(0, 1)], [FactsDevice("d")])
+    assert (type(s.areas), type(s.lines), type(s.facts)) == (tuple, tuple, tuple)
+    assert hash(s) == hash(System("s", tuple(A[:2]), (TieLine(0, 1),), (FactsDevice("d"),)))
 
 
 def test_a_component_class_declared_at_run_time():

@@ -329,3 +329,80 @@ def test_file_messages(tmp_path):
         load_system(p)
     assert str(ei.value) == f"{p}: areas[0].Kp: must be > 0, got 0.0"
     assert ei.value.source == str(p) and ei.value.field == "areas[0].Kp" and ei.value.detail == "must be > 0, got 0.0"
+
+
+def test_fuzzy_rule_bases_per_input_and_their_errors():
+    def flc(d):
+        return load(two(controller={"kind": "fpid", "flc": d})).areas[0].controller.flc
+
+    sets = ((-1.0, -1.0, 0.0), (-1.0, 0.0, 1.0), (0.0, 1.0, 1.0))
+    got = flc({"mf": 3, "e2": [list(m) for m in sets], "y": [list(m) for m in sets]})
+    assert got.e2 == MembershipSet(sets) and got.y == MembershipSet(sets)
+    for counts in ([6, 5, 5], [5, 6, 5], [5, 5, 6], [2, 2, 2]):
+        f = flc({"mf": counts})
+        assert (f.e1.n, f.e2.n, f.y.n) == tuple(counts) and f.rules == uniform_rules(*counts)
+    assert flc({"mf": 2}).e1 == MembershipSet.uniform(2, "triangular")
+    fld = "areas[0].controller.flc"
+    fails(two(controller={"kind": "fpid", "flc": {"rules": [[0, 1], [1, 0]]}}), fld,
+          "the rule table must have 5 rows (sets of e1) and 5 columns (sets of e2), got shape (2, 2)")
+    fails(two(controller={"kind": "fpid", "flc": {"mf": 3, "rules": [[0, 0, 1], [0, 1, 2], [1, 2, 9]]}}), fld,
+          "rule outputs must be -1 (no rule) or 0..2, got values 0..9")
+    fails(two(controller={"kind": "fpid", "flc": {"e1": [[0.0, -1.0, 1.0]]}}), f"{fld}.e1",
+          "membership function 0: need -1 <= a <= b <= c <= d <= 1, got (0.0, -1.0, 1.0)")
+
+
+def test_component_names_resolved_against_the_file(tmp_path):
+    body = ("from agclab.components import GeneratingUnit, Param, ParamKind, State\n"
+            "class Lag(GeneratingUnit):\n"
+            "    Ta = Param(0.2, kind=ParamKind.PLANT, low=0.0, low_open=True)\n"
+            "    states = (State('a'),)\n"
+            "    def equations(self, p, x, u, dx, y):\n"
+            "        dx.a = (u.u - x.a) / p.Ta\n"
+            "        y.Pm = x.a\n")
+    (tmp_path / "mine.py").write_text(body)
+    (tmp_path / "x:y").mkdir()
+    (tmp_path / "x:y" / "mine.py").write_text(body)
+    for kind in ("mine.py:Lag", "x:y/mine.py:Lag"):
+        s = system_from_dict({"areas": [{"unit": kind, "Ta": 0.5}]}, source=str(tmp_path / "sys.toml"))
+        assert s.areas[0].units[0].kind.__name__ == "Lag" and s.areas[0].units[0].params == {"Ta": 0.5}
+    # a module path is not a file path: the same with and without a source file
+    for src in (None, str(tmp_path / "sys.toml")):
+        s = system_from_dict({"areas": [{"unit": "agclab.components.units.reheat:Reheat", "Tg": 0.1}]}, source=src)
+        assert s.areas[0].units[0].params["Tg"] == 0.1
+    # a missing file is named as the loader looked for it, next to the config
+    with pytest.raises(ConfigError) as ei:
+        system_from_dict({"areas": [{"unit": "comp/mine:Lag"}]}, source=str(tmp_path / "sys.toml"))
+    assert str(ei.value) == (f"{tmp_path / 'sys.toml'}: areas[0].unit: component file "
+                             f"{str(tmp_path / 'comp' / 'mine')!r} does not exist")
+    # with [[areas.units]], the area's inline keys are the built-in units' (a user's unit
+    # named inline does not bring its own)
+    fails({"areas": [{"unit": str(tmp_path / "mine.py") + ":Lag", "Ta": 0.5, "units": [{}]}]}, "areas[0]",
+          f"unknown key(s) 'Ta'; allowed: {ALLOWED_AREA}")
+    fails({"areas": [{"unit": str(tmp_path / "mine.py") + ":Lag", "units": [{}]}]}, "areas[0]",
+          "give either [[areas.units]] tables or inline unit keys, not both (inline: unit)")
+    fails(two(Tg=0.1, R=2.0, units=[{}]), "areas[0]",
+          "give either [[areas.units]] tables or inline unit keys, not both (inline: R, Tg)")
+
+
+def test_grc_flag_and_deadband_together_and_device_parameters():
+    u = load(two(grc=True, deadband=0.0004)).areas[0].units[0]
+    assert (u.grc, u.deadband) == (0.03 / 60.0, 0.0004)
+    u = load(two(units=[{"grc": False, "deadband": 0.0003}])).areas[0].units[0]
+    assert (u.grc, u.deadband) == (None, 0.0003)
+    doc = {**two(), "facts": [{"kind": "ipfc", "line": ["a", "b"], "T": 0.3, "ka": 0.2, "kb": 0.4, "gain": 1.1}]}
+    d = load(doc).facts[0]
+    assert (d.T, d.ka, d.kb, d.gain, d.params) == (0.3, 0.2, 0.4, 1.1, ())
+
+
+def test_a_users_device_parameters_and_their_errors(tmp_path):
+    (tmp_path / "dev.py").write_text("from agclab.components import Param\n"
+                                     "from agclab.components.facts.common import FirstOrderFacts\n"
+                                     "class Dev(FirstOrderFacts):\n"
+                                     "    extra = Param(2.0)\n    more = Param(1.0)\n")
+    kind = str(tmp_path / "dev.py") + ":Dev"
+    d = load({**two(), "facts": [{"kind": kind, "line": ["a", "b"], "more": 3, "T": 0.7}]}).facts[0]
+    assert d.params == (("more", 3.0),) and d.T == 0.7
+    fails({**two(), "facts": [{"kind": kind, "line": ["a", "b"], "extra": "x"}]}, "facts[0].extra",
+          "expected a number, got 'x'")
+    fails({**two(), "facts": [{"kind": kind, "line": ["a", "b"], "other": 1}]}, "facts[0]",
+          "unknown key(s) 'other'; allowed: T, extra, gain, ka, kb, kind, line, more, name, src")

@@ -289,8 +289,10 @@ def reference_rhs(p, d, x, PL, hits=None):
     return dx, s
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def mixed():
+    # built for each test (50 ms): mutmut maps each test to the functions it calls, and a
+    # module-scoped fixture would be built, and mapped, in the first test only
     return compile_system(system_from_dict(MIXED))
 
 
@@ -628,3 +630,41 @@ def test_compiler_checks_of_a_users_controller():
     blk = [b for b in both.blocks if b.prefix == "area1" and b.role.value == "controller"][0]
     assert blk.derived["r"] == ("const", 1.5) and blk.params["m"] == ("const", 0.5)
     assert blk.sources == {"k": ("decision", 0)}
+
+
+def test_a_users_controller_reads_df_and_ptie_and_a_users_unit_is_tuned():
+    """The inputs a controller gets besides ACE (``u.df``, ``u.Ptie``, unit weight), and a
+    unit's own tunable parameter in the decision vector (after its area's controller gains,
+    before the next area's)."""
+    from agclab.components.base import GeneratingUnit, Param, ParamKind, State
+
+    ctrl = _controller({"equations": lambda self, p, x, u, dx, y: (
+        setattr(dx, "s", u.ace), setattr(y, "uc", -(p.k * u.df + p.m * u.Ptie + 0.1 * u.dace)))})
+    unit = type("Tuned", (GeneratingUnit,), {
+        "g": Param(0.7, kind=ParamKind.TUNABLE, bounds=(0.0, 1.0)),
+        "Ta": Param(0.4, kind=ParamKind.PLANT, low=0.0, low_open=True),
+        "states": (State("a"),), "rate_limited": "a",
+        "equations": lambda self, p, x, u, dx, y: (setattr(dx, "a", (p.g * u.u - u.df / 2.0 - x.a) / p.Ta),
+                                                    setattr(y, "Pm", x.a))})
+    from agclab.model import Area, FactsDevice, System, TieLine, Unit
+
+    s = System("u", (Area("a1", units=(Unit(kind=unit),)), Area("a2", units=(Unit(kind=unit),))), (TieLine(0, 1),),
+               (FactsDevice("ipfc1"),))
+    cs = compile_system(s, ctrl)
+    assert cs.layout.names == ("area1.k", "area1.unit1.g", "area2.k", "area2.unit1.g", "ipfc1.T", "ipfc1.ka",
+                               "ipfc1.kb")
+    assert list(cs.layout.default) == [1.0, 0.7, 1.0, 0.7, 0.5, 1.0, 1.0]
+    f = rhs_of(cs)
+    rng = np.random.default_rng(3)
+    X = rng.uniform(cs.layout.lower, cs.layout.upper)
+    c = cs.coefficients(X)[:, 0]
+    for _ in range(10):
+        xs = rng.normal(size=cs.n_states) * 1e-2
+        dx, sg = f(c, xs, [0.01, -0.02])
+        for i in (1, 2):
+            k, g = X[cs.layout.names.index(f"area{i}.k")], X[cs.layout.names.index(f"area{i}.unit1.g")]
+            uc = -(k * sg[f"df{i}"] + 0.5 * sg[f"Ptie{i}"] + 0.1 * sg[f"dace{i}"])
+            assert close(sg[f"uc{i}"], uc, 1e-12) and sg[f"u{i}"] == sg[f"uc{i}"]
+            a = xs[cs.state_names.index(f"area{i}.unit1.a")]
+            ref = (g * sg[f"u{i}"] - sg[f"df{i}"] / 2.0 - a) / 0.4
+            assert close(dx[cs.state_names.index(f"area{i}.unit1.a")], ref, 1e-12)

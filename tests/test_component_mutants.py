@@ -308,6 +308,15 @@ def test_controller_options_and_states():
                  "iw0_y": 1 / (1 - 0.8), "iw1_y": 1 / 0.8}
     with pytest.raises(ConfigError, match=r"^tune_mf needs the symmetric five-set membership functions"):
         FPID(tune_mf=True, flc=FLC.uniform(3))
+    # the options are parsed and type-checked (a string is the enum member with that value)
+    assert FPID(derivative="filtered").state_names() == ("int", "dfilt")
+    assert FPID(derivative="filtered").option_values()["derivative"] is DerivativeMode.FILTERED
+    for kw, msg in (({"flc": 5}, r"^flc: expected a FLC, got 5$"),
+                    ({"tune_mf": 1}, r"^tune_mf: expected true or false, got 1$"),
+                    ({"saturate": "yes"}, r"^saturate: expected true or false, got 'yes'$"),
+                    ({"derivative": "fast"}, r"^derivative: unknown value 'fast'; allowed: 'filtered', 'exact'$")):
+        with pytest.raises(ConfigError, match=msg):
+            FPID(**kw)
     FPID(tune_mf=True, flc=FLC(MembershipSet.symmetric5(0.3), MembershipSet.symmetric5(0.6),
                                MembershipSet.symmetric5(0.5), FLC.paper().rules))
 

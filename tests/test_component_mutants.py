@@ -657,3 +657,47 @@ def test_a_component_class_declared_at_run_time():
     assert cs.state_names == ("df1", "area1.int", "area1.unit1.a", "area1.unit1.b")
     # UNIT_DEFAULTS is computed from the declarations (at import; recomputed here)
     assert model._unit_defaults() == {UnitKind(k): v for k, v in DEFAULT_UNIT.items()}
+
+
+def test_equality_hash_and_repr_of_components():
+    assert PID() == PID() and hash(PID()) == hash(PID()) and FPID() == FPID() and hash(FPID()) == hash(FPID())
+    assert FPID() != FPID(saturate=False) and PID() != PID(derivative=DerivativeMode.EXACT)
+    assert FPID() != FPID(flc=FLC.uniform(3)) and FPID(flc=FLC.uniform(3)) == FPID(flc=FLC.uniform(3))
+    assert TCSC() != SSSC() and TCSC() == TCSC() and TCSC() != "TCSC()"   # the class is part of the identity
+    two = type("TwoOpts", (Controller,), {"a": Option(1, kind=int), "b": Option("x", kind=str),
+                                          "equations": lambda self, p, x, u, dx, y: setattr(y, "uc", 0.0)})
+    assert repr(two()) == "TwoOpts(a=1, b='x')"
+    assert repr(NoControl()) == "NoControl()"
+
+
+def test_trace_messages_list_every_name():
+    def eq(body, states=("s", "t")):
+        return {"equations": body, "states": states}
+    owner = r"^component T \(lbl\): "
+    with pytest.raises(ComponentError, match=owner + r"state\(s\) 's', 't' have no derivative; write dx\.<state> = "
+                                                     r"\.\.\. for each declared state$"):
+        _trace(eq(lambda self, p, x, u, dx, y: setattr(y, "uc", 0.0)), x=("s", "t"))
+    with pytest.raises(ComponentError, match=owner + r"no input 'Ptie'; it has: ace, df$"):
+        _trace(eq(lambda self, p, x, u, dx, y: setattr(dx, "s", u.Ptie)), x=("s", "t"),
+               u={"ace": E.Expr("signal", (), "ace1"), "df": E.Expr("signal", (), "df1")})
+    with pytest.raises(ComponentError, match=owner + r"no state 'q'; it has: none$"):
+        _trace(eq(lambda self, p, x, u, dx, y: setattr(y, "uc", x.q), ()), x=())
+    # two required outputs missing: both named, the role's first in the hint
+    from agclab.components.base import Facts
+
+    dev = type("D", (Facts,), {"equations": lambda self, p, x, u, dx, y: None})
+    with pytest.raises(ComponentError, match=r"^component D \(d\): output\(s\) 'flow', 'dflow' are not set; a facts "
+                                             r"must write y\.flow = \.\.\.$"):
+        trace(dev(), "d", {}, {}, {})
+    # the views: item access, membership, iteration
+    seen = {}
+
+    def body(self, p, x, u, dx, y):
+        seen["p"] = (p["k"] is p.k, "k" in p, "z" in p, list(p), list(u), list(x))
+        dx.s, dx.t = x.s, x.t
+        y.uc = 0.0
+    _trace(eq(body), x=("s", "t"))
+    assert seen["p"] == (True, True, False, ["k"], ["ace"], ["s", "t"])
+    # a component that writes no equations of its own
+    with pytest.raises(ComponentError, match=r"^component T \(lbl\): component T defines no equations$"):
+        _trace({"states": ()})

@@ -335,9 +335,11 @@ def test_fuzzy_rule_bases_per_input_and_their_errors():
     def flc(d):
         return load(two(controller={"kind": "fpid", "flc": d})).areas[0].controller.flc
 
-    sets = ((-1.0, -1.0, 0.0), (-1.0, 0.0, 1.0), (0.0, 1.0, 1.0))
-    got = flc({"mf": 3, "e2": [list(m) for m in sets], "y": [list(m) for m in sets]})
-    assert got.e2 == MembershipSet(sets) and got.y == MembershipSet(sets)
+    sets = ((-1.0, -1.0, 0.2), (-1.0, 0.2, 1.0), (0.2, 1.0, 1.0))      # not the uniform three
+    other = ((-1.0, -1.0, -0.3), (-1.0, -0.3, 1.0), (-0.3, 1.0, 1.0))
+    got = flc({"mf": 3, "e2": [list(m) for m in sets], "y": [list(m) for m in other]})
+    assert got.e2 == MembershipSet(sets) and got.y == MembershipSet(other)
+    assert got.e1 == MembershipSet.uniform(3, "triangular") != got.e2
     for counts in ([6, 5, 5], [5, 6, 5], [5, 5, 6], [2, 2, 2]):
         f = flc({"mf": counts})
         assert (f.e1.n, f.e2.n, f.y.n) == tuple(counts) and f.rules == uniform_rules(*counts)

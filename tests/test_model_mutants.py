@@ -618,6 +618,8 @@ def test_compiler_checks_of_a_users_controller():
     with pytest.raises(ConfigError, match=r"^area1: derived coefficient 'k' of .*Probe has the name of a "
                                           r"parameter; rename it$"):
         compile_system(sys_, clash, facts=False)
+    by_item = compile_system(sys_, _controller({"derived": lambda self, p: {"q": p["k"] * p["m"]}}), facts=False)
+    assert np.array_equal(by_item.coefficients(np.array([0.2, 0.4, 0.6]))[by_item.coef_names.index("area2.q")], [0.2])
     unknown = _controller({"derived": lambda self, p: {"q": p.nope}})
     with pytest.raises(ConfigError, match=r"^no parameter 'nope'; have k, m$"):
         compile_system(sys_, unknown, facts=False)

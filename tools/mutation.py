@@ -270,7 +270,7 @@ def main(argv=None) -> int:
         if args.summary_only:
             work = ROOT / "build" / "mutation" / (target + (f"@{args.rev}" if args.rev else ""))
             s = summarise(work, target, tests, args.rev, show=False)
-            print(json.dumps({k: v for k, v in s.items() if k != "survivors"}, indent=2))
+            print(json.dumps({k: (v if k != "tests" else f"{len(v)} tests") for k, v in s.items() if k != "survivors"}, indent=2))
             continue
         work = prepare(target, args.rev, tests, keep=args.keep)
         if target in DECLARATIONS:
@@ -286,7 +286,7 @@ def main(argv=None) -> int:
             print(f"mutmut run failed for {target} (exit {rc}); see {work / 'mutmut.log'}", file=sys.stderr)
             return rc
         s = summarise(work, target, tests, args.rev)
-        print(json.dumps({k: v for k, v in s.items() if k != "survivors"}, indent=2))
+        print(json.dumps({k: (v if k != "tests" else f"{len(v)} tests") for k, v in s.items() if k != "survivors"}, indent=2))
         print(f"{len(s['survivors'])} survivors: {work / 'survivors.txt'}")
     return 0
 

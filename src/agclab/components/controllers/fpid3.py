@@ -28,12 +28,11 @@ sets' peaks ``a_e1``, ``a_e2``, ``a_y`` become decision variables, as for the FP
 from __future__ import annotations
 
 from ...controllers import DerivativeMode
-from ...errors import ConfigError
 from .. import expr as E
-from ..base import Controller, Option, Param, ParamKind, State, with_param_kind
-from ..fuzzy import FLC, mamdani
-from .derivative import FILTER_STATE, derivative
-from .fpid import _MF
+from ..base import Controller, Option, Param, ParamKind, State
+from ..fuzzy import FLC
+from .derivative import FILTER_STATE
+from .fpid import _MF, check_tune_mf, flc_output, mf_derived, mf_parameters
 
 __all__ = ["FPID3"]
 
@@ -87,15 +86,10 @@ class FPID3(Controller):
     flc = Option(FLC.paper(), "the fuzzy rule base and membership functions", kind=FLC)
 
     def validate(self):
-        if self.tune_mf and not self.flc.is_symmetric5:
-            raise ConfigError("tune_mf needs the symmetric five-set membership functions "
-                              "(-1, -a, 0, a, 1); this FLC has other sets")
+        check_tune_mf(self)
 
     def parameters(self):
-        ps = super().parameters()
-        if self.tune_mf:
-            ps = with_param_kind(ps, ("a_e1", "a_e2", "a_y"), ParamKind.TUNABLE)
-        return ps
+        return mf_parameters(self, super().parameters())
 
     def state_list(self):
         s = (State("int", "integral of the FLC output", "pu s"),
@@ -103,24 +97,10 @@ class FPID3(Controller):
         return s + ((FILTER_STATE,) if self.derivative is DerivativeMode.FILTERED else ())
 
     def derived(self, p):
-        out = {}
-        for v in ("e1", "e2", "y"):
-            a = getattr(p, f"a_{v}")
-            out[f"iw0_{v}"] = 1.0 / (1.0 - a)
-            out[f"iw1_{v}"] = 1.0 / a
-        return out
+        return mf_derived(p)
 
     def equations(self, p, x, u, dx, y):
-        de = derivative(self.derivative, p, x, u, dx)
-        if self.saturate:
-            e1 = E.clip(p.K1 * u.ace, -1.0, 1.0)
-            e2 = E.clip(p.K2 * de, -1.0, 1.0)
-        else:
-            e1 = p.K1 * u.ace
-            e2 = p.K2 * de
-        peaks = tuple((getattr(p, f"a_{v}"), getattr(p, f"iw0_{v}"), getattr(p, f"iw1_{v}"))
-                      for v in ("e1", "e2", "y"))
-        out = mamdani(e1, e2, self.flc, peaks, inside=self.saturate)
+        out = flc_output(self, p, x, u, dx)
         dx.int = out
         dx.yf = E.decay(p.N, p.N * out)
         dy = p.N * (out - x.yf)

@@ -31,21 +31,19 @@ figures need.  :func:`agclab.catalogue.report.build_report` writes the report.
 
 from __future__ import annotations
 
-import math
 import os
-import platform
 import shlex
 import sys
 import time
 from dataclasses import dataclass
 from enum import Enum
-from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
 
 from agclab.controllers import ControllerKind
 from agclab.errors import OptionError
+from agclab.reproduce.study import _f
 
 __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", "STORAGE_KEYS", "Comparison",
            "COMPARISONS", "CatalogueOptions", "run_catalogue", "SCHEMA_ID", "QUICK", "FULL", "problem_of"]
@@ -184,11 +182,6 @@ class CatalogueOptions:
         if b == (QUICK["runs"], QUICK["pop"], QUICK["generations"]):
             return "quick"
         return "custom"
-
-
-def _f(x) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def problem_of(cfg: Config, horizon: float = 50.0, dt: float = 0.01):
@@ -344,16 +337,13 @@ def _pid_as_fopid(configs: dict, problems: dict) -> dict:
 
 def _require_memory(o: CatalogueOptions) -> None:
     """Refuse (ResourceError) a study whose runs and trajectories the machine cannot hold."""
-    from agclab._resources import require_memory, study_bytes
+    from agclab.reproduce.study import _require_study_memory
     from agclab.simulate import check_time
 
     n_steps = check_time(o.horizon, o.dt)
     dim, n_coef, n_signals = 27, 200, 40  # the largest structures (FPID + RFB, FOPID), rounded up
-    studies = len(CONFIGS) * study_bytes(o.runs, o.pop, o.generations, dim, n_coef, min(o.runs, 10))
     traces = len(CONFIGS) * 8.0 * (n_steps + 1) * n_signals * 2
-    require_memory(studies + traces, f"the study ({len(CONFIGS)} configurations x {o.runs:,} runs x NP {o.pop:,} "
-                   f"x {o.generations:,} generations, and {len(CONFIGS)} trajectories for the report)",
-                   "ask for fewer --runs, a smaller --pop or fewer --generations")
+    _require_study_memory(o, len(CONFIGS), dim, n_coef, traces, len(CONFIGS))
 
 
 def _compare(configs: dict, objectives: dict, alpha: float) -> dict:
@@ -381,28 +371,21 @@ def run_catalogue(options: CatalogueOptions):
     """Run the study; returns :class:`agclab.reproduce.study.StudyData` (the results
     document without ``report``, and the trajectories of the bests for the figures)."""
     import agclab
-    from agclab._io import check_out_dir, make_out_dir
     from agclab.objectives import Objective
-    from agclab.reproduce.study import StudyData, _check_out, _convergence, _Progress, _utc, config_seed
+    from agclab.reproduce.study import (_abort, _default_workers, _environment, _finish, _open_out, _Progress,
+                                        _tune, _tuned_doc, _utc, config_seed)
     from agclab.tuning import DESettings, Optimizer
-    from agclab.tuning.study import StudyError, cpu_count, run_study
+    from agclab.tuning.study import cpu_count
 
     o = options.resolved()
-    out = Path(o.out)
     # before any work: the output folder, the memory, an unfinished study without --resume
-    check_out_dir(out)
-    _require_memory(o)
-    _check_out(out, o.resume)
-    make_out_dir(out)
+    out = _open_out(o, _require_memory)
     started = _utc()
     t_start = time.perf_counter()
     show = sys.stderr.isatty() if o.progress is None else bool(o.progress)
     prog = _Progress(show, o.runs * len(CONFIGS), o.generations)
     de = DESettings(pop_size=o.pop, generations=o.generations)
-    workers = o.workers
-    if workers is None and o.dask is None:
-        # in-process runs for small budgets (spawning workers costs more than it saves)
-        workers = 1 if o.pop * (o.generations + 1) * o.runs <= 20000 else cpu_count()
+    workers = _default_workers(o)
     warmer = _start_warmer([c.key for c in CONFIGS], o.dt) if o.dask is None else None
 
     configs: dict[str, Any] = {}
@@ -416,16 +399,10 @@ def run_catalogue(options: CatalogueOptions):
             problem = problem_of(cfg, o.horizon, o.dt)
             problems[cfg.key] = problem
             cseed = config_seed(o.seed, cfg.key)
-            try:
-                sr = run_study(problem, Optimizer.DE, de, runs=o.runs, seed=cseed, out=out / "runs" / cfg.key,
-                               resume=o.resume, workers=None if o.dask else workers, dask=o.dask,
-                               reporter=prog.reporter(cfg.label))
-            except StudyError as exc:
-                raise OptionError(f"{cfg.key}: {exc}") from None
+            sr = _tune(problem, Optimizer.DE, de, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
             tuning_wall[cfg.key] = time.perf_counter() - t0
             resumed += sr.resumed
             objectives[cfg.key] = sr.objectives
-            recs = sr.records()
             cs = problem.compiled
             system = agclab.load_builtin(cfg.study)
             configs[cfg.key] = {
@@ -438,25 +415,11 @@ def run_catalogue(options: CatalogueOptions):
                 "facts": "ipfc",
                 "optimizer": "de",
                 "objective": Objective.ITAE.value,
-                "seed": cseed,
-                "names": list(problem.names),
-                "bounds": {"lower": [float(v) for v in problem.lower], "upper": [float(v) for v in problem.upper]},
-                "settings": de.to_dict(),
-                "summary": _summary(sr),
-                "evaluations": sr.evaluations,
-                "best": {"run": int(sr.indices[sr.best_position]), "seed": sr.best.seed,
-                         "objective": _f(sr.best.objective), "params": dict(sr.full_params[sr.best_position])},
-                "runs": [{"run": int(r["run"]), "seed": r["seed"], "objective": r["objective"],
-                          "evaluations": r["evaluations"], "generations": r["generations"],
-                          "wall_s": r["wall_s"]} for r in recs],
-                "convergence": _convergence(recs),
-                "study_folder": f"runs/{cfg.key}",
+                **_tuned_doc(problem, de, sr, cseed, cfg.key, _summary(sr), sr.full_params[sr.best_position]),
                 "n_states": int(cs.n_states),
             }
     except BaseException:
-        if warmer is not None and warmer.is_alive():
-            warmer.terminate()  # interrupted: do not wait for the background compile
-        prog.close()
+        _abort(warmer, prog)
         raise
     if warmer is not None:
         warmer.join()
@@ -478,9 +441,6 @@ def run_catalogue(options: CatalogueOptions):
     checks = {"pid_as_fopid": _pid_as_fopid(configs, problems)}
     eval_wall = time.perf_counter() - t0
 
-    import numba
-    import scipy
-
     res_system = agclab.load_builtin(CONFIG_BY_KEY["fpid-res"].study)
     step_pu = [float(v) for v in problems["fpid"].load.values[0]]
     results: dict[str, Any] = {
@@ -500,9 +460,7 @@ def run_catalogue(options: CatalogueOptions):
                          "pmax_pu": float(dict(d.params).get("Pmax", 0.0))} for d in res_system.storage],
             "settling_band": "2 % of max|y| (spec section 6)",
         },
-        "environment": {"python": platform.python_version(), "numpy": np.__version__,
-                        "scipy": scipy.__version__, "numba": numba.__version__,
-                        "platform": platform.platform(terse=True)},
+        "environment": _environment(),
         "configurations": configs,
         "comparisons": comparisons,
         "checks": checks,
@@ -519,12 +477,7 @@ def run_catalogue(options: CatalogueOptions):
 
     results["findings"] = findings(results)
     results["overview"] = overview(results)
-    results["run_info"]["wall_s"] = time.perf_counter() - t_start
-    prog.stage_name("report")
-    data = StudyData(results, traces, o)
-    data._progress = prog  # type: ignore[attr-defined]
-    data._t_start = t_start  # type: ignore[attr-defined]
-    return data
+    return _finish(results, traces, o, prog, t_start)
 
 
 def _argv_of(o: CatalogueOptions) -> list[str]:

@@ -442,18 +442,110 @@ def _check_out(out: Path, resume: bool) -> None:
 N_TRACES = len(CONFIGS) + 6 + 1 + len(LOAD_KEYS) * len(MAIN_KEYS)
 
 
+def _require_study_memory(o, n_configs: int, dim: int, n_coef: int, trace_bytes: float, n_traces: int) -> None:
+    """Refuse (ResourceError) ``n_configs`` studies of ``o``'s budget (the largest structure:
+    ``dim`` decision variables, ``n_coef`` coefficient rows) and ``trace_bytes`` of the
+    report's ``n_traces`` trajectories, if the machine cannot hold them."""
+    from agclab._resources import require_memory, study_bytes
+
+    studies = n_configs * study_bytes(o.runs, o.pop, o.generations, dim, n_coef, min(o.runs, 10))
+    require_memory(studies + trace_bytes, f"the study ({n_configs} configurations x {o.runs:,} runs x NP {o.pop:,} "
+                   f"x {o.generations:,} generations, and {n_traces} trajectories for the report)",
+                   "ask for fewer --runs, a smaller --pop or fewer --generations")
+
+
 def _require_memory(o: ReproduceOptions) -> None:
     """Refuse (ResourceError) a study whose runs and trajectories the machine cannot hold."""
-    from agclab._resources import require_memory, study_bytes
     from agclab.simulate import check_time
 
     n_steps = check_time(o.horizon, o.dt)
     dim, n_coef, n_signals = 21, 70, 32  # the largest structure of the study (FPID + IPFC), rounded up
-    studies = len(CONFIGS) * study_bytes(o.runs, o.pop, o.generations, dim, n_coef, min(o.runs, 10))
     traces = N_TRACES * 8.0 * (n_steps + 1) * n_signals + 8.0 * 16 * (n_steps + 1) * n_signals
-    require_memory(studies + traces, f"the study ({len(CONFIGS)} configurations x {o.runs:,} runs x NP {o.pop:,} "
-                   f"x {o.generations:,} generations, and {N_TRACES} trajectories for the report)",
-                   "ask for fewer --runs, a smaller --pop or fewer --generations")
+    _require_study_memory(o, len(CONFIGS), dim, n_coef, traces, N_TRACES)
+
+
+def _open_out(o, require_memory) -> Path:
+    """The output folder of options ``o``, checked and made before any work: its path,
+    then ``require_memory(o)``, then an unfinished study without --resume."""
+    from agclab._io import check_out_dir, make_out_dir
+
+    out = Path(o.out)
+    check_out_dir(out)
+    require_memory(o)
+    _check_out(out, o.resume)
+    make_out_dir(out)
+    return out
+
+
+def _default_workers(o) -> int | None:
+    """``o.workers``, or where neither it nor ``o.dask`` is given: in-process runs for small
+    budgets (spawning workers costs more than it saves), else one per CPU."""
+    from agclab.tuning.study import cpu_count
+
+    workers = o.workers
+    if workers is None and o.dask is None:
+        workers = 1 if o.pop * (o.generations + 1) * o.runs <= 20000 else cpu_count()
+    return workers
+
+
+def _tune(problem, opt, settings, o, seed: int, out: Path, key: str, workers, reporter):
+    """One configuration's seeded runs (:func:`agclab.tuning.study.run_study`) in
+    ``out/runs/<key>``; a study error becomes an :class:`OptionError` naming the key."""
+    from agclab.tuning.study import StudyError, run_study
+
+    try:
+        return run_study(problem, opt, settings, runs=o.runs, seed=seed, out=out / "runs" / key,
+                         resume=o.resume, workers=None if o.dask else workers, dask=o.dask, reporter=reporter)
+    except StudyError as exc:
+        raise OptionError(f"{key}: {exc}") from None
+
+
+def _tuned_doc(problem, settings, sr, seed: int, key: str, summary: dict, best_params: Mapping) -> dict:
+    """The tuning part of a configuration's entry in ``results.json``, from ``seed`` to
+    ``study_folder`` (``sr`` the :class:`~agclab.tuning.study.StudyResult`)."""
+    recs = sr.records()
+    return {
+        "seed": seed,
+        "names": list(problem.names),
+        "bounds": {"lower": [float(v) for v in problem.lower], "upper": [float(v) for v in problem.upper]},
+        "settings": settings.to_dict(),
+        "summary": summary,
+        "evaluations": sr.evaluations,
+        "best": {"run": int(sr.indices[sr.best_position]), "seed": sr.best.seed,
+                 "objective": _f(sr.best.objective), "params": dict(best_params)},
+        "runs": [{"run": int(r["run"]), "seed": r["seed"], "objective": r["objective"],
+                  "evaluations": r["evaluations"], "generations": r["generations"],
+                  "wall_s": r["wall_s"]} for r in recs],
+        "convergence": _convergence(recs),
+        "study_folder": f"runs/{key}",
+    }
+
+
+def _abort(warmer, prog) -> None:
+    """On an interrupted tuning: stop the background compile (do not wait for it) and the display."""
+    if warmer is not None and warmer.is_alive():
+        warmer.terminate()
+    prog.close()
+
+
+def _environment() -> dict:
+    """The versions and platform the study ran on."""
+    import numba
+    import scipy
+
+    return {"python": platform.python_version(), "numpy": np.__version__,
+            "scipy": scipy.__version__, "numba": numba.__version__,
+            "platform": platform.platform(terse=True)}
+
+
+def _finish(results: dict, traces: dict, o, prog, t_start: float) -> StudyData:
+    """The study's data, its wall time stamped, the display on to the report stage."""
+    results["run_info"]["wall_s"] = time.perf_counter() - t_start
+    prog.stage_name("report")
+    data = StudyData(results, traces, o)
+    data._progress = prog  # type: ignore[attr-defined]
+    data._t_start = t_start  # type: ignore[attr-defined]
+    return data
 
 
 def run_reproduce(options: ReproduceOptions) -> StudyData:
@@ -463,17 +555,11 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     from agclab.loads import LoadKind, paper_load
     from agclab.tuning import DESettings, Optimizer, PSOSettings
     from agclab.tuning.compare import compare_values
-    from agclab.tuning.study import StudyError, cpu_count, run_study
-
-    from agclab._io import check_out_dir, make_out_dir
+    from agclab.tuning.study import cpu_count
 
     o = options.resolved()
-    out = Path(o.out)
     # before any work: the output folder, and the memory of the eight studies and the report
-    check_out_dir(out)
-    _require_memory(o)
-    _check_out(out, o.resume)
-    make_out_dir(out)
+    out = _open_out(o, _require_memory)
     started = _utc()
     t_start = time.perf_counter()
     stage_wall: dict[str, Any] = {"tuning": {}}
@@ -491,10 +577,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
 
     de = DESettings(pop_size=o.pop, generations=o.generations)
     pso = PSOSettings(swarm_size=o.pop, generations=o.generations)
-    # in-process runs for small budgets (spawning workers costs more than it saves)
-    workers = o.workers
-    if workers is None and o.dask is None:
-        workers = 1 if o.pop * (o.generations + 1) * o.runs <= 20000 else cpu_count()
+    workers = _default_workers(o)
 
     configs: dict[str, Any] = {}
     studies: dict[str, Any] = {}
@@ -506,17 +589,10 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
             opt = Optimizer.DE if cfg.optimizer == "de" else Optimizer.PSO
             settings = de if opt is Optimizer.DE else pso
             cseed = config_seed(o.seed, cfg.key)
-            try:
-                sr = run_study(problem, opt, settings, runs=o.runs, seed=cseed, out=out / "runs" / cfg.key,
-                               resume=o.resume, workers=None if o.dask else workers, dask=o.dask,
-                               reporter=prog.reporter(cfg.label))
-            except StudyError as exc:
-                raise OptionError(f"{cfg.key}: {exc}") from None
+            sr = _tune(problem, opt, settings, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
             resumed_runs += sr.resumed
             studies[cfg.key] = sr
             stage_wall["tuning"][cfg.key] = time.perf_counter() - t0
-            recs = sr.records()
-            best = sr.best
             configs[cfg.key] = {
                 "label": cfg.label,
                 "controller": cfg.controller,
@@ -524,24 +600,10 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
                 "objective": cfg.objective,
                 "role": cfg.role,
                 "facts": "ipfc",
-                "seed": cseed,
-                "names": list(problem.names),
-                "bounds": {"lower": [float(v) for v in problem.lower], "upper": [float(v) for v in problem.upper]},
-                "settings": settings.to_dict(),
-                "summary": sr.summary.to_dict(),
-                "evaluations": sr.evaluations,
-                "best": {"run": int(sr.indices[sr.best_position]), "seed": best.seed,
-                         "objective": _f(best.objective), "params": dict(best.params)},
-                "runs": [{"run": int(r["run"]), "seed": r["seed"], "objective": r["objective"],
-                          "evaluations": r["evaluations"], "generations": r["generations"],
-                          "wall_s": r["wall_s"]} for r in recs],
-                "convergence": _convergence(recs),
-                "study_folder": f"runs/{cfg.key}",
+                **_tuned_doc(problem, settings, sr, cseed, cfg.key, sr.summary.to_dict(), sr.best.params),
             }
     except BaseException:
-        if warmer is not None and warmer.is_alive():
-            warmer.terminate()  # interrupted: do not wait for the background compile
-        prog.close()
+        _abort(warmer, prog)
         raise
     if warmer is not None:
         warmer.join()
@@ -617,9 +679,6 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     }
     stage_wall["evaluation"] = time.perf_counter() - t0
 
-    import numba
-    import scipy
-
     results = {
         "schema": SCHEMA_ID,
         "agclab_version": agclab.__version__,
@@ -636,9 +695,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
                 "itse": "int_0^T t * sum_i ACE_i^2 dt", "ise": "int_0^T sum_i ACE_i^2 dt",
                 "itae_ft": "int_0^T t * (sum_i |df_i| + sum_lines |P_ij|) dt"},
         },
-        "environment": {"python": platform.python_version(), "numpy": np.__version__,
-                        "scipy": scipy.__version__, "numba": numba.__version__,
-                        "platform": platform.platform(terse=True)},
+        "environment": _environment(),
         "configurations": configs,
         "paper_gains": paper_gains,
         "no_control": no_control,
@@ -656,12 +713,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     from agclab.reproduce.findings import findings
 
     results["findings"] = findings(results)
-    results["run_info"]["wall_s"] = time.perf_counter() - t_start
-    prog.stage_name("report")
-    data = StudyData(results, traces, o)
-    data._progress = prog  # type: ignore[attr-defined]
-    data._t_start = t_start  # type: ignore[attr-defined]
-    return data
+    return _finish(results, traces, o, prog, t_start)
 
 
 def _argv_of(o: ReproduceOptions) -> list[str]:

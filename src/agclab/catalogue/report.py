@@ -3,7 +3,6 @@ results.json (in the style of ``agclab reproduce``, :mod:`agclab.report`)."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +10,7 @@ import numpy as np
 
 from agclab.catalogue.study import CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.report.bundle import write_bundle
+from agclab.reproduce.report import VERDICTS, _placer, write_study_report
 
 __all__ = ["build_report", "FIGURE_IDS", "TABLE_IDS", "COLORS"]
 
@@ -131,12 +130,9 @@ def _document(data, figs: dict[str, FigureRef]) -> Document:
           f"{len(R['comparisons'])} rank tests, is significant at alpha = {S['alpha']:g} and A's runs tend to end "
           "lower.")
 
-    def fig(fid):
-        if fid in figs:
-            doc.figure(figs[fid])
-
+    fig = _placer(doc, figs)
     doc.h(1, "Findings")
-    verdicts = {True: "holds", False: "does not hold", None: "undecided"}
+    verdicts = VERDICTS
     rows = []
     for f in R["findings"]:
         fid = f.get("figure")
@@ -271,35 +267,9 @@ def _document(data, figs: dict[str, FigureRef]) -> Document:
 def build_report(data, out: str | Path | None = None) -> dict:
     """Write figures, tables, report.md, report.html and results.json into ``out``
     (default the study's ``--out``); returns the results document."""
-    from agclab._io import make_out_dir
+    return write_study_report(data, out, _figures_quiet, _document)
 
-    o = data.options
-    root = make_out_dir(Path(out if out is not None else o.out))
-    prog = getattr(data, "_progress", None)
-    formats = tuple(o.formats) if o is not None else ("png", "svg")
-    if "png" not in formats:
-        formats = ("png",) + formats
-    t0 = time.perf_counter()
-    if prog is not None:
-        prog.stage_name("figures")
+
+def _figures_quiet(data, root: Path, formats) -> dict:
     with np.errstate(over="ignore"):  # log axes over huge first-generation values
-        figs = _figures(data, root, formats)
-    R = data.results
-    R["run_info"]["stage_wall_s"]["figures"] = time.perf_counter() - t0
-    t_start = getattr(data, "_t_start", None)
-    if t_start is not None:
-        R["run_info"]["wall_s"] = time.perf_counter() - t_start
-    t1 = time.perf_counter()
-
-    def stamp(R):
-        from agclab.reproduce.study import _utc
-
-        R["run_info"]["stage_wall_s"]["report"] = time.perf_counter() - t1
-        R["run_info"]["finished_at"] = _utc()
-        if t_start is not None:
-            R["run_info"]["wall_s"] = time.perf_counter() - t_start
-
-    write_bundle(_document(data, figs), root, R, formats, before_results=stamp)
-    if prog is not None:
-        prog.close()
-    return R
+        return _figures(data, root, formats)

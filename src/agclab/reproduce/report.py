@@ -221,6 +221,19 @@ def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
 # --------------------------------------------------------------------------- document
 
 
+#: A finding's verdict in words, by its ``holds`` (None: the test could not decide).
+VERDICTS = {True: "holds", False: "does not hold", None: "undecided"}
+
+
+def _placer(doc: Document, figs: dict):
+    """``fig(id)``: put figure ``id`` into ``doc`` where it was drawn (a missing one is skipped)."""
+    def fig(fid):
+        if fid in figs:
+            doc.figure(figs[fid])
+
+    return fig
+
+
 def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     R = data.results
     S = R["settings"]
@@ -238,12 +251,9 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
           "(columns marked (paper)); they come from a model its text does not fully specify (spec section 8), "
           "so they are qualitative targets, never fitted.")
 
-    def fig(fid):
-        if fid in figs:
-            doc.figure(figs[fid])
-
+    fig = _placer(doc, figs)
     doc.h(1, "Findings")
-    verdicts = {True: "holds", False: "does not hold", None: "undecided"}
+    verdicts = VERDICTS
     rows = []
     for f in R["findings"]:
         if f["claim"].startswith("(not in the paper)"):
@@ -428,11 +438,22 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
 
 def build_report(data: StudyData, out: str | Path | None = None) -> dict:
     """Write figures, tables, report.md, report.html and results.json into ``out``; returns results."""
-    o = data.options
-    root = Path(out if out is not None else o.out)
-    from agclab._io import make_out_dir
+    return write_study_report(data, out, _figures, _document)
 
-    make_out_dir(root)
+
+def write_study_report(data, out, figures, document) -> dict:
+    """Write a study's report into ``out`` (default the study's ``--out``); returns results.
+
+    ``figures(data, root, formats)`` draws the figures (a dict id -> :class:`FigureRef`),
+    ``document(data, figs)`` writes the :class:`Document`; the stage times, the wall time
+    and the finishing time go into ``results.json`` (PNG always among the formats: the
+    HTML shows it).
+    """
+    from agclab._io import make_out_dir
+    from agclab.reproduce.study import _utc
+
+    o = data.options
+    root = make_out_dir(Path(out if out is not None else o.out))
     t0 = time.perf_counter()
     prog = getattr(data, "_progress", None)
     formats = tuple(o.formats) if o is not None else ("png", "svg")
@@ -440,20 +461,18 @@ def build_report(data: StudyData, out: str | Path | None = None) -> dict:
         formats = ("png",) + formats
     if prog is not None:
         prog.stage_name("figures")
-    figs = _figures(data, root, formats)
+    figs = figures(data, root, formats)
     t_fig = time.perf_counter() - t0
     R = data.results
     R["run_info"]["stage_wall_s"]["figures"] = t_fig
     t_start = getattr(data, "_t_start", None)
     if t_start is not None:
         R["run_info"]["wall_s"] = time.perf_counter() - t_start
-    doc = _document(data, figs)
+    doc = document(data, figs)
 
     def stamp(R):  # the report's own time and the finishing time, into results.json
-        from datetime import datetime, timezone
-
         R["run_info"]["stage_wall_s"]["report"] = time.perf_counter() - t0 - t_fig
-        R["run_info"]["finished_at"] = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+        R["run_info"]["finished_at"] = _utc()
         if t_start is not None:
             R["run_info"]["wall_s"] = time.perf_counter() - t_start
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from agclab.cli.reproduce import add_report_flags, study_options
+
 __all__ = ["add_catalogue_parser", "cmd_catalogue"]
 
 
@@ -40,8 +42,7 @@ def add_catalogue_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="integration step (default 0.01)")
     p.add_argument("--alpha", type=float, default=0.05,
                    help="significance level of the rank tests, after Holm's correction (default 0.05)")
-    p.add_argument("--no-svg", action="store_true", help="write PNG figures only")
-    p.add_argument("--no-progress", action="store_true", help="no progress display")
+    add_report_flags(p)
     return p
 
 
@@ -49,11 +50,7 @@ def cmd_catalogue(args) -> int:
     """Handle ``agclab catalogue-study``; returns the exit status (0)."""
     from agclab.catalogue import CatalogueOptions, catalogue_study
 
-    o = CatalogueOptions(quick=args.quick, runs=args.runs, pop=args.pop, generations=args.generations,
-                         seed=args.seed, out=args.out, resume=args.resume, workers=args.workers, dask=args.dask,
-                         horizon=args.horizon, dt=args.dt, alpha=args.alpha,
-                         progress=False if args.no_progress else None,
-                         formats=("png",) if args.no_svg else ("png", "svg"))
+    o = CatalogueOptions(horizon=args.horizon, dt=args.dt, alpha=args.alpha, **study_options(args))
     R = catalogue_study(o)
     holds = sum(1 for f in R["findings"] if f["holds"] is True)
     fo = next(f for f in R["findings"] if f["id"] == "fopid_vs_fpid")

@@ -32,18 +32,29 @@ def add_reproduce_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--structures", choices=("native", "shared"), default=None,
                    help="compile each controller natively, or simulate I/PI/PID on one PID structure "
                         "(fewer numba compiles; default: shared with --quick, native otherwise)")
+    add_report_flags(p)
+    return p
+
+
+def add_report_flags(p) -> None:
+    """A study command's ``--no-svg`` and ``--no-progress`` (read by :func:`study_options`)."""
     p.add_argument("--no-svg", action="store_true", help="write PNG figures only")
     p.add_argument("--no-progress", action="store_true", help="no progress display")
-    return p
+
+
+def study_options(args) -> dict:
+    """The options a study command shares (budget, seed, output, resume, parallelism,
+    progress, figure formats) from its arguments, as keywords of its options class."""
+    return dict(quick=args.quick, runs=args.runs, pop=args.pop, generations=args.generations,
+                seed=args.seed, out=args.out, resume=args.resume, workers=args.workers, dask=args.dask,
+                progress=False if args.no_progress else None,
+                formats=("png",) if args.no_svg else ("png", "svg"))
 
 
 def cmd_reproduce(args) -> int:
     from agclab.reproduce import ReproduceOptions, reproduce
 
-    o = ReproduceOptions(quick=args.quick, runs=args.runs, pop=args.pop, generations=args.generations,
-                         seed=args.seed, out=args.out, resume=args.resume, workers=args.workers, dask=args.dask,
-                         structures=args.structures, progress=False if args.no_progress else None,
-                         formats=("png",) if args.no_svg else ("png", "svg"))
+    o = ReproduceOptions(structures=args.structures, **study_options(args))
     R = reproduce(o)
     claims = [f for f in R["findings"] if not f["claim"].startswith("(not in the paper)")]
     holds = sum(1 for f in claims if f["holds"] is True)

@@ -65,7 +65,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from agclab.tuning.base import StopReason, TuningError, agclab_version, finite_or_none, none_to_inf
+from agclab.tuning.base import StopReason, TuningError, finite_or_none, none_to_inf
 
 __all__ = [
     "non_dominated",
@@ -329,16 +329,13 @@ class ParetoRunResult:
 
     def to_dict(self) -> dict[str, Any]:
         """A strict-JSON dict (a line of ``runs.jsonl`` without the study's ``run``)."""
+        from agclab.tuning.result import _run_fields
+
         return {
             "seed": self.seed,
             "objectives": list(self.objective_names),
             "front": self.points(),
-            "evaluations": int(self.evaluations),
-            "wall_s": float(self.wall_s),
-            "generations": int(self.generations),
-            "stop_reason": self.stop_reason.value,
-            "optimizer": str(self.optimizer),
-            "settings": self.settings.to_dict(),
+            **_run_fields(self),
             "names": list(self.names),
             "bounds": {"lower": list(self.lower), "upper": list(self.upper)},
             "history": {
@@ -358,7 +355,7 @@ class ParetoRunResult:
         TuningError
             If a required key is missing or malformed, or a front point is not finite.
         """
-        from agclab.tuning.result import _settings_from_dict, optimizer_label
+        from agclab.tuning.result import _record_tail, optimizer_label
 
         try:
             opt = optimizer_label(str(d["optimizer"]))
@@ -383,12 +380,7 @@ class ParetoRunResult:
                 history_evaluations=tuple(int(v) for v in hist["evaluations"]),
                 history_front_size=tuple(int(v) for v in hist["front_size"]),
                 history_ideal=tuple(tuple(none_to_inf(v) for v in z) for z in hist["ideal"]),
-                settings=_settings_from_dict(opt, d["settings"]),
-                lower=tuple(float(v) for v in d["bounds"]["lower"]),
-                upper=tuple(float(v) for v in d["bounds"]["upper"]),
-                seed=None if d["seed"] is None else int(d["seed"]),
-                wall_s=float(d["wall_s"]),
-                version=str(d["version"]),
+                **_record_tail(d, opt),
             )
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             if isinstance(exc, TuningError):
@@ -531,6 +523,8 @@ class ParetoStudyResult:
         "seed"} (the knee; what ``simulate --params-file`` reads), "summary": {...},
         "runs": [run records], "problem", "optimizer", "settings", "seed", ...}``.
         """
+        from agclab.tuning.study import _study_fields
+
         front = self.front
         F, _ = self._combined()
         knee = front[knee_index(F)] if front else None
@@ -552,16 +546,7 @@ class ParetoStudyResult:
                 "ideal": {n: float(v) for n, v in zip(self.objective_names, F.min(axis=0))} if front else None,
                 "nadir": {n: float(v) for n, v in zip(self.objective_names, F.max(axis=0))} if front else None,
             },
-            "runs": self.records(),
-            "problem": self.problem,
-            "optimizer": str(self.optimizer),
-            "settings": self.settings.to_dict(),
-            "seed": self.seed,
-            "evaluations": self.evaluations,
-            "wall_s": self.wall_s,
-            "resumed": self.resumed,
-            "out": self.out,
-            "version": agclab_version(),
+            **_study_fields(self),
         }
 
     def files(self) -> dict[str, str]:

@@ -46,6 +46,33 @@ def optimizer_label(label: str) -> "Optimizer | str":
         return str(label)
 
 
+def _run_fields(run) -> dict[str, Any]:
+    """The keys a run record shares, single- or multi-objective (in the record's order):
+    evaluations, wall time, generations, stop reason, optimizer and its settings."""
+    return {
+        "evaluations": int(run.evaluations),
+        "wall_s": float(run.wall_s),
+        "generations": int(run.generations),
+        "stop_reason": run.stop_reason.value,
+        "optimizer": str(run.optimizer),
+        "settings": run.settings.to_dict(),
+    }
+
+
+def _record_tail(d: Mapping[str, Any], opt) -> dict[str, Any]:
+    """The constructor keywords a run record's ``from_dict`` ends with, single- or
+    multi-objective: settings (of optimizer ``opt``), bounds, seed, wall time, version
+    (raises KeyError, TypeError or ValueError on a malformed record, as the caller's do)."""
+    return dict(
+        settings=_settings_from_dict(opt, d["settings"]),
+        lower=tuple(float(v) for v in d["bounds"]["lower"]),
+        upper=tuple(float(v) for v in d["bounds"]["upper"]),
+        seed=None if d["seed"] is None else int(d["seed"]),
+        wall_s=float(d["wall_s"]),
+        version=str(d["version"]),
+    )
+
+
 @dataclass(frozen=True)
 class RunResult:
     """One optimiser run.
@@ -128,12 +155,7 @@ class RunResult:
             "seed": self.seed,
             "objective": finite_or_none(self.objective),
             "params": {n: float(v) for n, v in zip(self.names, self.x)},
-            "evaluations": int(self.evaluations),
-            "wall_s": float(self.wall_s),
-            "generations": int(self.generations),
-            "stop_reason": self.stop_reason.value,
-            "optimizer": str(self.optimizer),
-            "settings": self.settings.to_dict(),
+            **_run_fields(self),
             "bounds": {"lower": list(self.lower), "upper": list(self.upper)},
             "history": {
                 "best": [finite_or_none(v) for v in self.history_best],
@@ -174,12 +196,7 @@ class RunResult:
                 history_best=tuple(none_to_inf(v) for v in hist["best"]),
                 history_median=tuple(none_to_inf(v) for v in hist["median"]),
                 history_evaluations=tuple(int(v) for v in hist["evaluations"]),
-                settings=_settings_from_dict(opt, d["settings"]),
-                lower=tuple(float(v) for v in d["bounds"]["lower"]),
-                upper=tuple(float(v) for v in d["bounds"]["upper"]),
-                seed=None if d["seed"] is None else int(d["seed"]),
-                wall_s=float(d["wall_s"]),
-                version=str(d["version"]),
+                **_record_tail(d, opt),
                 improvements=None if imp is None else tuple((int(e), float(f)) for e, f in imp),
             )
         except (KeyError, TypeError, ValueError, AttributeError) as exc:

@@ -224,17 +224,26 @@ class StudyResult:
                 "seed": br.seed,
             },
             "summary": self.summary.to_dict(),
-            "runs": self.records(),
-            "problem": self.problem,
-            "optimizer": str(self.optimizer),
-            "settings": self.settings.to_dict(),
-            "seed": self.seed,
-            "evaluations": self.evaluations,
-            "wall_s": self.wall_s,
-            "resumed": self.resumed,
-            "out": self.out,
-            "version": agclab_version(),
+            **_study_fields(self),
         }
+
+
+def _study_fields(st) -> dict[str, Any]:
+    """The keys a study's ``to_dict`` ends with, single- or multi-objective: the run
+    records, the problem, optimizer and settings, the seed, the evaluations, wall time,
+    resumed runs, the folder and agclab's version."""
+    return {
+        "runs": st.records(),
+        "problem": st.problem,
+        "optimizer": str(st.optimizer),
+        "settings": st.settings.to_dict(),
+        "seed": st.seed,
+        "evaluations": st.evaluations,
+        "wall_s": st.wall_s,
+        "resumed": st.resumed,
+        "out": st.out,
+        "version": agclab_version(),
+    }
 
 
 def _record(index: int, r: RunResult, full_params: Mapping[str, float]) -> dict[str, Any]:

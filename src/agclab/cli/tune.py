@@ -410,21 +410,31 @@ def _print_study(d: Mapping[str, Any], res) -> None:
     con.print(t)
     b = d["best"]
     con.print(f"best run {b['run']} (seed {b['seed']}): {pr['objective'].upper()} = {_fmt(b['objective'])}")
-    g = Table()
-    g.add_column("parameter")
-    g.add_column("value", justify="right")
-    for n, v in b["params"].items():
-        g.add_row(n, f"{v:.6g}")
-    con.print(g)
-    ev = d["evaluations"]
-    ran = len(res.runs) - res.resumed
-    msg = f"{ev:,} evaluations in {len(res.runs)} runs"
-    if res.resumed:
-        msg += f" ({res.resumed} resumed, {ran} run now)"
-    msg += f"; {d['wall_s']:.2f} s wall"
-    con.print(msg)
+    con.print(_params_table(b["params"]))
+    con.print(_runs_line(d, res))
     if d.get("out"):
         con.print(f"results in {d['out']}/ (runs.jsonl, summary.json, best.json)")
+
+
+def _params_table(params: Mapping[str, float], title: str | None = None):
+    """A rich table of the named parameter values (6 significant digits)."""
+    from rich.table import Table
+
+    g = Table(title=title)
+    g.add_column("parameter")
+    g.add_column("value", justify="right")
+    for n, v in params.items():
+        g.add_row(n, f"{v:.6g}")
+    return g
+
+
+def _runs_line(d: Mapping[str, Any], res) -> str:
+    """The study's evaluations, runs (resumed and run now) and wall time, in one line."""
+    ran = len(res.runs) - res.resumed
+    msg = f"{d['evaluations']:,} evaluations in {len(res.runs)} runs"
+    if res.resumed:
+        msg += f" ({res.resumed} resumed, {ran} run now)"
+    return msg + f"; {d['wall_s']:.2f} s wall"
 
 
 def _print_pareto(d: Mapping[str, Any], res) -> None:
@@ -451,18 +461,8 @@ def _print_pareto(d: Mapping[str, Any], res) -> None:
         k = d["knee"]
         t.add_row(f"knee (run {k['run']})", *(f"{k['objectives'][n]:.6g}" for n in names))
         con.print(t)
-        g = Table(title="knee point")
-        g.add_column("parameter")
-        g.add_column("value", justify="right")
-        for n, v in k["params"].items():
-            g.add_row(n, f"{v:.6g}")
-        con.print(g)
-    ran = len(res.runs) - res.resumed
-    msg = f"{d['evaluations']:,} evaluations in {len(res.runs)} runs"
-    if res.resumed:
-        msg += f" ({res.resumed} resumed, {ran} run now)"
-    msg += f"; {d['wall_s']:.2f} s wall"
-    con.print(msg)
+        con.print(_params_table(k["params"], title="knee point"))
+    con.print(_runs_line(d, res))
     if d.get("out"):
         con.print(f"results in {d['out']}/ (pareto.json, pareto.png/.svg, best.json = the knee, runs.jsonl, "
                   "summary.json)")

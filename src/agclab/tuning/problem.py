@@ -307,6 +307,16 @@ class TuningProblem:
 
         return replace(self, threads=threads)
 
+    def _plant_values(self, P: int) -> dict[str, np.ndarray]:
+        """The ``plant`` argument of the simulation of ``P`` candidates tiled once per plant
+        of :attr:`plants`: every parameter any plant sets, (K P,), plant k's value (or the
+        default) in rows k P to (k + 1) P - 1."""
+        plant = {}
+        for n in sorted({n for p in self.plants for n in p}):
+            d = float(self.compiled.plant_defaults[n])
+            plant[n] = np.repeat([float(p.get(n, d)) for p in self.plants], P)
+        return plant
+
     def _simulate(self, F: np.ndarray, thr: np.ndarray | None) -> np.ndarray:
         from agclab.simulate import simulate_population
 
@@ -321,11 +331,7 @@ class TuningProblem:
             return v
         K = len(self.plants)
         FK = np.tile(F, (K, 1))
-        keys = sorted({n for p in self.plants for n in p})
-        plant = {}
-        for n in keys:
-            d = float(self.compiled.plant_defaults[n])
-            plant[n] = np.repeat([float(p.get(n, d)) for p in self.plants], P)
+        plant = self._plant_values(P)
         thrK = None
         if thr is not None:
             scale = float(K) if self.aggregate is Aggregate.MEAN else 1.0
@@ -353,11 +359,7 @@ class TuningProblem:
         FK = F
         if K:
             FK = np.tile(F, (K, 1))
-            keys = sorted({n for p in self.plants for n in p})
-            plant = {}
-            for n in keys:
-                d = float(self.compiled.plant_defaults[n])
-                plant[n] = np.repeat([float(p.get(n, d)) for p in self.plants], P)
+            plant = self._plant_values(P)
         res = simulate_population(self.compiled, FK, self.load, horizon=self.horizon, dt=self.dt,
                                   plant=plant, **self._sim_kw())
         V = np.array(res.objectives[:, cols], dtype=float)

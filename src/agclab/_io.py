@@ -98,14 +98,16 @@ def temp_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.tmp")
 
 
-def _fsync_dir(folder: Path) -> None:
+def _fsync_path(path: Path) -> None:
+    """fsync the file or folder ``path``; an :class:`OSError` is ignored (directories
+    cannot be fsynced everywhere; a writer may have written nothing)."""
     try:
-        dfd = os.open(folder, os.O_RDONLY)
+        fd = os.open(path, os.O_RDONLY)
         try:
-            os.fsync(dfd)
+            os.fsync(fd)
         finally:
-            os.close(dfd)
-    except OSError:  # pragma: no cover - directories cannot be fsynced everywhere
+            os.close(fd)
+    except OSError:
         pass
 
 
@@ -128,14 +130,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     tmp = temp_name(path)
     try:
         yield tmp
-        try:
-            fd = os.open(tmp, os.O_RDONLY)
-            try:
-                os.fsync(fd)
-            finally:
-                os.close(fd)
-        except OSError:  # the writer may have written nothing (then replace fails below)
-            pass
+        _fsync_path(tmp)  # the writer may have written nothing (then replace fails below)
         os.replace(tmp, path)
     except OSError as e:
         _discard(tmp)
@@ -143,7 +138,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     except BaseException:
         _discard(tmp)
         raise
-    _fsync_dir(path.parent)
+    _fsync_path(path.parent)
 
 
 @contextmanager

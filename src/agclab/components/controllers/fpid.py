@@ -26,6 +26,15 @@ __all__ = ["FPID"]
 _MF = {"kind": ParamKind.OPTION, "bounds": (0.05, 0.95), "low": 0.0, "high": 1.0, "low_open": True,
        "high_open": True, "section": Section.SHAPE}
 
+# The FLC's membership-function peaks and options, declared once for the fuzzy
+# controllers (FPID, FPID3; the FLC wiring at the end of this module reads them).
+A_E1 = Param(0.5, "", "peak of NS/PS of e1 (sets at -1, -a, 0, a, 1)", **_MF)
+A_E2 = Param(0.5, "", "peak of NS/PS of e2", **_MF)
+A_Y = Param(0.5, "", "peak of NS/PS of the output y", **_MF)
+SATURATE = Option(True, "clip the FLC inputs to [-1, 1]", kind=bool)
+TUNE_MF = Option(False, "make the membership functions' peaks decision variables", kind=bool)
+FLC_OPTION = Option(FLC.paper(), "the fuzzy rule base and membership functions", kind=FLC)
+
 
 class FPID(Controller):
     """PID-type fuzzy controller: an FLC on scaled ACE and dACE, PI on its output."""
@@ -37,13 +46,9 @@ class FPID(Controller):
     K4 = Param(1.0, "pu/s", "integral gain on the FLC output", ParamKind.TUNABLE, bounds=(0.0, 2.0))
     N = Param(100.0, "rad/s", "derivative filter bandwidth (filtered mode)", ParamKind.OPTION,
               low=0.0, low_open=True)
-    a_e1 = Param(0.5, "", "peak of NS/PS of e1 (sets at -1, -a, 0, a, 1)", **_MF)
-    a_e2 = Param(0.5, "", "peak of NS/PS of e2", **_MF)
-    a_y = Param(0.5, "", "peak of NS/PS of the output y", **_MF)
+    a_e1, a_e2, a_y = A_E1, A_E2, A_Y
     derivative = Option(DerivativeMode.EXACT, "exact dACE/dt or filtered N s/(s + N)", choices=DerivativeMode)
-    saturate = Option(True, "clip the FLC inputs to [-1, 1]", kind=bool)
-    tune_mf = Option(False, "make the membership functions' peaks decision variables", kind=bool)
-    flc = Option(FLC.paper(), "the fuzzy rule base and membership functions", kind=FLC)
+    saturate, tune_mf, flc = SATURATE, TUNE_MF, FLC_OPTION
 
     def validate(self):
         check_tune_mf(self)

@@ -30,9 +30,9 @@ from __future__ import annotations
 from ...controllers import DerivativeMode
 from .. import expr as E
 from ..base import Controller, Option, Param, ParamKind, State
-from ..fuzzy import FLC
 from .derivative import FILTER_STATE
-from .fpid import _MF, check_tune_mf, flc_output, mf_derived, mf_parameters
+from .fpid import (A_E1, A_E2, A_Y, FLC_OPTION, SATURATE, TUNE_MF, check_tune_mf, flc_output, mf_derived,
+                   mf_parameters)
 
 __all__ = ["FPID3"]
 
@@ -76,14 +76,10 @@ class FPID3(Controller):
     KD = Param(0.1, "pu s", "derivative gain on the FLC output", ParamKind.TUNABLE, bounds=(0.0, 2.0))
     N = Param(100.0, "rad/s", "bandwidth of the filtered derivatives (of y; of ACE in filtered mode)",
               ParamKind.OPTION, low=0.0, low_open=True)
-    a_e1 = Param(0.5, "", "peak of NS/PS of e1 (sets at -1, -a, 0, a, 1)", **_MF)
-    a_e2 = Param(0.5, "", "peak of NS/PS of e2", **_MF)
-    a_y = Param(0.5, "", "peak of NS/PS of the output y", **_MF)
+    a_e1, a_e2, a_y = A_E1, A_E2, A_Y
     derivative = Option(DerivativeMode.EXACT, "dACE/dt for e2: exact, or filtered N s/(s + N)",
                         choices=DerivativeMode)
-    saturate = Option(True, "clip the FLC inputs to [-1, 1]", kind=bool)
-    tune_mf = Option(False, "make the membership functions' peaks decision variables", kind=bool)
-    flc = Option(FLC.paper(), "the fuzzy rule base and membership functions", kind=FLC)
+    saturate, tune_mf, flc = SATURATE, TUNE_MF, FLC_OPTION
 
     def validate(self):
         check_tune_mf(self)

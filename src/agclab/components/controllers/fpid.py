@@ -27,7 +27,7 @@ _MF = {"kind": ParamKind.OPTION, "bounds": (0.05, 0.95), "low": 0.0, "high": 1.0
        "high_open": True, "section": Section.SHAPE}
 
 # The FLC's membership-function peaks and options, declared once for the fuzzy
-# controllers (FPID, FPID3; the FLC wiring at the end of this module reads them).
+# controllers (FPID, FPID3; :class:`FuzzyInputs` reads them).
 A_E1 = Param(0.5, "", "peak of NS/PS of e1 (sets at -1, -a, 0, a, 1)", **_MF)
 A_E2 = Param(0.5, "", "peak of NS/PS of e2", **_MF)
 A_Y = Param(0.5, "", "peak of NS/PS of the output y", **_MF)
@@ -36,7 +36,49 @@ TUNE_MF = Option(False, "make the membership functions' peaks decision variables
 FLC_OPTION = Option(FLC.paper(), "the fuzzy rule base and membership functions", kind=FLC)
 
 
-class FPID(Controller):
+class FuzzyInputs:
+    """The FLC wiring of the fuzzy controllers (FPID, FPID3), a mixin before
+    :class:`~agclab.components.Controller`: the FLC inputs ``e1``, ``e2`` from ACE, its
+    output ``y``, and the membership-function peaks as options or (``tune_mf``) decision
+    variables.  A controller using it declares K1, K2, N, ``a_e1 = A_E1``, ``a_e2 = A_E2``,
+    ``a_y = A_Y`` and the options ``derivative``, ``saturate``, ``tune_mf``, ``flc``.
+    """
+
+    def validate(self):
+        if self.tune_mf and not self.flc.is_symmetric5:
+            raise ConfigError("tune_mf needs the symmetric five-set membership functions "
+                              "(-1, -a, 0, a, 1); this FLC has other sets")
+
+    def parameters(self):
+        ps = super().parameters()
+        if self.tune_mf:
+            ps = with_param_kind(ps, ("a_e1", "a_e2", "a_y"), ParamKind.TUNABLE)
+        return ps
+
+    def derived(self, p):
+        out = {}
+        for v in ("e1", "e2", "y"):
+            a = getattr(p, f"a_{v}")
+            out[f"iw0_{v}"] = 1.0 / (1.0 - a)
+            out[f"iw1_{v}"] = 1.0 / a
+        return out
+
+    def _flc_output(self, p, x, u, dx):
+        """The FLC output ``y = FLC(sat(K1 ACE), sat(K2 D[ACE]))`` (an expression, pu);
+        in filtered mode it also sets the derivative filter's state equation in ``dx``."""
+        de = derivative(self.derivative, p, x, u, dx)
+        if self.saturate:
+            e1 = E.clip(p.K1 * u.ace, -1.0, 1.0)
+            e2 = E.clip(p.K2 * de, -1.0, 1.0)
+        else:
+            e1 = p.K1 * u.ace
+            e2 = p.K2 * de
+        peaks = tuple((getattr(p, f"a_{v}"), getattr(p, f"iw0_{v}"), getattr(p, f"iw1_{v}"))
+                      for v in ("e1", "e2", "y"))
+        return mamdani(e1, e2, self.flc, peaks, inside=self.saturate)
+
+
+class FPID(FuzzyInputs, Controller):
     """PID-type fuzzy controller: an FLC on scaled ACE and dACE, PI on its output."""
 
     kind_name = "fpid"
@@ -50,65 +92,11 @@ class FPID(Controller):
     derivative = Option(DerivativeMode.EXACT, "exact dACE/dt or filtered N s/(s + N)", choices=DerivativeMode)
     saturate, tune_mf, flc = SATURATE, TUNE_MF, FLC_OPTION
 
-    def validate(self):
-        check_tune_mf(self)
-
-    def parameters(self):
-        return mf_parameters(self, super().parameters())
-
     def state_list(self):
         s = (State("int", "integral of the FLC output", "pu s"),)
         return s + ((FILTER_STATE,) if self.derivative is DerivativeMode.FILTERED else ())
 
-    def derived(self, p):
-        return mf_derived(p)
-
     def equations(self, p, x, u, dx, y):
-        out = flc_output(self, p, x, u, dx)
+        out = self._flc_output(p, x, u, dx)
         dx.int = out
         y.uc = -(p.K3 * out + p.K4 * x.int)
-
-
-# The FLC wiring shared by the fuzzy controllers (FPID, FPID3): the inputs e1, e2 from
-# ACE, the membership-function options and the FLC's output y.  A controller using them
-# declares K1, K2, N, a_e1, a_e2, a_y and the options derivative, saturate, tune_mf, flc.
-
-def check_tune_mf(c) -> None:
-    """Raise :class:`ConfigError` if ``c.tune_mf`` is set on an FLC without the symmetric sets."""
-    if c.tune_mf and not c.flc.is_symmetric5:
-        raise ConfigError("tune_mf needs the symmetric five-set membership functions "
-                          "(-1, -a, 0, a, 1); this FLC has other sets")
-
-
-def mf_parameters(c, ps):
-    """``ps`` with the peaks a_e1, a_e2, a_y made tunable when ``c.tune_mf`` is set."""
-    if c.tune_mf:
-        ps = with_param_kind(ps, ("a_e1", "a_e2", "a_y"), ParamKind.TUNABLE)
-    return ps
-
-
-def mf_derived(p):
-    """The reciprocal widths ``iw0_v = 1/(1 - a_v)``, ``iw1_v = 1/a_v`` for v = e1, e2, y."""
-    out = {}
-    for v in ("e1", "e2", "y"):
-        a = getattr(p, f"a_{v}")
-        out[f"iw0_{v}"] = 1.0 / (1.0 - a)
-        out[f"iw1_{v}"] = 1.0 / a
-    return out
-
-
-def flc_output(c, p, x, u, dx):
-    """The FLC output ``y = FLC(sat(K1 ACE), sat(K2 D[ACE]))`` (an expression, pu).
-
-    Sets the derivative filter's state equation in ``dx`` in filtered mode.
-    """
-    de = derivative(c.derivative, p, x, u, dx)
-    if c.saturate:
-        e1 = E.clip(p.K1 * u.ace, -1.0, 1.0)
-        e2 = E.clip(p.K2 * de, -1.0, 1.0)
-    else:
-        e1 = p.K1 * u.ace
-        e2 = p.K2 * de
-    peaks = tuple((getattr(p, f"a_{v}"), getattr(p, f"iw0_{v}"), getattr(p, f"iw1_{v}"))
-                  for v in ("e1", "e2", "y"))
-    return mamdani(e1, e2, c.flc, peaks, inside=c.saturate)

@@ -31,13 +31,12 @@ from ...controllers import DerivativeMode
 from .. import expr as E
 from ..base import Controller, Option, Param, ParamKind, State
 from .derivative import FILTER_STATE
-from .fpid import (A_E1, A_E2, A_Y, FLC_OPTION, SATURATE, TUNE_MF, check_tune_mf, flc_output, mf_derived,
-                   mf_parameters)
+from .fpid import A_E1, A_E2, A_Y, FLC_OPTION, SATURATE, TUNE_MF, FuzzyInputs
 
 __all__ = ["FPID3"]
 
 
-class FPID3(Controller):
+class FPID3(FuzzyInputs, Controller):
     """Fuzzy PID: the FPID's FLC on scaled ACE and dACE, a PID on its output.
 
     ``y = FLC(sat(K1 ACE), sat(K2 dACE/dt))``, ``u = -(KP y + KI int(y) + KD N s/(s + N) y)``.
@@ -81,22 +80,13 @@ class FPID3(Controller):
                         choices=DerivativeMode)
     saturate, tune_mf, flc = SATURATE, TUNE_MF, FLC_OPTION
 
-    def validate(self):
-        check_tune_mf(self)
-
-    def parameters(self):
-        return mf_parameters(self, super().parameters())
-
     def state_list(self):
         s = (State("int", "integral of the FLC output", "pu s"),
              State("yf", "the FLC output through N/(s + N) (its derivative filter)", "pu"))
         return s + ((FILTER_STATE,) if self.derivative is DerivativeMode.FILTERED else ())
 
-    def derived(self, p):
-        return mf_derived(p)
-
     def equations(self, p, x, u, dx, y):
-        out = flc_output(self, p, x, u, dx)
+        out = self._flc_output(p, x, u, dx)
         dx.int = out
         dx.yf = E.decay(p.N, p.N * out)
         dy = p.N * (out - x.yf)

@@ -225,6 +225,14 @@ def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
 VERDICTS = {True: "holds", False: "does not hold", None: "undecided"}
 
 
+def _wall_text(info: dict) -> str:
+    """The study's wall time, the runs reused and the runs' summed time, as a sentence
+    (``info`` the ``run_info`` of ``results.json``)."""
+    return (f"Wall time {info['wall_s']:.0f} s"
+            + (f" ({info['resumed_runs']} runs reused from an earlier invocation)" if info.get("resumed_runs") else "")
+            + f"; the tuning runs took {info.get('runs_wall_s_sum', 0):.0f} s summed over runs.")
+
+
 def _placer(doc: Document, figs: dict):
     """``fig(id)``: put figure ``id`` into ``doc`` where it was drawn (a missing one is skipped)."""
     def fig(fid):
@@ -243,11 +251,8 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     doc = Document("agclab reproduce: Feleke et al. (2023), DE-based FPID + IPFC for three-area AGC")
     doc.p(f"Study `{R['study']}`, mode **{R['mode']}**: {S['runs']} independent runs per configuration, "
           f"NP = {S['pop_size']}, {S['generations']} generations (the paper: 30, 50, 100), study seed {S['seed']}, "
-          f"agclab {R['agclab_version']}, structures `{S['structures']}`. Wall time "
-          f"{R['run_info']['wall_s']:.0f} s" + (f" ({R['run_info']['resumed_runs']} runs reused from an earlier "
-                                               "invocation)" if R['run_info'].get('resumed_runs') else "")
-          + f"; the tuning runs took {R['run_info'].get('runs_wall_s_sum', 0):.0f} s summed over runs. "
-          "The paper's printed values are shown beside agclab's "
+          f"agclab {R['agclab_version']}, structures `{S['structures']}`. " + _wall_text(R["run_info"])
+          + " The paper's printed values are shown beside agclab's "
           "(columns marked (paper)); they come from a model its text does not fully specify (spec section 8), "
           "so they are qualitative targets, never fitted.")
 

@@ -28,6 +28,10 @@ DOUBLE = 8
 #: A request may use at most this fraction of the available memory (the rest is left to
 #: Python, numba, temporaries and the other processes on the machine).
 FRACTION = 0.75
+#: Requests below this many bytes are not checked unless ``AGCLAB_MEMORY_LIMIT`` is set:
+#: reading /proc and the cgroup files costs about 250 us, a tenth of a small population's
+#: simulation (a DE generation of I + IPFC), and no machine that runs Python lacks 8 MiB.
+SMALL_REQUEST = 8 << 20
 
 _UNITS = {"": 1, "B": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
 
@@ -121,6 +125,8 @@ def require_memory(nbytes: float, what: str, fix: str) -> None:
         What to change (``"record every k-th step with --stride K, or shorten
         --horizon"``).
     """
+    if nbytes < SMALL_REQUEST and not os.environ.get("AGCLAB_MEMORY_LIMIT", "").strip():
+        return
     budget = memory_budget()
     if budget is None or not (nbytes > budget):
         return

@@ -432,6 +432,36 @@ _ETD_THRESHOLD = 2.5
 
 #: The exponential-RK4 weights of x' = -rate x + n over a step h (Cox and Matthews 2002, in
 #: the phi-function form of Krogstad 2005), written into a generated module that has decays.
+#: Byte offset of the kernels' work arrays from a 64-byte boundary (a cache line and one
+#: AVX-512 vector).  0, the default, aligns them: a row of 16 lanes is then exactly two
+#: cache lines and no vector load or store splits a line.  numba's own allocation (what the
+#: kernels used before) lands 0, 16, 32 or 48 bytes past a boundary depending on the heap's
+#: state, and the stage loop ran up to 1.6x slower from one process to the next because of
+#: it (measured in benchmarks/bench_linear_kernels.py --offsets).  ``None`` restores
+#: numba's allocation; a multiple of 8 below 64 misaligns on purpose (benchmarks only).
+WORK_OFFSET_BYTES: int | None = 0
+
+_ALIGN_SOURCE = '''
+@njit(cache=True, nogil=True)
+def _zeros_aligned(n):
+    """n zeros starting OFFSET bytes past a 64-byte boundary."""
+    raw = np.zeros(n + 16)
+    off = ((64 - raw.ctypes.data % 64) % 64) // 8 + OFFSET // 8
+    return raw[off:off + n]
+'''
+
+
+def _work_alloc(n: str, shape: str | None = None) -> str:
+    """Source of a zeroed work array of ``n`` float64 (an expression), reshaped to
+    ``shape``, allocated as WORK_OFFSET_BYTES says."""
+    off = WORK_OFFSET_BYTES
+    if off is None:
+        return f"np.zeros({shape or n})"
+    if off not in (0, 8, 16, 24, 32, 40, 48, 56):
+        raise ValueError(f"WORK_OFFSET_BYTES = {off!r}: use None or a multiple of 8 in [0, 56]")
+    return f"_zeros_aligned({n})" + (f".reshape({shape})" if shape else "")
+
+
 _ETD_SOURCE = '''
 @njit(cache=True, error_model='numpy')
 def _phi(z):
@@ -782,6 +812,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "",
         f"_FM = {_FASTMATH}  # no 'nnan'/'ninf': divergence tests see NaN",
         *([f"THRESHOLD = {_ETD_THRESHOLD!r}", _ETD_SOURCE] if em.graph.decays else []),
+        *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),
         "",
         "",
     ]
@@ -802,14 +833,14 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "    for blk in range((P + B - 1) // B):",
         "        b0 = blk * B",
         "        nb = min(B, P - b0)",
-        f"        W = np.zeros({em.size * em.B})",
+        f"        W = {_work_alloc(str(em.size * em.B))}",
         "        for r in range(n_coef):",
         "            for b in range(B):",
         "                W[r * B + b] = coef[r, b0 + min(b, nb - 1)]",
         *(["        for b in range(B):"] + em.decay_init(" " * 12, "W[{row} * B + b]")
           if em.graph.decays else []),
         "        ST = np.zeros(B, dtype=np.int8)",
-        f"        BUF = np.zeros(({n_buf}, {dmax}, 4, B))",
+        f"        BUF = {_work_alloc(f'{n_buf * dmax * 4} * B', f'({n_buf}, {dmax}, 4, B)')}",
         "        TH = np.empty(B)",
         "        for b in range(B):",
         "            TH[b] = thr[b0 + min(b, nb - 1)]",
@@ -911,9 +942,9 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "    half = 0.5 * h",
         "    h6 = h / 6.0",
         "    nblk = (P + B - 1) // B",
-        f"    WA = np.zeros((nblk, {lane_rows * em.B}))",
+        f"    WA = {_work_alloc(f'nblk * {lane_rows * em.B}', f'(nblk, {lane_rows * em.B})')}",
         "    STA = np.zeros((nblk, B), dtype=np.int8)",
-        f"    BUFA = np.zeros((nblk, {n_buf}, {dmax}, 4, B))",
+        f"    BUFA = {_work_alloc(f'nblk * {n_buf * dmax * 4} * B', f'(nblk, {n_buf}, {dmax}, 4, B)')}",
         "    THA = np.empty((nblk, B))",
         "    IDX = np.empty((nblk, B), dtype=np.int64)  # candidate of each lane, -1: none",
         "    for blk in range(nblk):",

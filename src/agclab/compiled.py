@@ -237,7 +237,6 @@ class CompiledSystem:
                 if a.ndim > 1 or (a.ndim == 1 and a.size not in (1, P)):
                     raise ParameterError(f"plant parameter {k!r} must be a scalar or have {P} values")
                 vals[k] = a
-        c = np.zeros((self.n_coef, P))
 
         def source(src):
             kind, ref = src
@@ -245,12 +244,43 @@ class CompiledSystem:
                 return np.broadcast_to(np.asarray(vals[ref], dtype=float), (P,))
             return X[:, ref]
 
+        if plant:
+            c = np.zeros((self.n_coef, P))
+            blocks = self.blocks
+        else:
+            # the nominal plant's rows are the same for every candidate: computed once
+            # (the same functions on the same values, so the same numbers), and only the
+            # blocks that read the decision vector are filled per call
+            static, blocks = self._static_coefficients()
+            c = np.repeat(static[:, None], P, axis=1)
         with np.errstate(all="ignore"):  # 1/T of a zero T is inf: the kernel flags such a loop unstable
-            self._fill_coefficients(c, source, P)
-        return np.ascontiguousarray(c)
+            self._fill_coefficients(c, source, P, blocks)
+        return c
 
-    def _fill_coefficients(self, c, source, P) -> None:
-        for blk in self.blocks:
+    def _static_coefficients(self) -> tuple[np.ndarray, tuple[Block, ...]]:
+        """The coefficient column of the blocks that read no decision variable, on the
+        nominal plant, and the blocks that do (cached with the kernels)."""
+        hit = self._kernels.get("static_coefficients")
+        if hit is not None:
+            return hit
+
+        def decides(blk):
+            return any(src[0] == "decision" for src in blk.sources.values()) or any(
+                decides(m) for m in blk.modifiers)
+
+        dynamic = tuple(b for b in self.blocks if decides(b))
+        static = tuple(b for b in self.blocks if not decides(b))
+        vals = self.plant_defaults
+        col = np.zeros((self.n_coef, 1))
+        with np.errstate(all="ignore"):
+            self._fill_coefficients(col, lambda src: np.broadcast_to(np.asarray(vals[src[1]], dtype=float), (1,)),
+                                    1, static)
+        hit = (col[:, 0].copy(), dynamic)
+        self._kernels["static_coefficients"] = hit
+        return hit
+
+    def _fill_coefficients(self, c, source, P, blocks) -> None:
+        for blk in blocks:
             pv = _param_values(blk, source)
             _fill(c, blk.params, pv)
             dv = _derived_values(blk.component, pv, P)

@@ -1,5 +1,6 @@
 """The linear-loop kernels now (a whole RK4 step per loop body, 64-byte aligned work
-arrays) against the kernel before issue 12 (the stage loop on numba's own allocation).
+arrays and stack frames) against the kernels before issue 12 (the stage loop on numba's
+own allocation and stack).
 
     python benchmarks/bench_linear_kernels.py [--pop 512] [--rounds 9] [--offsets] [--processes 1]
 
@@ -7,12 +8,17 @@ I, PI and PID with IPFC on the seed study (and FPID + IPFC, which stays on the s
 by default) are compiled in several forms in this process:
 
 * ``before``: the stage loop with its work arrays from ``np.zeros`` inside the kernel
-  (``WORK_OFFSET_BYTES = None``), the generated source of the kernels before this change;
-* ``stage``: the stage loop on 64-byte aligned work arrays;
-* ``fused``: a whole RK4 step per loop body, aligned (the default for these loops);
-* with ``--offsets``: ``stage+16`` ... ``fused+48``, the same kernels with their work arrays
-  deliberately 16, 32 and 48 bytes past a 64-byte boundary, the other places numba's
-  allocation can land (which it is depends on the heap's state, so on the process).
+  (``WORK_OFFSET_BYTES = None``) and the frame as LLVM lays it out (``ALIGN_STACK =
+  False``): the generated source of the kernels before this change;
+* ``stage``: the stage loop on 64-byte aligned work arrays and stack frame;
+* ``fused``: a whole RK4 step per loop body, aligned the same way (the default for these
+  loops);
+* ``fused-nostack``: the same without the stack realignment: its register spills land
+  where the caller's stack puts them (16-byte aligned; where exactly differs between
+  processes);
+* with ``--offsets``: ``stage+16`` ... ``fused+48``, the aligned-stack kernels with their
+  work arrays deliberately 16, 32 and 48 bytes past a 64-byte boundary, the other places
+  numba's allocation can land (which it is depends on the heap's state, so on the process).
 
 All simulate the same population on one thread, in turn (A B C A B C ...), so a busy
 machine slows them alike.  It prints the median time per simulation, the speed-ups against
@@ -45,22 +51,23 @@ def measure(pop: int, rounds: int, offsets: bool) -> list[dict]:
 
     sysm = ag.load_builtin("seed-paper")
     load = ag.paper_load(ag.LoadKind.STEP)
-    fuse0, off0 = cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES
-    forms = [("before", -1, None), ("stage", -1, 0), ("fused", 1e9, 0)]
+    fuse0, off0, stack0 = cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES, cg.ALIGN_STACK
+    forms = [("before", -1, None, False), ("stage", -1, 0, True), ("fused", 1e9, 0, True),
+             ("fused-nostack", 1e9, 0, False)]
     if offsets:
-        forms += [(f"{f}+{o}", x, o) for o in (16, 32, 48) for f, x in (("stage", -1), ("fused", 1e9))]
+        forms += [(f"{f}+{o}", x, o, True) for o in (16, 32, 48) for f, x in (("stage", -1), ("fused", 1e9))]
     rows = []
     for name in KINDS:
         kind = ag.ControllerKind(name)
         css = {}
         try:
-            for form, fuse, off in forms:
-                cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES = fuse, off
+            for form, fuse, off, stack in forms:
+                cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES, cg.ALIGN_STACK = fuse, off, stack
                 cs = ag.compile_system(sysm, kind, facts=True)
                 cg.get_kernels(cs, 0.01)
                 css[form] = cs
         finally:
-            cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES = fuse0, off0
+            cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES, cg.ALIGN_STACK = fuse0, off0, stack0
         cs0 = css["before"]
         default = "fused" if cg.system_graph(cs0).ops_per_state() <= fuse0 else "stage"
         X = np.random.default_rng(0).uniform(cs0.layout.lower, cs0.layout.upper, (pop, cs0.layout.size))

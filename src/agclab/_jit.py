@@ -34,3 +34,34 @@ def configure() -> None:
 
 
 configure()
+
+
+def _stack_align_intrinsic():
+    """``stack_align64()``: a numba intrinsic that makes the function it is inlined into
+    realign its stack frame to 64 bytes.
+
+    Large generated kernels keep more values live than there are vector registers, and LLVM
+    spills them to the stack.  Without a realigned frame the spill slots are only 16-byte
+    aligned (the ABI's guarantee), so a 64-byte vector spill splits a cache line or not
+    depending on where the caller's stack happens to be, which differs between processes
+    (the environment's size moves it).  A 64-byte aligned stack slot (kept by an empty
+    inline-asm use) makes LLVM realign the frame, and then every spill slot is aligned.
+    """
+    from llvmlite import ir
+    from numba import types
+    from numba.core.extending import intrinsic
+
+    @intrinsic
+    def stack_align64(typingctx):
+        def codegen(context, builder, signature, args):
+            slot = builder.alloca(ir.IntType(8), size=64)
+            slot.align = 64
+            builder.asm(ir.FunctionType(ir.VoidType(), [slot.type]), "", "r", [slot], True)
+            return context.get_dummy_value()
+
+        return types.void(), codegen
+
+    return stack_align64
+
+
+stack_align64 = _stack_align_intrinsic()

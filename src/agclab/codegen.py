@@ -441,6 +441,11 @@ _ETD_THRESHOLD = 2.5
 #: numba's allocation; a multiple of 8 below 64 misaligns on purpose (benchmarks only).
 WORK_OFFSET_BYTES: int | None = 0
 
+#: Realign the kernels' stack frames to 64 bytes (agclab._jit.stack_align64), so that the
+#: vector registers LLVM spills in the large loop bodies land on whole cache lines; without
+#: it the spill slots' alignment follows the caller's stack, which moves between processes.
+ALIGN_STACK = os.environ.get("AGCLAB_ALIGN_STACK", "1") != "0"
+
 _ALIGN_SOURCE = '''
 @njit(cache=True, nogil=True)
 def _zeros_aligned(n):
@@ -813,6 +818,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         f"_FM = {_FASTMATH}  # no 'nnan'/'ninf': divergence tests see NaN",
         *([f"THRESHOLD = {_ETD_THRESHOLD!r}", _ETD_SOURCE] if em.graph.decays else []),
         *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),
+        *(["from agclab._jit import stack_align64", ""] if ALIGN_STACK else []),
         "",
         "",
     ]
@@ -822,6 +828,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
         f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, stout):",
         '    """Advance P candidates (columns of coef) block by block; see agclab.codegen."""',
+        *(["    stack_align64()"] if ALIGN_STACK else []),
         f"    B = {em.B}",
         "    P = coef.shape[1]",
         "    n_coef = coef.shape[0]",
@@ -935,6 +942,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
         f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, stout):",
         '    """Objectives and status of P candidates (columns of coef); see agclab.codegen."""',
+        *(["    stack_align64()"] if ALIGN_STACK else []),
         f"    B = {em.B}",
         "    P = coef.shape[1]",
         "    n_coef = coef.shape[0]",

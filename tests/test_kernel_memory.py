@@ -104,3 +104,47 @@ def test_a_plant_override_still_reaches_the_plant_rows():
     assert np.array_equal(varied[moved, 1], nominal[moved, 1]) == (cs.plant_defaults[name] == 0.08)
     assert not np.array_equal(varied[moved, 0], varied[moved, 2])
     assert np.array_equal(cs.coefficients(X), nominal)  # the override did not leak into the cache
+
+
+def test_stack_align64_realigns_the_frame():
+    """The intrinsic the kernels call first: on x86-64 the function's prologue aligns the
+    stack pointer down to 64 bytes (``and $-64, %rsp``), without it LLVM keeps the ABI's 16."""
+    import platform
+    import re
+
+    from numba import njit
+
+    from agclab._jit import stack_align64
+
+    @njit
+    def with_(a):
+        stack_align64()
+        return a.sum()
+
+    @njit
+    def without(a):
+        return a.sum()
+
+    x = np.arange(10.0)
+    assert with_(x) == without(x) == 45.0
+    if platform.machine() in ("x86_64", "AMD64"):
+        realign = re.compile(r"and\w*\s+\$-64,\s*%rsp")
+        assert realign.search(with_.inspect_asm(with_.signatures[0]))
+        assert not realign.search(without.inspect_asm(without.signatures[0]))
+
+
+def test_kernels_call_stack_align64_first():
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    old = cg.ALIGN_STACK
+    try:
+        cg.ALIGN_STACK = True
+        src = cg.generate_source(cs, 0.01)
+        kernels = src.split("\ndef sim")[1:]
+        assert len(kernels) >= 3
+        for body in kernels:
+            lines = body.splitlines()
+            assert lines[1].strip().startswith('"""') and lines[2].strip() == "stack_align64()"
+        cg.ALIGN_STACK = False
+        assert "stack_align64" not in cg.generate_source(cs, 0.01)
+    finally:
+        cg.ALIGN_STACK = old

@@ -360,6 +360,36 @@ def test_mixed_system_blocks(mixed):
     assert labels["area1 unit2 nonreheat"].modifiers[0].params == {"rate": ("const", GRC_NONREHEAT)}
 
 
+def test_mixed_system_wiring(mixed):
+    """Where each unit, line and device output goes (Block.outputs, as documented).
+
+    A unit's Pm is its signal and a term of its area's generation; a line's P and dP are
+    its signals and terms of both ends' net tie flow, weighted 1 at the sending end and
+    a12 = -Pr_from / Pr_to at the other; a device's flow is its signal and, with the
+    sign of its direction along the line, a term of that line's flow.
+    """
+    by_prefix = {b.prefix: b for b in mixed.blocks}
+    for i, units in enumerate(UNITS):
+        for k, (_, part, _) in enumerate(units):
+            b = by_prefix[f"area{i + 1}.unit{k + 1}"]
+            assert b.outputs == {"Pm": [("signal", f"Pm{i + 1}.{k + 1}"), ("port", f"Pgen{i + 1}", 1.0)],
+                                 "Pt": [("signal", f"Pt{i + 1}.{k + 1}")]}
+            assert b.inputs == {"u": ("signal", f"u{i + 1}", part), "df": ("signal", f"df{i + 1}", 1.0)}
+    for a, b_, lab, pre in LINES:
+        a12 = -PR[a] / PR[b_]
+        assert by_prefix[pre].outputs == {
+            "P": [("signal", lab), ("port", f"Ptie{a + 1}", 1.0), ("port", f"Ptie{b_ + 1}", a12)],
+            "dP": [("signal", f"d{lab}"), ("port", f"dPtie{a + 1}", 1.0), ("port", f"dPtie{b_ + 1}", a12)]}
+    for name, l, src, _ in DEVICES:
+        lab = LINES[l][2]
+        sign = 1.0 if src == LINES[l][0] else -1.0
+        blk = by_prefix[name]
+        assert blk.outputs == {"flow": [("signal", name), ("port", f"flow:{lab}", sign)],
+                               "dflow": [("port", f"dflow:{lab}", sign)]}
+        assert blk.inputs == {"df": ("signal", f"df{src + 1}", 1.0),
+                              "P_sync": ("state", STATE_NAMES.index(lab), sign)}
+
+
 def test_mixed_system_coefficient_rows_by_name(mixed):
     """Each derived row holds its formula of the candidate's own plant values."""
     cs = mixed

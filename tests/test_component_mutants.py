@@ -701,3 +701,38 @@ def test_trace_messages_list_every_name():
     # a component that writes no equations of its own
     with pytest.raises(ComponentError, match=r"^component T \(lbl\): component T defines no equations$"):
         _trace({"states": ()})
+
+
+def test_a_declaration_bound_to_two_names():
+    """One Param or Option object under two names (``K1 = K2 = Param(...)``), or taken from
+    another class: each attribute reads its own value, messages name the attribute, and
+    the class it came from is unchanged (a shared declaration used to read the last
+    name's value, and a borrowed one broke its first class)."""
+    shared, flag = Param(1.0, low=0.0), Option(False, kind=bool)
+    cls = type("Twin", (Controller,), {"K1": shared, "K2": shared, "m1": flag, "m2": flag, "states": (State("s"),),
+                                       "equations": lambda self, p, x, u, dx, y: None})
+    c = cls(K1=0.5, K2=2.0, m1=True)
+    assert (c.K1, c.K2, c.m1, c.m2) == (0.5, 2.0, True, False)
+    assert [p.name for p in cls.declared_parameters().values()] == ["K1", "K2"]
+    assert [o.name for o in cls.declared_options().values()] == ["m1", "m2"]
+    with pytest.raises(ConfigError, match=r"^K1: must be >= 0, got -1$"):
+        cls(K1=-1)
+    with pytest.raises(ConfigError, match=r"^m1: expected true or false, got 1$"):
+        cls(m1=1)
+    other = type("Borrower", (Controller,), {"KX": cls.K1, "states": (State("s"),),
+                                             "equations": lambda self, p, x, u, dx, y: None})
+    assert other(KX=3.0).KX == 3.0 and cls(K1=0.25).K1 == 0.25 and cls.K1.name == "K1"
+    with pytest.raises(ConfigError, match=r"^KX: must be >= 0, got -2$"):
+        other(KX=-2)
+
+
+def test_controller_state_declarations():
+    """The integrator states' description and unit (pu s: the integral of a pu signal)."""
+    from agclab.components.controllers.derivative import FILTER_STATE
+
+    assert FILTER_STATE == State("dfilt", "derivative filter state", "pu")
+    assert PID().state_list() == (State("int", "integral of ACE", "pu s"), FILTER_STATE)
+    assert PID(derivative=DerivativeMode.EXACT).state_list() == (State("int", "integral of ACE", "pu s"),)
+    assert FPID().state_list() == (State("int", "integral of the FLC output", "pu s"),)
+    assert FPID(derivative=DerivativeMode.FILTERED).state_list() == (
+        State("int", "integral of the FLC output", "pu s"), FILTER_STATE)

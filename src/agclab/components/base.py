@@ -99,7 +99,10 @@ class Param:
     name: str = ""
 
     def __set_name__(self, owner, name):
-        object.__setattr__(self, "name", name)
+        # a declaration already named elsewhere (K1 = K2 = Param(...), or another class's
+        # Param) keeps its name; Component.__init_subclass__ gives each attribute its own copy
+        if not self.name:
+            object.__setattr__(self, "name", name)
 
     def __get__(self, obj, objtype=None):
         if obj is None:
@@ -153,7 +156,10 @@ class Option:
     name: str = ""
 
     def __set_name__(self, owner, name):
-        object.__setattr__(self, "name", name)
+        # a declaration already named elsewhere (K1 = K2 = Param(...), or another class's
+        # Param) keeps its name; Component.__init_subclass__ gives each attribute its own copy
+        if not self.name:
+            object.__setattr__(self, "name", name)
 
     def __get__(self, obj, objtype=None):
         if obj is None:
@@ -239,6 +245,9 @@ class Component:
         super().__init_subclass__(**kw)
         params: dict[str, Param] = {}
         opts: dict[str, Option] = {}
+        for k, v in list(vars(cls).items()):
+            if isinstance(v, (Param, Option)) and v.name != k:
+                setattr(cls, k, replace(v, name=k))   # its value is read by this name
         for base in reversed(cls.__mro__):
             for k, v in vars(base).items():
                 if isinstance(v, Param):

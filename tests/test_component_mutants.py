@@ -623,8 +623,8 @@ def test_areas_lines_and_systems_validated_by_the_model():
 
 
 def test_a_component_class_declared_at_run_time():
-    """What the component API does when a class is created (``__init_subclass__``,
-    ``__set_name__``), on a class created here: the built-ins were created at import."""
+    """What the component API does when a class is created (``__init_subclass__``), on a
+    class created here: the built-ins were created at import."""
     from agclab import model
 
     cls = type("MyUnit", (GeneratingUnit,), {

@@ -98,12 +98,6 @@ class Param:
     section: Section = Section.MAIN
     name: str = ""
 
-    def __set_name__(self, owner, name):
-        # a declaration already named elsewhere (K1 = K2 = Param(...), or another class's
-        # Param) keeps its name; Component.__init_subclass__ gives each attribute its own copy
-        if not self.name:
-            object.__setattr__(self, "name", name)
-
     def __get__(self, obj, objtype=None):
         if obj is None:
             return self
@@ -154,12 +148,6 @@ class Option:
     choices: Any = None
     kind: type | None = None
     name: str = ""
-
-    def __set_name__(self, owner, name):
-        # a declaration already named elsewhere (K1 = K2 = Param(...), or another class's
-        # Param) keeps its name; Component.__init_subclass__ gives each attribute its own copy
-        if not self.name:
-            object.__setattr__(self, "name", name)
 
     def __get__(self, obj, objtype=None):
         if obj is None:
@@ -245,9 +233,11 @@ class Component:
         super().__init_subclass__(**kw)
         params: dict[str, Param] = {}
         opts: dict[str, Option] = {}
+        # each attribute gets its own declaration named by it (not __set_name__, which
+        # would rename one object bound twice, K1 = K2 = Param(...), or another class's)
         for k, v in list(vars(cls).items()):
             if isinstance(v, (Param, Option)) and v.name != k:
-                setattr(cls, k, replace(v, name=k))   # its value is read by this name
+                setattr(cls, k, replace(v, name=k))
         for base in reversed(cls.__mro__):
             for k, v in vars(base).items():
                 if isinstance(v, Param):

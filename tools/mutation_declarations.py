@@ -43,7 +43,7 @@ import libcst as cst
 _DOC_POS = {"Param": (1, 2), "State": (1, 2), "Option": (1,)}
 _DOC_KW = {"unit", "info", "repr"}
 #: fields of the declaration classes themselves (base.py) that are documentation or set by
-#: ``__set_name__``
+#: ``Component.__init_subclass__`` (the attribute name)
 _DOC_FIELDS = {"Param.unit", "Param.info", "Param.name", "Option.info", "Option.name", "State.info",
                "State.unit"}
 #: enum members a declaration may name, and their alternatives

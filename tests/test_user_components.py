@@ -215,3 +215,50 @@ def test_a_missing_class_or_file_is_one_clear_line(tmp_path):
     assert rc == 2 and "has no class 'NoSuch'; its components: MyPI" in err
     rc, _, err = _cli("simulate", "--controller", "no/such/file.py:MyPI")
     assert rc == 2 and "does not exist" in err
+
+
+def _pi_with_derived(value):
+    from agclab.components import Controller, Param, ParamKind, State
+
+    class BadDerivedPI(Controller):
+        KP = Param(0.2, kind=ParamKind.TUNABLE, bounds=(0.0, 2.0))
+        KI = Param(0.3, kind=ParamKind.TUNABLE, bounds=(0.0, 2.0))
+        states = (State("int", "integral of ACE", "pu s"),)
+
+        def derived(self, p):
+            return {"g": value(p)}
+
+        def equations(self, p, x, u, dx, y):
+            dx.int = u.ace
+            y.uc = -(p.KP * u.ace + p.KI * x.int * p.g)
+
+    return BadDerivedPI
+
+
+@pytest.mark.parametrize("value,message", [
+    (lambda p: None, r"is None; derived\(\) must return a number"),
+    (lambda p: "0.5", r"is '0\.5'; derived\(\) must return a number"),
+    (lambda p: 1 + 2j, r"is \(1\+2j\), not a real number"),
+    (lambda p: np.ones(3) * p.KP, r"has shape \(3,\); a derived coefficient is one value per candidate"),
+], ids=["none", "string", "complex", "vector"])
+def test_a_derived_coefficient_that_is_not_a_number_is_refused(value, message):
+    """A user's ``derived()`` returning None used to become a NaN coefficient (a NaN loop)
+    without a word; now the compiler names the block, the coefficient and what it got."""
+    cls = _pi_with_derived(value)
+    with pytest.raises(ag.errors.ComponentError, match=r"^area1: derived coefficient 'g' of .*BadDerivedPI " + message):
+        ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerSpec(cls), facts=False)
+
+
+def test_a_derived_coefficient_that_is_a_number_or_an_expression_compiles():
+    for value in (lambda p: 2.0, lambda p: 2 * p.KP, lambda p: np.float64(0.5), lambda p: True):
+        cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerSpec(_pi_with_derived(value)),
+                               facts=False)
+        assert np.all(np.isfinite(cs.coefficients(cs.layout.default)))
+
+
+@pytest.mark.parametrize("bad", [None, "0.08", b"0.08", 1 + 1j, {"a": 1}])
+def test_a_plant_override_that_is_not_a_number_is_refused(bad):
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=False)
+    name = next(k for k in cs.plant_defaults if k.endswith(".Tg"))
+    with pytest.raises(ag.errors.ParameterError, match=rf"plant parameter '{name}' is .*; give a number or an array of 1 numbers"):
+        cs.coefficients(cs.layout.default, plant={name: bad})

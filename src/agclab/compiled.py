@@ -33,7 +33,7 @@ import numpy as np
 from .components.base import Component, ParamKind, Role, Section, State
 from .components.fuzzy import PAPER_RULES
 from .controllers import ControllerSpec, area_controllers
-from .errors import ConfigError, ParameterError
+from .errors import ComponentError, ConfigError, ParameterError
 from .layout import DecisionLayout
 from .model import System
 
@@ -233,7 +233,14 @@ class CompiledSystem:
                 if k not in vals:
                     raise ParameterError(
                         f"unknown plant parameter {k!r}; known: {', '.join(sorted(vals))}")
-                a = np.asarray(v, dtype=float)
+                if v is None or isinstance(v, (str, bytes)):
+                    raise ParameterError(f"plant parameter {k!r} is {v!r}; give a number or an array of "
+                                         f"{P} numbers")
+                try:
+                    a = np.asarray(v, dtype=float)
+                except (TypeError, ValueError):
+                    raise ParameterError(f"plant parameter {k!r} is {v!r}; give a number or an array of "
+                                         f"{P} numbers") from None
                 if a.ndim > 1 or (a.ndim == 1 and a.size not in (1, P)):
                     raise ParameterError(f"plant parameter {k!r} must be a scalar or have {P} values")
                 vals[k] = a
@@ -401,6 +408,24 @@ def _place_params(blk_kw: dict, comp: Component, prefix: str, layout_prefix: str
     return table
 
 
+def _derived_array(v, what: str) -> np.ndarray:
+    """``v`` as a float array, or a :class:`ComponentError` naming ``what``: ``derived()``
+    must return numbers (or arrays of them), and ``None`` or a string would otherwise
+    become a NaN or a silently parsed number in the kernel."""
+    if v is None or isinstance(v, (str, bytes)):
+        raise ComponentError(f"{what} is {v!r}; derived() must return a number or a numpy expression "
+                             "of p's values for every name it lists")
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ComponentError(f"{what} is {v!r}, not a real number ({e}); derived() must return a number "
+                             "or a numpy expression of p's values") from None
+    if a.ndim > 1 or (a.ndim == 1 and a.size != 1):
+        raise ComponentError(f"{what} has shape {a.shape}; a derived coefficient is one value per "
+                             "candidate: a number, or an expression of p's values")
+    return a
+
+
 def _place_derived(comp: Component, prefix: str, rows: _Rows, params_const: dict, variable: set,
                    host: tuple | None = None) -> dict:
     """Derived coefficients: a row where a per-candidate parameter enters, else a literal.
@@ -418,7 +443,7 @@ def _place_derived(comp: Component, prefix: str, rows: _Rows, params_const: dict
         if n in params_const:
             raise ConfigError(f"{prefix}: derived coefficient {n!r} of {type(comp).__qualname__} "
                               "has the name of a parameter; rename it")
-        a = np.asarray(v, dtype=float)
+        a = _derived_array(v, f"{prefix}: derived coefficient {n!r} of {type(comp).__qualname__}")
         if a.ndim >= 1:
             table[n] = ("row", rows.row(f"{prefix}.{n}"))
         else:

@@ -262,3 +262,39 @@ def test_a_plant_override_that_is_not_a_number_is_refused(bad):
     name = next(k for k in cs.plant_defaults if k.endswith(".Tg"))
     with pytest.raises(ag.errors.ParameterError, match=rf"plant parameter '{name}' is .*; give a number or an array of 1 numbers"):
         cs.coefficients(cs.layout.default, plant={name: bad})
+
+
+def test_an_input_the_role_does_not_give_is_refused():
+    """``inputs`` lists what a component reads; a name its role does not provide (a typo,
+    or a storage device's ``P`` input) is refused at compile time, naming what the role
+    gives.  A subset of the role's inputs is fine."""
+    from agclab.components import Controller, Param, ParamKind, Storage
+
+    class Reads(Controller):
+        inputs = ("ace", "power")
+        K = Param(0.2, kind=ParamKind.TUNABLE, bounds=(0.0, 2.0))
+
+        def equations(self, p, x, u, dx, y):
+            y.uc = -p.K * u.ace
+
+    with pytest.raises(ag.errors.ComponentError,
+                       match=r"^component .*Reads \(area1 .*\) declares input\(s\) 'power'; a controller block is "
+                             r"given 'ace', 'dace', 'df', 'Ptie': declare only those"):
+        ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerSpec(Reads), facts=False)
+
+    class OnlyAce(Controller):
+        inputs = ("ace",)
+        K = Param(0.2, kind=ParamKind.TUNABLE, bounds=(0.0, 2.0))
+
+        def equations(self, p, x, u, dx, y):
+            y.uc = -p.K * u.ace
+
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerSpec(OnlyAce), facts=False)
+    assert cs.layout.size == 3
+
+    # the built-in roles declare exactly what the compiler gives them
+    assert Storage.inputs == ("df", "ace") and ag.components.Source.inputs == ("w", "df")
+    system = ag.model.storage_in_every_area(ag.load_builtin("seed-paper-res"), ag.model.StorageKind.BESS)
+    cs = ag.compile_system(system, ag.ControllerKind.I, facts=False)
+    roles = {b.component.role.value: set(b.inputs) for b in cs.blocks}
+    assert roles["storage"] == {"df", "ace"} and roles["source"] == {"w", "df"}

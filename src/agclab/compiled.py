@@ -535,6 +535,12 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
                                       host={**mprobe, **dvals})
             mods.append(Block(f"{label} {mlabel}", f"{prefix}.{mlabel}", mcomp, (), mp, md, {}, {}, (),
                               msources))
+        unbound = [n for n in type(comp).inputs if n not in (inputs or {})]
+        if unbound:
+            raise ComponentError(
+                f"component {type(comp).__qualname__} ({label}) declares input(s) {', '.join(map(repr, unbound))}; "
+                f"a {comp.role.value} block is given {', '.join(map(repr, inputs or {})) or 'no inputs'}: "
+                "declare only those in its `inputs`")
         b = Block(label, prefix, comp, st, ptable, dtable, inputs or {}, outputs or {}, tuple(mods), sources)
         blocks.append(b)
         return b

@@ -233,10 +233,9 @@ class CompiledSystem:
                 if k not in vals:
                     raise ParameterError(
                         f"unknown plant parameter {k!r}; known: {', '.join(sorted(vals))}")
-                if v is None or isinstance(v, (str, bytes)):
-                    raise ParameterError(f"plant parameter {k!r} is {v!r}; give a number or an array of "
-                                         f"{P} numbers")
                 try:
+                    if v is None or isinstance(v, (str, bytes)):  # np.asarray would make NaN / parse it
+                        raise TypeError(type(v).__name__)
                     a = np.asarray(v, dtype=float)
                 except (TypeError, ValueError):
                     raise ParameterError(f"plant parameter {k!r} is {v!r}; give a number or an array of "

@@ -101,7 +101,8 @@ def test_a_plant_override_still_reaches_the_plant_rows():
     varied = cs.coefficients(X, plant={name: [0.05, 0.08, 0.12]})
     moved = np.flatnonzero(np.any(varied != nominal, axis=1))
     assert moved.size >= 1
-    assert np.array_equal(varied[moved, 1], nominal[moved, 1]) == (cs.plant_defaults[name] == 0.08)
+    assert cs.plant_defaults[name] == 0.08  # the seed study's Tg: candidate 1 keeps the nominal rows
+    assert np.array_equal(varied[moved, 1], nominal[moved, 1])
     assert not np.array_equal(varied[moved, 0], varied[moved, 2])
     assert np.array_equal(cs.coefficients(X), nominal)  # the override did not leak into the cache
 

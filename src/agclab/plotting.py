@@ -19,6 +19,9 @@ import numpy as np
 from .units import Units
 
 __all__ = [
+    "minute_series_plot",
+    "baal_plot",
+    "l10_plot",
     "CONTROLLER_COLORS",
     "OBJECTIVE_COLORS",
     "SIGNAL_UNITS",
@@ -462,6 +465,103 @@ def scenario_plot(t: np.ndarray, signals: Mapping[str, np.ndarray], *, color: st
     ax.set_ylabel(ylabel or signal_label(first).split(" ")[0].rstrip("0123456789") + f" ({_unit(first)})")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="best")
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+# --------------------------------------------------------------------------- NERC standards
+
+
+def minute_series_plot(panels: Sequence[Mapping], *, ylabel: str, title: str | None = None,
+                       hline: float | None = None, path: str | Path | None = None):
+    """Clock-minute series of several configurations, one panel per group.
+
+    ``panels``: mappings with ``title`` and ``curves`` (mappings with ``y``, one value per
+    clock minute, ``None``/NaN where missing, ``label``, ``color`` and optionally ``ls``).
+    Minute k is drawn at k + 1 (the end of the minute).  ``hline``: a reference level
+    (e.g. CF = 1, the level at which CPS1 is 100 %).
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(7.5, 2.8 * max(1, len(panels)) + 0.6))
+    axes = fig.subplots(max(1, len(panels)), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, pan in zip(axes, panels):
+        for c in pan["curves"]:
+            y = np.array([np.nan if v is None else v for v in c["y"]], dtype=float)
+            ax.plot(np.arange(1, y.size + 1), y, color=c["color"], ls=c.get("ls", "-"), lw=1.2, marker=".",
+                    ms=3, label=c["label"])
+        if hline is not None:
+            ax.axhline(hline, color="0.3", lw=0.8, ls=":")
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        if pan["curves"]:
+            ax.legend(fontsize=7, loc="best", ncol=2)
+        else:
+            ax.text(0.5, 0.5, "no configuration with a score", transform=ax.transAxes, ha="center", va="center")
+        ax.set_title(pan.get("title", ""), fontsize=9)
+    axes[-1].set_xlabel("clock minute")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def baal_plot(panels: Sequence[Mapping], *, title: str | None = None, path: str | Path | None = None):
+    """Clock-minute ACE (MW) against BAAL_low and BAAL_high, one panel per configuration.
+
+    ``panels``: mappings with ``title``, ``color``, ``ace`` (MW per minute), ``low`` and
+    ``high`` (MW per minute, ``None`` where the limit does not exist: BAAL_low only while
+    frequency is low, BAAL_high only while it is high).  The y axis is clipped to a few
+    times the ACE's range (the limits grow without bound as frequency nears 60 Hz).
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(7.5, 2.8 * max(1, len(panels)) + 0.6))
+    axes = fig.subplots(max(1, len(panels)), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, pan in zip(axes, panels):
+        ace = np.array([np.nan if v is None else v for v in pan["ace"]], dtype=float)
+        k = np.arange(1, ace.size + 1)
+        ax.plot(k, ace, color=pan["color"], lw=1.3, marker=".", ms=3, label="clock-minute ACE")
+        for key, lab, ls in (("low", "BAAL_low", "--"), ("high", "BAAL_high", "-.")):
+            lim = np.array([np.nan if v is None else v for v in pan[key]], dtype=float)
+            ax.plot(k, lim, color="0.25", ls=ls, lw=1.0, marker="_", label=lab)
+        span = np.nanmax(np.abs(ace)) if np.isfinite(ace).any() else 1.0
+        ax.set_ylim(-4 * span - 1e-9, 4 * span + 1e-9)
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.set_ylabel("ACE (MW)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+        ax.set_title(pan.get("title", ""), fontsize=9)
+    axes[-1].set_xlabel("clock minute")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def l10_plot(groups: Sequence[Mapping], *, l10: float, title: str | None = None, path: str | Path | None = None):
+    """|clock-ten-minute average ACE| (MW) of several configurations against L10 (MW).
+
+    ``groups``: mappings with ``label``, ``color``, ``marker`` and ``values`` (one
+    |average ACE| per ten-minute period); a dashed line at ``l10``.
+    """
+    Figure = _mpl()
+    fig = Figure(figsize=(7.5, 4.0))
+    ax = fig.subplots()
+    n = max((len(g["values"]) for g in groups), default=0)
+    w = 0.8 / max(1, len(groups))
+    for j, g in enumerate(groups):
+        v = np.array([np.nan if x is None else x for x in g["values"]], dtype=float)
+        ax.plot(np.arange(1, v.size + 1) - 0.4 + w * (j + 0.5), v, ls="none", marker=g.get("marker", "o"),
+                color=g["color"], label=g["label"])
+    ax.axhline(l10, color="0.2", ls="--", lw=1.0, label=f"L10 = {l10:.3g} MW")
+    ax.set_xticks(np.arange(1, n + 1))
+    ax.set_xlabel("clock-ten-minute period")
+    ax.set_ylabel("|10-minute average ACE| (MW)")
+    ax.set_yscale("symlog", linthresh=max(l10 / 100.0, 1e-9))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best", ncol=2)
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()

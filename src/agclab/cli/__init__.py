@@ -2,7 +2,7 @@
 
 ``agclab.cli.common`` parses strings into library objects (the only place strings
 live); each other module is one subcommand (``simulate``, ``tune`` and ``compare``,
-``benchmark-optimizers``, ``reproduce``, ``catalogue-study``, ``robustness``, ``linear``, ``network``,
+``benchmark-optimizers``, ``reproduce``, ``catalogue-study``, ``standards-study``, ``robustness``, ``linear``, ``network``,
 ``studies``) with
 its ``add_*_parser`` and ``cmd_*``.
 Every user error (a bad option, a wrong number of parameters, a malformed file) is an
@@ -41,6 +41,7 @@ def build_parser() -> Parser:
     from .simulate import add_simulate_parser
     from .benchmark import add_benchmark_parser, cmd_benchmark
     from .catalogue import add_catalogue_parser, cmd_catalogue
+    from .standards_study import add_standards_study_parser, cmd_standards_study
     from .studies import add_studies_parser, cmd_studies
     from .tune import add_compare_parser, add_tune_parser, cmd_compare, cmd_tune
 
@@ -58,6 +59,7 @@ def build_parser() -> Parser:
     add_benchmark_parser(sub).set_defaults(func=cmd_benchmark)
     add_reproduce_parser(sub).set_defaults(func=cmd_reproduce)
     add_catalogue_parser(sub).set_defaults(func=cmd_catalogue)
+    add_standards_study_parser(sub).set_defaults(func=cmd_standards_study)
     add_robustness_parser(sub).set_defaults(func=cmd_robustness)
     add_linear_parser(sub).set_defaults(func=cmd_linear)
     add_network_parser(sub).set_defaults(func=cmd_network)

@@ -371,8 +371,8 @@ def _tuning_doc(problem, sr, seed: int, folder: str, cps1: bool) -> dict:
     runs = []
     for k, r in enumerate(recs):
         ob = _f(v[k])
-        d = {"run": int(r["run"]), "seed": r["seed"], "objective": ob, "evaluations": r["evaluations"],
-             "wall_s": r["wall_s"]}
+        d = {"run": int(r["run"]), "seed": r["seed"], "objective": ob, "tuner_value": r["objective"],
+             "evaluations": r["evaluations"], "wall_s": r["wall_s"]}
         if cps1:
             d["cps1"] = None if ob is None else -ob
         runs.append(d)

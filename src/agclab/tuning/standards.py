@@ -194,8 +194,13 @@ def population_scores(cs, F: np.ndarray, load, horizon: float, dt: float, settin
     stride = sample_stride(dt, getattr(cs.system, "agc_period", 0.0))
     size = _chunk_size(cs, n_steps, stride)
     n_thr = default_threads() if threads is None else max(1, int(threads))
-    # split into calls of whole blocks, at least one per thread, each within CHUNK_BYTES
-    per = max(1, min(size, -(-P // n_thr)))
+    # split into calls of whole blocks, at least one per thread, each within CHUNK_BYTES: the
+    # kernel runs whole blocks of BLOCK lanes, so a call of 8 candidates costs as much as
+    # one of 16 (splitting 16 candidates over 2 threads used to double the work)
+    from agclab.kernels import BLOCK
+
+    per = -(-P // n_thr)
+    per = max(1, min(size, -(-per // BLOCK) * BLOCK))
     edges = list(range(0, P, per)) + [P]
     parts = [(edges[i], edges[i + 1]) for i in range(len(edges) - 1)]
     e1 = settings.epsilon1

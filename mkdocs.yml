@@ -64,6 +64,7 @@ nav:
       - agclab reproduce: report.md
       - The study specification: seed-study.md
       - agclab catalogue-study: catalogue-study.md
+      - agclab standards-study: standards-study.md
       - The full study: full-study.md
   - Development:
       - Architecture: architecture.md

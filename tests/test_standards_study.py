@@ -116,6 +116,14 @@ def test_cps1_tuned_scores_are_the_tuners_values(study):
                 assert math.isclose(s["cps1_min"], -r["tuner_value"], rel_tol=1e-12)
                 scored += 1
     assert scored >= 1  # I + IPFC and PI + IPFC hold a 4 s AGC at small gains: some run is scored
+    for c in CONFIGS:  # the CPS1-tuned best: the run with the highest score that did not diverge
+        runs = R["scores"]["ts4"][c.key]["cps1_tuned"]["runs"]
+        best = R["scores"]["ts4"][c.key]["cps1_tuned"]["best"]
+        ok = [r for r in runs if r["cps1_min"] is not None]
+        if ok:
+            top = max(ok, key=lambda r: r["cps1_min"])
+            assert best["run"] == top["run"] and best["cps1_min"] == top["cps1_min"]
+            assert R["cps1_tuning"]["ts4"][c.key]["best"]["run"] == top["run"]
 
 
 def _tau(R, tuned):

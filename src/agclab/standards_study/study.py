@@ -456,8 +456,10 @@ def run_standards(options: StandardsStudyOptions):
         itae_sr[cfg.key] = sr
         itae[cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=False)
         stage["itae_tuning"][cfg.key] = time.perf_counter() - t0
-        _say(show, f"ITAE-tuned {k + 1}/{len(CONFIGS)} {cfg.label}: best ITAE {itae[cfg.key]['best']['objective']}"
-                   f", {stage['itae_tuning'][cfg.key]:.0f} s")
+        b = itae[cfg.key]["best"]["objective"]
+        _say(show, f"ITAE-tuned {k + 1}/{len(CONFIGS)} {cfg.label}: "
+                   + (f"best ITAE {b:.6g}" if b is not None else "no stable run")
+                   + f", {stage['itae_tuning'][cfg.key]:.0f} s")
 
     # phase 3 (tuned before the scoring so that an interrupted study resumes its runs): CPS1 at each Ts
     cps1: dict[str, dict[str, Any]] = {}
@@ -475,8 +477,10 @@ def run_standards(options: StandardsStudyOptions):
             cps1_sr[tk][cfg.key] = sr
             cps1[tk][cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=True)
             stage["cps1_tuning"][tk][cfg.key] = time.perf_counter() - t0
-            _say(show, f"CPS1-tuned at Ts = {ts:g} s {k + 1}/{len(CONFIGS)} {cfg.label}: best CPS1 "
-                       f"{cps1[tk][cfg.key]['best'].get('cps1')} %, {stage['cps1_tuning'][tk][cfg.key]:.0f} s")
+            b = cps1[tk][cfg.key]["best"].get("cps1")
+            _say(show, f"CPS1-tuned at Ts = {ts:g} s {k + 1}/{len(CONFIGS)} {cfg.label}: "
+                       + (f"best CPS1 {b:.6g} %" if b is not None else "no run's best is stable by its verdict")
+                       + f", {stage['cps1_tuning'][tk][cfg.key]:.0f} s")
 
     # phase 2 and the scores of phase 3: every run's best on the regulation hour, sampled
     t0 = time.perf_counter()
@@ -485,21 +489,40 @@ def run_standards(options: StandardsStudyOptions):
         tk = ts_key(ts)
         scores[tk] = {}
         for cfg in CONFIGS:
-            entry = {}
-            for tuned, sr in (("itae_tuned", itae_sr[cfg.key]), ("cps1_tuned", cps1_sr[tk][cfg.key])):
-                cs, X = vectors(cfg, ts, sr.full_params)
-                runs = score_vectors(cs, X, reg, o.horizon, o.dt, e1, e10)
-                b = sr.best_position
-                best = score_vectors(cs, X[b:b + 1], reg, o.horizon, o.dt, e1, e10, series=True)[0]
-                best.update(_verdicts(cs, X[b:b + 1], reg, o.horizon, o.dt)[0])
+            # one simulator call for every run's best of both tunings, one for the two bests'
+            # held-out run, one for their verdicts (a call of one candidate costs a whole block)
+            pair = (("itae_tuned", itae_sr[cfg.key]), ("cps1_tuned", cps1_sr[tk][cfg.key]))
+            cs, X = vectors(cfg, ts, [p for _, sr in pair for p in sr.full_params])
+            allruns = score_vectors(cs, X, reg, o.horizon, o.dt, e1, e10, series=True)
+            n1 = len(pair[0][1].full_params)
+            picks, entry = [], {}
+            for j, (tuned, sr) in enumerate(pair):
+                off = 0 if j == 0 else n1
+                runs = allruns[off:off + len(sr.full_params)]
+                b = sr.best_position  # ITAE: the lowest ITAE among runs stable by their verdict
+                if tuned == "cps1_tuned":
+                    # CPS1: the highest score among the runs' bests that did not diverge (the
+                    # verdict of a sampled loop's free response is reported beside it, not used)
+                    c = [-math.inf if r["cps1_min"] is None else r["cps1_min"] for r in runs]
+                    if max(c) > -math.inf:
+                        b = int(np.argmax(c))
+                    cps1[tk][cfg.key]["best"] = {
+                        "run": int(sr.indices[b]), "objective": cps1[tk][cfg.key]["runs"][b]["tuner_value"],
+                        "cps1": runs[b]["cps1_min"], "params": dict(sr.full_params[b]),
+                        "selected_by": "the highest worst-area CPS1 of the runs' bests that did not diverge"}
+                best = dict(runs[b])
                 best["run"] = int(sr.indices[b])
-                ho = score_vectors(cs, X[b:b + 1], held_out, o.horizon, o.dt, e1, e10)[0]
-                best["held_out"] = {k: ho[k] for k in ("diverged", "cps1_min", "cps2_min", "baal_compliant",
-                                                       "worst_area")}
+                picks.append(off + b)
                 entry[tuned] = {"best": best,
                                 "runs": [{"run": int(i), "diverged": r["diverged"], "cps1_min": r["cps1_min"],
                                           "cps2_min": r["cps2_min"], "baal_compliant": r["baal_compliant"]}
                                          for i, r in zip(sr.indices, runs)]}
+            ho = score_vectors(cs, X[picks], held_out, o.horizon, o.dt, e1, e10)
+            vd = _verdicts(cs, X[picks], reg, o.horizon, o.dt)
+            for j, (tuned, _) in enumerate(pair):
+                entry[tuned]["best"].update(vd[j])
+                entry[tuned]["best"]["held_out"] = {k: ho[j][k] for k in ("diverged", "cps1_min", "cps2_min",
+                                                                         "baal_compliant", "worst_area")}
             scores[tk][cfg.key] = entry
         _say(show, f"scored Ts = {ts:g} s")
     stage["scoring"] = time.perf_counter() - t0

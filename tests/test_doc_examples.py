@@ -83,6 +83,8 @@ SKIP_COMMANDS = {
     "agclab reproduce": "the full study takes minutes (docs/full-study.md); test_reproduce.py runs it on a tiny budget",
     "agclab catalogue-study": "the full study takes most of an hour (docs/catalogue-study.md); "
                               "tests/test_catalogue_study.py runs --quick and opens its report",
+    "agclab standards-study": "needs --horizon >= 120 s (the doc test cuts horizons to 2 s) and takes minutes; "
+                              "tests/test_standards_study.py runs --quick --horizon 600",
     "agclab tune --config mixed.toml": "needs the reader's mixed.toml (docs/components.md shows its [[areas]] "
                                        "tables); tests/test_mixed_controllers.py tunes mixed controllers",
     "agclab tune --study seed-paper --controller pi --ipfc --load regulation --horizon 600 --agc-period 2":

@@ -513,8 +513,9 @@ def baal_plot(panels: Sequence[Mapping], *, title: str | None = None, path: str 
 
     ``panels``: mappings with ``title``, ``color``, ``ace`` (MW per minute), ``low`` and
     ``high`` (MW per minute, ``None`` where the limit does not exist: BAAL_low only while
-    frequency is low, BAAL_high only while it is high).  The y axis is clipped to a few
-    times the ACE's range (the limits grow without bound as frequency nears 60 Hz).
+    frequency is low, BAAL_high only while it is high).  The y axis is linear within the
+    ACE's range and logarithmic beyond it (the limits grow without bound as frequency nears
+    its schedule).
     """
     Figure = _mpl()
     fig = Figure(figsize=(7.5, 2.8 * max(1, len(panels)) + 0.6))
@@ -526,8 +527,10 @@ def baal_plot(panels: Sequence[Mapping], *, title: str | None = None, path: str 
         for key, lab, ls in (("low", "BAAL_low", "--"), ("high", "BAAL_high", "-.")):
             lim = np.array([np.nan if v is None else v for v in pan[key]], dtype=float)
             ax.plot(k, lim, color="0.25", ls=ls, lw=1.0, marker="_", label=lab)
-        span = np.nanmax(np.abs(ace)) if np.isfinite(ace).any() else 1.0
-        ax.set_ylim(-4 * span - 1e-9, 4 * span + 1e-9)
+        span = float(np.nanmax(np.abs(ace))) if np.isfinite(ace).any() else 1.0
+        # linear within the ACE's range, logarithmic beyond: the limits (far larger while
+        # frequency is near its schedule) stay on the axis without flattening the ACE
+        ax.set_yscale("symlog", linthresh=max(span, 1e-9))
         ax.axhline(0.0, color="0.6", lw=0.6)
         ax.set_ylabel("ACE (MW)")
         ax.grid(True, alpha=0.3)
@@ -560,6 +563,7 @@ def l10_plot(groups: Sequence[Mapping], *, l10: float, title: str | None = None,
     ax.set_xlabel("clock-ten-minute period")
     ax.set_ylabel("|10-minute average ACE| (MW)")
     ax.set_yscale("symlog", linthresh=max(l10 / 100.0, 1e-9))
+    ax.set_ylim(bottom=0.0)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="best", ncol=2)
     if title:

@@ -155,7 +155,7 @@ def _ranking_finding(R, rk, tk: str, ts: float, tuned: str, alpha: float) -> dic
     text = f"ITAE ranking (best first): {order_i}. CPS1 ranking at T_s = {ts:g} s: {order_c}. "
     if d["scored"] < MIN_SCORED or d["tau"] is None:
         holds, verdict = None, "undecided"
-        text += (f"Only {d['scored']} of {len(CONFIGS)} configurations have a score (the rest diverged), or the "
+        text += (f"Only {d['scored']} of {len(CONFIGS)} configurations are scored (the rest diverged), or the "
                  "scores are all tied: the criterion cannot be checked.")
     else:
         holds = bool(d["tau"] >= TAU_SURVIVES and d["p_value"] < alpha)

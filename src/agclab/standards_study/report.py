@@ -89,7 +89,7 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
             "Clock-minute average ACE (MW) of the worst area against BAAL_low (dashed, exists while frequency is "
             "low) and BAAL_high (dash-dot, while it is high), BAL-001-2 Attachment 2; a minute beyond counts, more "
             "than 30 in a row is a violation. Panels: the best configuration by ITAE, ITAE-tuned and CPS1-tuned, "
-            "and the best by CPS1 after CPS1 tuning; the y axis is clipped to 4x the ACE's range."
+            "and the best by CPS1 after CPS1 tuning; the y axis is linear within the ACE's range, logarithmic beyond."
             + (f" Not drawn (diverged): {', '.join(skipped)}." if skipped else ""),
             pl.baal_plot(bpanels, title=f"ACE vs BAAL, T_s = {ts:g} s"))
 
@@ -100,9 +100,12 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
                 if b.get("series") and b["series"]["ace_10min_mw"]:
                     l10 = b["series"]["l10_mw"]
                     groups.append({"label": f"{c.label}, {'ITAE' if tuned == 'itae_tuned' else 'CPS1'}",
-                                   "color": COLORS[c.controller], "marker": ("o" if tuned == "itae_tuned" else "x"),
+                                   "color": COLORS[c.controller],
+                                   "marker": {("itae_tuned", False): "o", ("itae_tuned", True): "s",
+                                              ("cps1_tuned", False): "x", ("cps1_tuned", True): "+"}[(tuned, c.ipfc)],
                                    "values": [abs(v) for v in b["series"]["ace_10min_mw"]]})
-        cap = ("|clock-ten-minute average ACE| (MW) of the worst area of each best (o: ITAE-tuned, x: CPS1-tuned) "
+        cap = ("|clock-ten-minute average ACE| (MW) of the worst area of each best (o / s: ITAE-tuned without / with IPFC, "
+               "x / +: CPS1-tuned) "
                f"against L10 (CPS2's limit, BAL-001-1 R2) with ε10 = {S['epsilon10_hz']:g} Hz"
                + (" (assumed: agclab has no NERC ε10 built in; --epsilon10 sets it)" if S["epsilon10_assumed"] else "")
                + "; CPS2 is the share of periods within it.")

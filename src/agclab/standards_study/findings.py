@@ -226,6 +226,9 @@ def _gain(R, comps, tk: str, ts: float, key: str) -> dict:
             f"{_pct(bi)} ITAE-tuned; medians over the runs {_pct(c['median_cps1_tuned'])} against "
             f"{_pct(c['median_itae_tuned'])}. Mann-Whitney U = {c['u']:g}, p = {_g(c['p_value'], 3)}, "
             f"Holm-corrected {_g(c['p_holm'], 3)}, A12 = {c['a12']:.2f}. ")
+    all_div = all(r["cps1_min"] is None for t in ("itae_tuned", "cps1_tuned") for r in per[t]["runs"])
+    if all_div:
+        text += "Every run's best of both tunings diverges. "
     if c["note"]:
         holds, verdict = None, "too few runs"
         text += f"No test decides: {c['note']}."

@@ -1153,6 +1153,12 @@ _STUDY_BAD = {
                         ("--pop", ["0"], "pop"), ("--generations", ["-1"], "generations"), ("--dt", ["0"], "dt")],
     "reproduce": [("--runs", ["-1"], "runs"), ("--pop", ["0"], "pop"), ("--structures", ["zz"], "structures"),
                   ("--generations", ["-1"], "generations")],
+    "standards-study": [("--runs", ["0"], "runs"), ("--horizon", ["-1"], "horizon"), ("--horizon", ["119"], "horizon"),
+                        ("--alpha", ["2"], "alpha"), ("--pop", ["0"], "pop"), ("--generations", ["-1"], "generations"),
+                        ("--dt", ["0"], "dt"), ("--agc-periods", ["0.013"], "agc-periods"),
+                        ("--agc-periods", ["nan"], "agc-periods"), ("--agc-periods", [","], "agc-periods"),
+                        ("--epsilon1", ["-1"], "epsilon1"), ("--epsilon10", ["0"], "epsilon10"),
+                        ("--load-seed", ["-1"], "load-seed")],
 }
 _STUDY_BASE = {
     "benchmark-optimizers": ["--study", "seed-paper", "--controller", "i", "--ipfc", "--optimizers", "de,cma",
@@ -1162,6 +1168,8 @@ _STUDY_BASE = {
                         "--workers", "1", "--no-svg", "--no-progress"],
     "reproduce": ["--quick", "--runs", "1", "--pop", "4", "--generations", "0", "--workers", "1", "--no-svg",
                   "--no-progress"],
+    "standards-study": ["--quick", "--runs", "1", "--pop", "4", "--generations", "0", "--horizon", "120",
+                        "--agc-periods", "2", "--workers", "1", "--no-svg", "--no-progress"],
 }
 _STUDY_CASES = [(cmd, b) for cmd, bs in _STUDY_BAD.items() for b in bs]
 

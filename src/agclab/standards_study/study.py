@@ -129,11 +129,8 @@ class StandardsStudyOptions:
         if not (isinstance(o.horizon, (int, float)) and math.isfinite(o.horizon) and o.horizon >= MIN_HORIZON_S):
             raise OptionError(f"--horizon {o.horizon:g} s is too short for CPS1 (clock-minute averages); pass "
                               f"--horizon {MIN_HORIZON_S:g} or more (the study's default: 3600)")
-        try:
-            check_time(o.horizon, o.dt)
-            check_time(STEP_HORIZON_S, o.dt)
-        except ParameterError as e:
-            raise OptionError(f"--horizon/--dt: {e}") from None
+        if not (isinstance(o.dt, (int, float)) and math.isfinite(o.dt) and o.dt > 0):
+            raise OptionError(f"--dt: {o.dt!r}; need a positive integration step in s (e.g. 0.01)")
         periods = tuple(float(v) for v in o.agc_periods)
         if not periods:
             raise OptionError("--agc-periods: give at least one AGC cycle in s, e.g. --agc-periods 2,4")
@@ -151,6 +148,11 @@ class StandardsStudyOptions:
         if not (isinstance(o.epsilon10, (int, float)) and math.isfinite(o.epsilon10) and o.epsilon10 > 0):
             raise OptionError(f"--epsilon10: {o.epsilon10!r}; need a positive frequency in Hz (e.g. 0.0073)")
         StandardsSettings(o.interconnection, o.epsilon1)  # checks both (OptionError)
+        try:  # last: the per-option checks above name their option first
+            check_time(o.horizon, o.dt)
+            check_time(STEP_HORIZON_S, o.dt)
+        except ParameterError as e:
+            raise OptionError(f"--horizon/--dt: {e}") from None
         return o
 
     @property

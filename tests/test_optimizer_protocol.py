@@ -17,7 +17,7 @@ import pytest
 from agclab.tuning import (AskTellSettings, DESettings, OptimizerSettings, PSOSettings, RunResult,
                            StopReason, TuningError, minimize, resolve_settings, settings_for,
                            settings_from_dict)
-from agclab.tuning.base import drive, record_steps
+from agclab.tuning.driver import drive, record_steps
 from agclab.tuning.benchmark import holm
 from agclab.tuning.optimizer import ask_tell_steps, register_optimizer
 

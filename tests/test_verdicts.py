@@ -346,7 +346,7 @@ def test_graded_penalties_order_unstable_candidates_and_are_never_reported():
     np.testing.assert_allclose(v1[bad], INFEASIBLE * (1 + infeasibility(cs, X[bad])), rtol=1e-15)
     assert graded.describe() == plain.describe()          # not part of the problem's identity
     # a run whose candidates are all infeasible reports +inf, not a penalty
-    from agclab.tuning.base import record_steps
+    from agclab.tuning.driver import record_steps
     from agclab.tuning.optimizer import settings_for
 
     s = settings_for("cma", pop_size=8, max_evaluations=16)

@@ -109,7 +109,7 @@ def pareto_plot(front: np.ndarray, names: Sequence[str], knee: int | None = None
 
 def save_pareto_plot(result: Any, out: str | Path, formats: Sequence[str] = ("png", "svg")) -> list[Path]:
     """Write ``OUT/pareto.png`` and ``OUT/pareto.svg`` of a
-    :class:`~agclab.tuning.pareto.ParetoStudyResult` (nothing for an empty front).
+    :class:`~agclab.tuning.study_result.ParetoStudyResult` (nothing for an empty front).
 
     Returns
     -------

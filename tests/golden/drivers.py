@@ -126,7 +126,8 @@ def _run(fn, objective, lower, upper, settings, seed, *, stop_at=None, names=Non
 
 
 def _steps_run(settings, objective, lower, upper, seed, *, stop_at=None, n_objectives=1):
-    from agclab.tuning.base import accepts_thresholds, drive
+    from agclab.tuning.base import accepts_thresholds
+    from agclab.tuning.driver import drive
 
     events: list = []
     rec = Recorder(objective, thresholds=n_objectives == 1, n_objectives=n_objectives)
@@ -191,7 +192,7 @@ def numpy_cases() -> dict:
 
 def lockstep_cases() -> dict:
     from agclab.tuning import DESettings, PSOSettings
-    from agclab.tuning.base import record_steps
+    from agclab.tuning.driver import record_steps
     from agclab.tuning.de import de_steps
     from agclab.tuning.lockstep import run_lockstep
     from agclab.tuning.pso import pso_steps

@@ -488,7 +488,7 @@ def _tune(problem, opt, settings, o, seed: int, out: Path, key: str, workers, re
 
 def _tuned_doc(problem, settings, sr, seed: int, key: str, summary: dict, best_params: Mapping) -> dict:
     """The tuning part of a configuration's entry in ``results.json``, from ``seed`` to
-    ``study_folder`` (``sr`` the :class:`~agclab.tuning.study.StudyResult`)."""
+    ``study_folder`` (``sr`` the :class:`~agclab.tuning.study_result.StudyResult`)."""
     recs = sr.records()
     return {
         "seed": seed,

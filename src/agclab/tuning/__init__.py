@@ -47,8 +47,8 @@ from agclab.tuning.optimizer import (
 from agclab.tuning.problem import Aggregate, TuningProblem, build_problem
 from agclab.tuning.study import StudyError, StudyResult, Summary, derive_seeds, load_study, run_study
 from agclab.tuning.compare import Comparison, compare_dirs, compare_values
-from agclab.tuning.pareto import (ParetoArchive, ParetoRunResult, ParetoStudyResult, knee_index,
-                                  non_dominated)
+from agclab.tuning.pareto import ParetoArchive, ParetoRunResult, knee_index, non_dominated
+from agclab.tuning.study_result import ParetoStudyResult
 
 __all__ = [
     "BoundHandling",
@@ -137,7 +137,8 @@ def minimize(objective, lower, upper, optimizer=None, settings=None, *, seed=Non
                               callback=callback, accepts_thresholds=accepts_thresholds)
     if init is not None:
         raise TuningError(f"init: {s.label} takes no initial members (DE and PSO do)")
-    from agclab.tuning.base import accepts_thresholds as _acc, drive
+    from agclab.tuning.base import accepts_thresholds as _acc
+    from agclab.tuning.driver import drive
 
     use_thr = _acc(objective) if accepts_thresholds is None else bool(accepts_thresholds)
     return drive(s.steps(lower, upper, seed=seed, names=names, callback=callback), objective, use_thr)

@@ -51,8 +51,6 @@ __all__ = [
     "GenerationInfo",
     "accepts_thresholds",
     "evaluate",
-    "drive",
-    "record_steps",
     "check_bounds",
     "apply_bounds",
     "agclab_version",
@@ -157,77 +155,6 @@ def accepts_thresholds(objective: Callable[..., Any]) -> bool:
         ):
             return True
     return False
-
-
-def drive(steps, objective: Callable[..., Any], use_thresholds: bool):
-    """Run an optimiser's ask/tell generator against ``objective``; return its result.
-
-    The optimisers are written as generators (``de_steps``, ``pso_steps``,
-    :meth:`agclab.tuning.optimizer.OptimizerSettings.steps`) that yield
-    ``(X, thresholds)`` evaluation requests and receive the values; this loop answers
-    each request with one call of :func:`evaluate` (the generator runs inside
-    :func:`record_steps`).  :mod:`agclab.tuning.lockstep` answers the requests of
-    several runs with one batched call instead.
-    """
-    steps = record_steps(steps)
-    try:
-        X, thr = next(steps)
-        while True:
-            X, thr = steps.send(evaluate(objective, X, thr, use_thresholds))
-    except StopIteration as stop:
-        return stop.value
-
-
-def record_steps(steps):
-    """Wrap an optimiser generator: exact per-evaluation best-so-far, safe thresholds.
-
-    Passes every request and value through unchanged except for two things:
-
-    * a threshold below the best value seen so far is raised to it.  A value above its
-      threshold may be a lower bound of the true value (the contract above); with every
-      threshold at or above the best so far, such a value can never become the best, so
-      the best-so-far curve and the run's result are exact.  DE's thresholds (the
-      parents' values) and PSO's (the personal bests) are never below the best, so for
-      them nothing changes;
-    * the returned :class:`~agclab.tuning.result.RunResult` gets ``improvements``: the
-      ``(evaluation number, value)`` pairs at which the best so far fell (evaluation
-      numbers count from 1 in the order of the requests and of the rows within each);
-    * values at or above :data:`INFEASIBLE` (graded penalties of diverged candidates) are
-      ``+inf`` in the improvements and in the result's objective and histories.
-    """
-    best = math.inf
-    n = 0
-    imp: list[tuple[int, float]] = []
-    try:
-        X, thr = next(steps)
-        while True:
-            if thr is not None:
-                thr = np.maximum(np.asarray(thr, dtype=np.float64), best)
-            vals = yield X, thr
-            v = np.asarray(vals, dtype=np.float64)
-            v = np.where(v >= INFEASIBLE, np.inf, v)  # a graded penalty is not a value
-            if v.ndim == 1 and v.size:  # one objective (a multi-objective run has no curve)
-                run = np.minimum.accumulate(np.minimum(v, best))
-                prev = np.concatenate([[best], run[:-1]])
-                for i in np.flatnonzero(run < prev):
-                    imp.append((n + int(i) + 1, float(run[i])))
-                best = float(run[-1])
-            n += v.size
-            X, thr = steps.send(vals)
-    except StopIteration as stop:
-        res = stop.value
-        from agclab.tuning.result import RunResult
-
-        if isinstance(res, RunResult):
-            from dataclasses import replace
-
-            def clean(x):
-                return math.inf if x >= INFEASIBLE else x
-
-            res = replace(res, improvements=tuple(imp), objective=clean(res.objective),
-                          history_best=tuple(clean(x) for x in res.history_best),
-                          history_median=tuple(clean(x) for x in res.history_median))
-        return res
 
 
 def evaluate(

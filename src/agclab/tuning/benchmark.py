@@ -214,9 +214,9 @@ def benchmark_optimizers(
     head = _header(desc, optimizers, seed, runs, budget)
     head_p = folder / "benchmark.json"
     if head_p.exists():
-        from agclab.tuning.study import _read_header
+        from agclab.tuning.records import read_header
 
-        old = _read_header(head_p)
+        old = read_header(head_p)
         diffs = [k for k in ("format", "problem", "budget", "seed")
                  if json.loads(json.dumps(old.get(k))) != json.loads(json.dumps(head.get(k)))]
         if diffs:

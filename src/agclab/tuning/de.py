@@ -78,9 +78,8 @@ from agclab.tuning.base import (
     TuningError,
     accepts_thresholds as _accepts_thresholds,
     apply_bounds,
-    drive,
 )
-from agclab.tuning.driver import PopulationSearch, population_steps, variable_names
+from agclab.tuning.driver import PopulationSearch, drive, population_steps, variable_names
 from agclab.tuning.optimizer import OptimizerSettings
 from agclab.tuning.result import Optimizer, RunResult
 

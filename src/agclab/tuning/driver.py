@@ -24,27 +24,33 @@ path) and what the result holds.  :class:`PopulationSearch` is the part DE and P
 the uniform initial population and the history of the kept population.
 
 The driver is a generator (:func:`run_generations`), so that the runs stay ask/tell
-generators for :func:`agclab.tuning.base.drive` and :func:`agclab.tuning.lockstep.run_lockstep`.
+generators for :func:`drive` and :func:`agclab.tuning.lockstep.run_lockstep`.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from dataclasses import replace
 from typing import Any, Callable, Generator, Sequence
 
 import numpy as np
 
 from agclab.tuning.base import (
+    INFEASIBLE,
     GenerationInfo,
     ProgressCallback,
     StopReason,
     TuningError,
     agclab_version,
     check_bounds,
+    evaluate,
     make_rng,
 )
+from agclab.tuning.result import RunResult
 
-__all__ = ["Search", "PopulationSearch", "run_generations", "population_steps", "initial_population", "variable_names"]
+__all__ = ["Search", "PopulationSearch", "run_generations", "population_steps", "initial_population", "variable_names",
+           "drive", "record_steps"]
 
 Request = tuple[np.ndarray, "np.ndarray | None"]
 
@@ -223,8 +229,6 @@ class PopulationSearch(Search):
         return values
 
     def result(self, **common: Any):
-        from agclab.tuning.result import RunResult
-
         X, f = self.kept()
         ib = int(np.argmin(f))
         return RunResult(
@@ -265,3 +269,73 @@ def variable_names(names: Sequence[str] | None, D: int) -> tuple[str, ...]:
     if len(set(t)) != D:
         raise TuningError("names: duplicate variable names")
     return t
+
+
+# --------------------------------------------------------------------------- one run
+
+
+def drive(steps, objective: Callable[..., Any], use_thresholds: bool):
+    """Run an optimiser's ask/tell generator against ``objective``; return its result.
+
+    The optimisers are written as generators (``de_steps``, ``pso_steps``,
+    :meth:`agclab.tuning.optimizer.OptimizerSettings.steps`) that yield
+    ``(X, thresholds)`` evaluation requests and receive the values; this loop answers
+    each request with one call of :func:`evaluate` (the generator runs inside
+    :func:`record_steps`).  :mod:`agclab.tuning.lockstep` answers the requests of
+    several runs with one batched call instead.
+    """
+    steps = record_steps(steps)
+    try:
+        X, thr = next(steps)
+        while True:
+            X, thr = steps.send(evaluate(objective, X, thr, use_thresholds))
+    except StopIteration as stop:
+        return stop.value
+
+
+def record_steps(steps):
+    """Wrap an optimiser generator: exact per-evaluation best-so-far, safe thresholds.
+
+    Passes every request and value through unchanged except for two things:
+
+    * a threshold below the best value seen so far is raised to it.  A value above its
+      threshold may be a lower bound of the true value (the contract of :mod:`agclab.tuning.base`); with every
+      threshold at or above the best so far, such a value can never become the best, so
+      the best-so-far curve and the run's result are exact.  DE's thresholds (the
+      parents' values) and PSO's (the personal bests) are never below the best, so for
+      them nothing changes;
+    * the returned :class:`~agclab.tuning.result.RunResult` gets ``improvements``: the
+      ``(evaluation number, value)`` pairs at which the best so far fell (evaluation
+      numbers count from 1 in the order of the requests and of the rows within each);
+    * values at or above :data:`INFEASIBLE` (graded penalties of diverged candidates) are
+      ``+inf`` in the improvements and in the result's objective and histories.
+    """
+    best = math.inf
+    n = 0
+    imp: list[tuple[int, float]] = []
+    try:
+        X, thr = next(steps)
+        while True:
+            if thr is not None:
+                thr = np.maximum(np.asarray(thr, dtype=np.float64), best)
+            vals = yield X, thr
+            v = np.asarray(vals, dtype=np.float64)
+            v = np.where(v >= INFEASIBLE, np.inf, v)  # a graded penalty is not a value
+            if v.ndim == 1 and v.size:  # one objective (a multi-objective run has no curve)
+                run = np.minimum.accumulate(np.minimum(v, best))
+                prev = np.concatenate([[best], run[:-1]])
+                for i in np.flatnonzero(run < prev):
+                    imp.append((n + int(i) + 1, float(run[i])))
+                best = float(run[-1])
+            n += v.size
+            X, thr = steps.send(vals)
+    except StopIteration as stop:
+        res = stop.value
+        if isinstance(res, RunResult):
+            def clean(x):
+                return math.inf if x >= INFEASIBLE else x
+
+            res = replace(res, improvements=tuple(imp), objective=clean(res.objective),
+                          history_best=tuple(clean(x) for x in res.history_best),
+                          history_median=tuple(clean(x) for x in res.history_median))
+        return res

@@ -14,7 +14,7 @@ builds the run itself as an ask/tell **generator** (:meth:`~OptimizerSettings.st
     ...                                          # StopIteration.value: the RunResult
 
 The simulator is called by whoever drives the generator, with one batch per call:
-:func:`agclab.tuning.base.drive` (one run), :func:`agclab.tuning.lockstep.run_lockstep`
+:func:`agclab.tuning.driver.drive` (one run), :func:`agclab.tuning.lockstep.run_lockstep`
 (several runs sharing one call), and the study machinery on top of them (worker
 processes, Dask, ``runs.jsonl``, resume).  Neither the generator nor the
 :class:`~agclab.tuning.problem.TuningProblem` knows about the other.
@@ -51,7 +51,7 @@ Registering
 -----------
 A subclass with a class attribute ``family = "name"`` registers itself under that name
 when it is defined; :func:`settings_from_dict` finds it again when a study folder is
-read (``--resume``, :func:`~agclab.tuning.study.load_study`), so the module defining it
+read (``--resume``, :func:`~agclab.tuning.study_result.load_study`), so the module defining it
 must be imported first.  agclab's own families (:class:`~agclab.tuning.result.Optimizer`)
 are imported on demand.  Worker processes and Dask workers receive the settings object
 by pickle, which imports its module by name: define user settings at module level in an
@@ -78,9 +78,7 @@ from __future__ import annotations
 import abc
 import dataclasses
 import enum
-import importlib
 import math
-import re
 import time
 from typing import Any, Callable, ClassVar, Generator, Mapping, Protocol, Sequence, runtime_checkable
 
@@ -92,6 +90,14 @@ from agclab.tuning.base import (
     check_bounds,
 )
 from agclab.tuning.driver import Search, run_generations, variable_names
+from agclab.tuning.registry import (
+    BUILTIN_FAMILIES,
+    optimizer_families,
+    register_optimizer,
+    registered,
+    settings_class,
+    settings_from_dict,
+)
 
 __all__ = [
     "Steps",
@@ -132,86 +138,6 @@ class AskTell(Protocol):
 
 # --------------------------------------------------------------------------- registry
 
-_REGISTRY: dict[str, type] = {}
-#: agclab's own families, imported when first asked for.
-_BUILTIN_MODULES = {
-    "de": "agclab.tuning.de",
-    "pso": "agclab.tuning.pso",
-    "nevergrad": "agclab.tuning.adapters.nevergrad",
-    "pymoo": "agclab.tuning.adapters.pymoo",
-    "cma": "agclab.tuning.adapters.cma",
-}
-_FAMILY_RE = re.compile(r"^[a-z][a-z0-9_.-]*$")
-
-
-def register_optimizer(cls: type) -> type:
-    """Register a settings class under its ``family`` (done by subclassing; returns ``cls``).
-
-    Raises
-    ------
-    TuningError
-        If the family name is malformed (lower-case letters, digits, ``_ . -``, no
-        colon) or another class already holds it.
-    """
-    fam = getattr(cls, "family", None)
-    if not isinstance(fam, str) or not _FAMILY_RE.match(fam):
-        raise TuningError(
-            f"family: {fam!r} on {cls.__qualname__}; need a lower-case name of letters, digits, "
-            "'_', '.' or '-' (no ':'), e.g. family = 'my-search'"
-        )
-    old = _REGISTRY.get(fam)
-    if old is not None and old is not cls and (old.__module__, old.__qualname__) != (
-            cls.__module__, cls.__qualname__):
-        raise TuningError(
-            f"family: {fam!r} is already registered by {old.__module__}.{old.__qualname__}; "
-            "choose another name"
-        )
-    _REGISTRY[fam] = cls
-    return cls
-
-
-def optimizer_families() -> tuple[str, ...]:
-    """Registered families, agclab's own first (whether or not their library is installed)."""
-    own = tuple(_BUILTIN_MODULES)
-    return own + tuple(sorted(f for f in _REGISTRY if f not in own))
-
-
-def settings_class(family: str) -> type:
-    """The settings class of a family (importing agclab's own on demand).
-
-    Raises
-    ------
-    TuningError
-        For an unknown family (the message lists the known ones).
-    """
-    fam = str(family)
-    if fam not in _REGISTRY and fam in _BUILTIN_MODULES:
-        importlib.import_module(_BUILTIN_MODULES[fam])
-    try:
-        return _REGISTRY[fam]
-    except KeyError:
-        raise TuningError(
-            f"optimizer: unknown family {fam!r}; known: {', '.join(optimizer_families())} "
-            "(a user's optimiser must be imported, and so registered, first)"
-        ) from None
-
-
-def settings_from_dict(label: str, d: Mapping[str, Any]) -> "OptimizerSettings":
-    """Rebuild the settings of a record from its optimiser label and settings dict.
-
-    Raises
-    ------
-    TuningError
-        If the family is unknown, the dict malformed, or the label does not match the
-        settings (``"nevergrad:CMA"`` with settings naming another optimiser).
-    """
-    fam = str(label).partition(":")[0]
-    cls = settings_class(fam)
-    s = cls.from_dict(d)
-    if str(label) != fam and s.label != str(label):
-        raise TuningError(f"optimizer: the record says {label!r} but its settings describe {s.label!r}")
-    return s
-
 
 def settings_for(label: str, *, pop_size: int = 50, max_evaluations: int = 5050,
                  target: float | None = None, n_objectives: int = 1) -> "OptimizerSettings":
@@ -245,11 +171,11 @@ def settings_for(label: str, *, pop_size: int = 50, max_evaluations: int = 5050,
 def multi_objective_labels() -> tuple[str, ...]:
     """Labels of the optimisers that take several objectives (pymoo's NSGA-II, NSGA-III,
     ...; registered user families with ``multi_objective = True``)."""
-    from agclab.tuning.adapters.pymoo import PYMOO_MULTI_OBJECTIVE
-
-    own = tuple(f"pymoo:{n}" for n in PYMOO_MULTI_OBJECTIVE)
-    users = tuple(sorted(f for f, c in _REGISTRY.items()
-                         if f not in _BUILTIN_MODULES and getattr(c, "multi_objective", False)))
+    # pymoo's names come from its settings class, found through the registry (an adapter
+    # sits above this module: importing it here would close a circle)
+    own = tuple(f"pymoo:{n}" for n in settings_class("pymoo").multi_objective_algorithms)
+    users = tuple(sorted(f for f, c in registered().items()
+                         if f not in BUILTIN_FAMILIES and getattr(c, "multi_objective", False)))
     return own + users
 
 

@@ -118,7 +118,7 @@ class TuningProblem:
         rank-based optimiser (CMA-ES, NGOpt, GA) sees a slope out of the unstable region
         instead of a plateau.  Runs set it for the optimisers that ask for it
         (``settings.graded_infeasibility``); the run's results map such values back to
-        ``+inf`` (:func:`agclab.tuning.base.record_steps`), so a penalty is never reported
+        ``+inf`` (:func:`agclab.tuning.driver.record_steps`), so a penalty is never reported
         as an objective.  Not part of the problem's identity (:meth:`describe`).
     standards : agclab.tuning.standards.StandardsSettings, optional
         With a standards objective (``StandardsObjective.CPS1``, alone or among

@@ -55,10 +55,9 @@ from agclab.tuning.base import (
     TuningError,
     accepts_thresholds as _accepts_thresholds,
     apply_bounds,
-    drive,
 )
 from agclab.tuning.de import _finite, _is_int
-from agclab.tuning.driver import PopulationSearch, population_steps
+from agclab.tuning.driver import PopulationSearch, drive, population_steps
 from agclab.tuning.optimizer import OptimizerSettings
 from agclab.tuning.result import Optimizer, RunResult
 

@@ -1,8 +1,16 @@
-"""Reading ``runs.jsonl``: every line is kept, or rejected with a reason and moved aside.
+"""A study folder's format: ``study.json``, ``runs.jsonl`` and the files written from them.
+
+Its files (:data:`STUDY_FILES`), the header's format tag (:data:`STUDY_FORMAT`), a run's
+record (:func:`run_record`, :func:`run_from_record`), the text of ``best.json``
+(:func:`best_json`) and the keys every study's JSON ends with (:func:`study_fields`).
+Studies (:mod:`agclab.tuning.study_result`, :mod:`agclab.tuning.study`) and the benchmark
+read and write folders through this module only.
+
+Reading ``runs.jsonl``: every line is kept, or rejected with a reason and moved aside.
 
 A line of a study's ``runs.jsonl`` is *rejected* when
 
-* it is not JSON, or not a run record (:func:`~agclab.tuning.result.run_from_record` refuses it), or has no
+* it is not JSON, or not a run record (:func:`run_from_record` refuses it), or has no
   integer ``run`` index;
 * it belongs to another study: its optimiser, settings, parameter names or bounds are
   not those of the folder's ``study.json``, its index is outside the study's runs, or
@@ -30,10 +38,18 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from agclab import _io
+from agclab._io import read_bytes_limited
 from agclab.errors import AgclabError, AgclabWarning
+from agclab.tuning.base import agclab_version
+from agclab.tuning.bounds import tuning_record
+from agclab.tuning.pareto import ParetoRunResult
+from agclab.tuning.result import RunResult
 
 __all__ = ["DamagedRecordWarning", "RejectedLine", "scan_runs", "report_rejected", "REJECTED_NAME",
-           "run_seed", "MAX_RUNS_FILE"]
+           "run_seed", "MAX_RUNS_FILE", "StudyError", "STUDY_FORMAT", "STUDY_FILES", "study_fields",
+           "study_tuning", "best_json", "run_record", "full_params_of", "run_from_record", "read_runs",
+           "read_header"]
 
 #: Where rejected lines go, beside ``runs.jsonl``.
 REJECTED_NAME = "runs.rejected.jsonl"
@@ -112,9 +128,6 @@ def scan_runs(path: str | os.PathLike, header: Mapping[str, Any] | None = None,
         The study's number of runs (indices ``0..n_runs-1``); default the header's
         ``runs``.
     """
-    from agclab._io import read_bytes_limited
-    from agclab.tuning.result import run_from_record
-    from agclab.tuning.study import StudyError
 
     p = Path(path)
     out: dict[int, dict[str, Any]] = {}
@@ -177,7 +190,6 @@ def report_rejected(path: str | os.PathLike, rejected: list[RejectedLine],
     """
     if not rejected:
         return
-    from agclab._io import atomic_write_text
 
     p = Path(path)
     dest = p.with_name(REJECTED_NAME)
@@ -190,13 +202,136 @@ def report_rejected(path: str | os.PathLike, rejected: list[RejectedLine],
                 old += "\n"
             new = "".join(json.dumps({"file": p.name, "line": r.line, "reason": r.reason, "rejected_at": stamp,
                                       "text": r.text}, ensure_ascii=False) + "\n" for r in rejected)
-            atomic_write_text(dest, old + new)
+            _io.atomic_write_text(dest, old + new)  # through the module: a test makes it fail
             if records is not None:
                 lines = [json.dumps(records[k], allow_nan=False, separators=(",", ":")) for k in sorted(records)]
-                atomic_write_text(p, "".join(line + "\n" for line in lines))
+                _io.atomic_write_text(p, "".join(line + "\n" for line in lines))
             moved = str(dest)
         except (OSError, AgclabError) as exc:
             warnings.warn(f"{p}: could not move {len(rejected)} damaged line(s) aside ({exc}); "
                           "they stay in the file and out of the results", DamagedRecordWarning, stacklevel=2)
     for r in rejected:
         warnings.warn(r.message(moved), DamagedRecordWarning, stacklevel=2)
+
+
+# --------------------------------------------------------------------------- the folder
+
+
+STUDY_FORMAT = "agclab-study/1"
+
+
+class StudyError(AgclabError):
+    """A study folder is inconsistent with the requested study, or unreadable."""
+
+
+#: The files of a study folder (each written by :func:`_atomic_write`).
+STUDY_FILES = ("study.json", "runs.jsonl", "summary.json", "best.json", "pareto.json")
+
+
+def study_fields(st) -> dict[str, Any]:
+    """The keys a study's ``to_dict`` ends with, single- or multi-objective: the run
+    records, the problem, optimizer and settings, the seed, the evaluations, wall time,
+    resumed runs, the folder and agclab's version."""
+    return {
+        "runs": st.records(),
+        "problem": st.problem,
+        "tuning": study_tuning(st.problem),
+        "optimizer": str(st.optimizer),
+        "settings": st.settings.to_dict(),
+        "seed": st.seed,
+        "evaluations": st.evaluations,
+        "wall_s": st.wall_s,
+        "compile_s": float(getattr(st, "compile_s", 0.0)),
+        "resumed": st.resumed,
+        "out": st.out,
+        "version": agclab_version(),
+    }
+
+
+def study_tuning(desc: Mapping[str, Any]) -> dict[str, Any]:
+    """What a study records of its bounds and fixed values (``"tuning"`` of ``summary.json``
+    and ``--json``; of ``best.json`` when they were requested): ``{"bounds": {tuned name:
+    [lo, hi]}, "fixed": {untuned name: value}}``, and ``"requested"``, the requests as given
+    (``--bounds 'area*.KI=0:5'``), when there were any."""
+    rec = tuning_record(desc)
+    if desc.get("requested"):
+        rec["requested"] = list(desc["requested"])
+    return rec
+
+
+def best_json(d: Mapping[str, Any]) -> str:
+    """The text of ``best.json`` from a study's ``to_dict``: the best (or knee) full decision
+    vector by name, which ``agclab simulate --params-file`` reads; with requested bounds or
+    fixed values also ``"tuning"`` (:func:`study_tuning`), which ``--params-file`` skips."""
+    out = dict(d["best"]["params"])
+    if d["problem"].get("requested"):
+        out["tuning"] = d["tuning"]
+    if d["problem"].get("standards"):  # a standards objective: the best's scores in %, and how
+        std = dict(d["problem"]["standards"])
+        b = d["best"]
+        if "objectives" in b:  # a front's knee
+            std.update({n: v for n, v in b["objectives"].items()})
+        else:
+            std[d["problem"]["objective"]] = b.get(d["problem"]["objective"])
+        if b.get("standards") is not None:
+            std.update(b["standards"])
+        out["standards"] = std
+    return json.dumps(out, indent=2, allow_nan=False) + "\n"
+
+
+def run_record(index: int, r: RunResult, full_params: Mapping[str, float]) -> dict[str, Any]:
+    """The record of run ``index`` (a line of ``runs.jsonl``): ``{"run": index}`` and
+    ``r.to_dict()``, with ``"full_params"`` (the full decision vector by name) when tuned
+    names are fewer than the decision vector's."""
+    d = r.to_dict()
+    rec = {"run": int(index)}
+    rec.update(d)
+    if list(full_params) != list(d["params"]):
+        rec["full_params"] = dict(full_params)
+    return rec
+
+
+def full_params_of(rec: Mapping[str, Any]) -> dict:
+    """A run record's best as the full decision vector by name."""
+    return dict(rec.get("full_params") or rec["params"])
+
+
+def run_from_record(d: Mapping[str, Any]):
+    """A run record (a line of ``runs.jsonl``) as its result: a :class:`RunResult`, or a
+    :class:`~agclab.tuning.pareto.ParetoRunResult` for the record of a multi-objective run
+    (it has a ``front``).
+
+    Raises
+    ------
+    TuningError
+        If the record is malformed.
+    """
+    if isinstance(d, Mapping) and "front" in d:
+        return ParetoRunResult.from_dict(d)
+    return RunResult.from_dict(d)
+
+
+def read_runs(path: str | os.PathLike, header: Mapping[str, Any] | None = None) -> dict[int, dict[str, Any]]:
+    """Run records of a ``runs.jsonl`` by run index.
+
+    A damaged line (not JSON, not a run record, or -- given the study's ``header`` --
+    another study's) is left out and named in a
+    :class:`~agclab.tuning.records.DamagedRecordWarning` (file, line number, reason); this
+    function never changes the file (:func:`agclab.tuning.records.report_rejected` moves
+    such lines aside).
+    """
+    out, bad = scan_runs(path, header)
+    report_rejected(path, bad, move=False)
+    return out
+
+
+def read_header(path: Path) -> dict[str, Any]:
+    """A folder's ``study.json`` as a dict; :class:`StudyError` if it is not one."""
+    raw = read_bytes_limited(path, "study header (study.json)", 1 << 24, StudyError)
+    try:
+        head = json.loads(raw.decode("utf-8"))
+    except (ValueError, RecursionError):
+        raise StudyError(f"{path}: not valid JSON") from None
+    if not isinstance(head, dict):
+        raise StudyError(f"{path}: not a study header (a JSON {type(head).__name__}, not an object)")
+    return head

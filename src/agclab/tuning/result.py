@@ -11,8 +11,9 @@ from typing import Any, Mapping, Union
 import numpy as np
 
 from agclab.tuning.base import StopReason, TuningError, finite_or_none, none_to_inf
+from agclab.tuning.registry import settings_from_dict
 
-__all__ = ["Optimizer", "RunResult", "optimizer_label", "run_from_record"]
+__all__ = ["Optimizer", "RunResult", "optimizer_label"]
 
 
 class Optimizer(enum.StrEnum):
@@ -33,8 +34,6 @@ class Optimizer(enum.StrEnum):
 def _settings_from_dict(optimizer: Any, d: Mapping[str, Any]):
     """The settings object of a record: ``optimizer`` is a family or a label
     (``"de"``, ``"nevergrad:NGOpt"``), ``d`` the settings' :meth:`to_dict`."""
-    from agclab.tuning.optimizer import settings_from_dict
-
     return settings_from_dict(str(optimizer), d)
 
 
@@ -118,7 +117,7 @@ class RunResult:
         The best-so-far curve at the resolution of single evaluations: ``(e, f)`` when
         evaluation number ``e`` (1-based, in the order the candidates were passed to the
         objective) lowered the best value so far to ``f`` (exact; see
-        :func:`agclab.tuning.base.record_steps`).  None for records written before it
+        :func:`agclab.tuning.driver.record_steps`).  None for records written before it
         was recorded (their curve is :attr:`history_best` at generation ends).
     """
 
@@ -246,18 +245,3 @@ class RunResult:
         return vals[k]
 
 
-def run_from_record(d: Mapping[str, Any]):
-    """A run record (a line of ``runs.jsonl``) as its result: a :class:`RunResult`, or a
-    :class:`~agclab.tuning.pareto.ParetoRunResult` for the record of a multi-objective run
-    (it has a ``front``).
-
-    Raises
-    ------
-    TuningError
-        If the record is malformed.
-    """
-    if isinstance(d, Mapping) and "front" in d:
-        from agclab.tuning.pareto import ParetoRunResult
-
-        return ParetoRunResult.from_dict(d)
-    return RunResult.from_dict(d)

@@ -48,18 +48,37 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from agclab.errors import AgclabError
-from agclab.tuning.base import GenerationInfo, TuningError, agclab_version, finite_or_none
-from agclab.tuning.optimizer import OptimizerSettings, resolve_settings, settings_from_dict
-from agclab.tuning.result import Optimizer, RunResult, optimizer_label, run_from_record
+from agclab.tuning.base import GenerationInfo, TuningError, accepts_thresholds, agclab_version
+from agclab.tuning.driver import drive, record_steps
+from agclab.tuning.lockstep import run_lockstep
+from agclab.tuning.optimizer import OptimizerSettings, resolve_settings, settings_for
+from agclab.tuning.pareto import default_pareto_label, pareto_record
+from agclab.tuning.records import (  # noqa: F401 - StudyError, read_runs: names of this module too
+    STUDY_FILES,
+    STUDY_FORMAT,
+    StudyError,
+    best_json,
+    full_params_of,
+    read_header,
+    read_runs,
+    report_rejected,
+    run_record,
+    scan_runs,
+)
+from agclab.tuning.result import RunResult, optimizer_label
+from agclab.tuning.study_result import (  # noqa: F401 - names of this module too
+    ParetoStudyResult,
+    StudyResult,
+    Summary,
+    load_study,
+)
 
 __all__ = [
     "StudyError",
@@ -71,12 +90,6 @@ __all__ = [
     "read_runs",
     "cpu_count",
 ]
-
-STUDY_FORMAT = "agclab-study/1"
-
-
-class StudyError(AgclabError):
-    """A study folder is inconsistent with the requested study, or unreadable."""
 
 
 def cpu_count() -> int:
@@ -100,250 +113,7 @@ def derive_seeds(study_seed: int, runs: int) -> tuple[int, ...]:
 # --------------------------------------------------------------------------- summary
 
 
-@dataclass(frozen=True)
-class Summary:
-    """Statistics of the objective over a study's runs.
-
-    ``std`` is the sample standard deviation (ddof = 1; 0 for a single run).  A run
-    that found no stable candidate has objective ``inf``; it makes ``mean``, ``std``
-    and ``worst`` infinite (``null`` in JSON) and is counted in ``n - n_finite``.
-    """
-
-    n: int
-    n_finite: int
-    best: float
-    mean: float
-    median: float
-    std: float
-    worst: float
-
-    @classmethod
-    def of(cls, values: Sequence[float]) -> "Summary":
-        v = np.asarray(values, dtype=float)
-        if v.size == 0:
-            raise StudyError("no finished runs to summarise")
-        fin = np.isfinite(v)
-        if fin.all():
-            mean = float(v.mean())
-            std = float(v.std(ddof=1)) if v.size > 1 else 0.0
-        else:
-            mean = std = math.inf
-        return cls(int(v.size), int(fin.sum()), float(v.min()), mean, float(np.median(v)), std,
-                   float(v.max()))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "n": self.n,
-            "n_finite": self.n_finite,
-            "best": finite_or_none(self.best),
-            "mean": finite_or_none(self.mean),
-            "median": finite_or_none(self.median),
-            "std": finite_or_none(self.std),
-            "worst": finite_or_none(self.worst),
-        }
-
-
-@dataclass(frozen=True)
-class StudyResult:
-    """The runs of a study and what defines them.
-
-    Attributes
-    ----------
-    problem : dict
-        The problem's description (:meth:`TuningProblem.describe`).
-    optimizer : str
-        The optimiser's label (``settings.label``; an :class:`Optimizer` member for
-        agclab's own families).
-    settings : OptimizerSettings
-    seed : int
-        The study seed.
-    indices : tuple of int
-        Run indices, ascending.
-    runs : tuple of RunResult
-        The runs, in the order of ``indices``.
-    full_params : tuple of dict
-        Each run's best as the full decision vector by name (untuned entries fixed).
-    wall_s : float
-        Wall time of this invocation (0 for a study loaded from disk).
-    compile_s : float
-        Of it, the time spent compiling (or loading from the disk cache) the simulator
-        kernels before the first run, which no run's ``wall_s`` counts.
-    out : str or None
-        The output folder.
-    resumed : int
-        Runs found already done in the folder.
-    """
-
-    problem: dict
-    optimizer: str
-    settings: Any
-    seed: int
-    indices: tuple[int, ...]
-    runs: tuple[RunResult, ...]
-    full_params: tuple[dict, ...]
-    wall_s: float = 0.0
-    out: str | None = None
-    resumed: int = 0
-    verdicts: tuple = ()
-    compile_s: float = 0.0
-    #: a standards objective (cps1): the best's per-area scores
-    #: (:meth:`~agclab.tuning.problem.TuningProblem.standards_scores`), else None
-    standards_best: dict | None = None
-
-    @property
-    def objectives(self) -> np.ndarray:
-        """Each run's best objective; ``inf`` for a run whose best is not stable by its
-        verdict (:mod:`agclab.verdict`), when the verdicts were computed."""
-        v = np.array([r.objective for r in self.runs], dtype=float)
-        if self.verdicts:
-            v[~np.array([bool(d["stable"]) for d in self.verdicts], dtype=bool)] = np.inf
-        return v
-
-    @property
-    def summary(self) -> Summary:
-        return Summary.of(self.objectives)
-
-    @property
-    def best_position(self) -> int:
-        """Position (in ``runs``) of the best run (the lowest index among ties)."""
-        return int(np.argmin(self.objectives))
-
-    @property
-    def best(self) -> RunResult:
-        return self.runs[self.best_position]
-
-    @property
-    def evaluations(self) -> int:
-        return int(sum(r.evaluations for r in self.runs))
-
-    def records(self) -> list[dict[str, Any]]:
-        """The run records (as in ``runs.jsonl``), by run index."""
-        return [_record(k, r, fp) for k, r, fp in zip(self.indices, self.runs, self.full_params)]
-
-    def to_dict(self) -> dict[str, Any]:
-        """The ``agclab tune --json`` object.
-
-        ``{"best": {"objective", "params", "run", "seed"}, "summary": {...},
-        "runs": [run records], "problem", "optimizer", "settings", "seed", ...}``;
-        ``params`` are the full decision vector, in decision-vector order.
-        """
-        b = self.best_position
-        br = self.runs[b]
-        best = {
-            "objective": finite_or_none(self.objectives[b]),
-            "params": dict(self.full_params[b]),
-            "run": self.indices[b],
-            "seed": br.seed,
-        }
-        if self.verdicts:
-            vd = self.verdicts[b]
-            best.update({"stable": bool(vd["stable"]), "verdict": vd["verdict"],
-                         "spectral_abscissa": vd["spectral_abscissa"]})
-        out = {
-            "best": best,
-            "summary": self.summary.to_dict(),
-            **_study_fields(self),
-        }
-        name = self.problem.get("objective")
-        if self.problem.get("standards") and name:
-            # a standards score (cps1): the problem minimised -CPS1; report CPS1 in % too
-            from agclab.tuning.standards import reported
-
-            v = best["objective"]
-            best[name] = None if v is None else reported(name, v)
-            if self.standards_best is not None:
-                best["standards"] = {name + "_areas": self.standards_best.get(name)}
-            s = out["summary"]
-            out["summary_" + name] = {"n": s.get("n"), **{
-                k: (None if s.get(j) is None else reported(name, s[j]))
-                for k, j in (("best", "best"), ("worst", "worst"), ("mean", "mean"), ("median", "median"))},
-                "std": s.get("std"), "unit": "%", "sense": "higher is better"}
-        return out
-
-
-def _study_fields(st) -> dict[str, Any]:
-    """The keys a study's ``to_dict`` ends with, single- or multi-objective: the run
-    records, the problem, optimizer and settings, the seed, the evaluations, wall time,
-    resumed runs, the folder and agclab's version."""
-    return {
-        "runs": st.records(),
-        "problem": st.problem,
-        "tuning": study_tuning(st.problem),
-        "optimizer": str(st.optimizer),
-        "settings": st.settings.to_dict(),
-        "seed": st.seed,
-        "evaluations": st.evaluations,
-        "wall_s": st.wall_s,
-        "compile_s": float(getattr(st, "compile_s", 0.0)),
-        "resumed": st.resumed,
-        "out": st.out,
-        "version": agclab_version(),
-    }
-
-
-def study_tuning(desc: Mapping[str, Any]) -> dict[str, Any]:
-    """What a study records of its bounds and fixed values (``"tuning"`` of ``summary.json``
-    and ``--json``; of ``best.json`` when they were requested): ``{"bounds": {tuned name:
-    [lo, hi]}, "fixed": {untuned name: value}}``, and ``"requested"``, the requests as given
-    (``--bounds 'area*.KI=0:5'``), when there were any."""
-    from agclab.tuning.bounds import tuning_record
-
-    rec = tuning_record(desc)
-    if desc.get("requested"):
-        rec["requested"] = list(desc["requested"])
-    return rec
-
-
-def best_json(d: Mapping[str, Any]) -> str:
-    """The text of ``best.json`` from a study's ``to_dict``: the best (or knee) full decision
-    vector by name, which ``agclab simulate --params-file`` reads; with requested bounds or
-    fixed values also ``"tuning"`` (:func:`study_tuning`), which ``--params-file`` skips."""
-    out = dict(d["best"]["params"])
-    if d["problem"].get("requested"):
-        out["tuning"] = d["tuning"]
-    if d["problem"].get("standards"):  # a standards objective: the best's scores in %, and how
-        std = dict(d["problem"]["standards"])
-        b = d["best"]
-        if "objectives" in b:  # a front's knee
-            std.update({n: v for n, v in b["objectives"].items()})
-        else:
-            std[d["problem"]["objective"]] = b.get(d["problem"]["objective"])
-        if b.get("standards") is not None:
-            std.update(b["standards"])
-        out["standards"] = std
-    return json.dumps(out, indent=2, allow_nan=False) + "\n"
-
-
-def _record(index: int, r: RunResult, full_params: Mapping[str, float]) -> dict[str, Any]:
-    d = r.to_dict()
-    rec = {"run": int(index)}
-    rec.update(d)
-    if list(full_params) != list(d["params"]):
-        rec["full_params"] = dict(full_params)
-    return rec
-
-
-def _full_params_of(rec: Mapping[str, Any]) -> dict:
-    return dict(rec.get("full_params") or rec["params"])
-
-
 # --------------------------------------------------------------------------- files
-
-
-def read_runs(path: str | os.PathLike, header: Mapping[str, Any] | None = None) -> dict[int, dict[str, Any]]:
-    """Run records of a ``runs.jsonl`` by run index.
-
-    A damaged line (not JSON, not a run record, or -- given the study's ``header`` --
-    another study's) is left out and named in a
-    :class:`~agclab.tuning.records.DamagedRecordWarning` (file, line number, reason); this
-    function never changes the file (:func:`agclab.tuning.records.report_rejected` moves
-    such lines aside).
-    """
-    from agclab.tuning.records import report_rejected, scan_runs
-
-    out, bad = scan_runs(path, header)
-    report_rejected(path, bad, move=False)
-    return out
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -352,10 +122,6 @@ def _atomic_write(path: Path, text: str) -> None:
     from agclab._io import atomic_write_text
 
     atomic_write_text(path, text)
-
-
-#: The files of a study folder (each written by :func:`_atomic_write`).
-STUDY_FILES = ("study.json", "runs.jsonl", "summary.json", "best.json", "pareto.json")
 
 
 def _pid_alive(pid: int) -> bool:
@@ -458,65 +224,6 @@ def _check_header(old: Mapping[str, Any], new: Mapping[str, Any], folder: Path) 
         )
 
 
-def _read_header(path: Path) -> dict[str, Any]:
-    """A folder's ``study.json`` as a dict; :class:`StudyError` if it is not one."""
-    from agclab._io import read_bytes_limited
-
-    raw = read_bytes_limited(path, "study header (study.json)", 1 << 24, StudyError)
-    try:
-        head = json.loads(raw.decode("utf-8"))
-    except (ValueError, RecursionError):
-        raise StudyError(f"{path}: not valid JSON") from None
-    if not isinstance(head, dict):
-        raise StudyError(f"{path}: not a study header (a JSON {type(head).__name__}, not an object)")
-    return head
-
-
-def load_study(folder: str | os.PathLike) -> StudyResult:
-    """Read a study folder (``study.json`` and ``runs.jsonl``).
-
-    Raises
-    ------
-    StudyError
-        If the folder has no readable study.
-    """
-    d = Path(folder)
-    head_p = d / "study.json"
-    if not head_p.exists():
-        raise StudyError(f"{d}: not a study folder (no study.json)")
-    head = _read_header(head_p)
-    try:
-        opt = optimizer_label(str(head["optimizer"]))
-        settings = settings_from_dict(str(head["optimizer"]), head["settings"])
-        seed = int(head.get("seed", 0))
-        problem = dict(head.get("problem") or {})
-    except (ValueError, KeyError, TypeError) as exc:
-        raise StudyError(f"{head_p}: unreadable ({exc!r})") from None
-    from agclab.tuning.records import report_rejected, scan_runs
-
-    recs, bad = scan_runs(d / "runs.jsonl", head)
-    report_rejected(d / "runs.jsonl", bad, recs)  # named, and moved aside
-    if not recs:
-        raise StudyError(f"{d}: no finished runs in runs.jsonl")
-    idx = tuple(sorted(recs))
-    if getattr(settings, "n_objectives", 1) > 1:
-        from agclab.tuning.pareto import ParetoStudyResult
-
-        res = ParetoStudyResult.from_records(head.get("problem", {}), settings, int(head.get("seed", 0)),
-                                             idx, [recs[k] for k in idx], out=str(d))
-        return _with_saved_checks(res, d)
-    return StudyResult(
-        problem=problem,
-        optimizer=opt,
-        settings=settings,
-        seed=seed,
-        indices=idx,
-        runs=tuple(RunResult.from_dict(recs[k]) for k in idx),
-        full_params=tuple(_full_params_of(recs[k]) for k in idx),
-        out=str(d),
-    )
-
-
 # --------------------------------------------------------------------------- tasks
 
 
@@ -546,7 +253,6 @@ def run_task(problem, settings: OptimizerSettings, seed: int, index: int,
 def _run_one(problem, settings: OptimizerSettings, seed: int, index: int,
              queue=None) -> dict[str, Any]:
     """One optimisation of ``problem`` and its record (one simulator call per batch)."""
-    from agclab.tuning.base import accepts_thresholds, drive
 
     steps = settings.steps(problem.lower, problem.upper, seed=seed, names=problem.names,
                            callback=_progress(queue, index))
@@ -558,8 +264,7 @@ def _record_of(index: int, r, problem) -> dict[str, Any]:
     """The record of a run of ``problem``: its best (a RunResult), or its front (a
     multi-objective run's :class:`~agclab.tuning.pareto.ParetoRunResult`)."""
     if isinstance(r, RunResult):
-        return _record(index, r, problem.full_params(r.x))
-    from agclab.tuning.pareto import pareto_record
+        return run_record(index, r, problem.full_params(r.x))
 
     return pareto_record(index, r, problem)
 
@@ -581,8 +286,7 @@ def _progress(queue, index: int):
 
 def _steps(problem, settings: OptimizerSettings, seed: int, index: int, queue=None):
     """The ask/tell generator of one run (for :func:`agclab.tuning.lockstep.run_lockstep`),
-    wrapped in :func:`~agclab.tuning.base.record_steps` as :func:`_run_one`'s is."""
-    from agclab.tuning.base import record_steps
+    wrapped in :func:`~agclab.tuning.driver.record_steps` as :func:`_run_one`'s is."""
 
     return record_steps(settings.steps(problem.lower, problem.upper, seed=seed,
                                        names=problem.names, callback=_progress(queue, index)))
@@ -681,7 +385,7 @@ def run_study(
     Returns
     -------
     StudyResult or ParetoStudyResult
-        A :class:`~agclab.tuning.pareto.ParetoStudyResult` for a multi-objective problem
+        A :class:`~agclab.tuning.study_result.ParetoStudyResult` for a multi-objective problem
         (``problem.n_objectives > 1``; default optimiser NSGA-II for two objectives,
         NSGA-III for more), which also writes ``pareto.json`` and the knee as
         ``best.json``.
@@ -698,8 +402,6 @@ def run_study(
             and knee_tol > 0):
         raise TuningError(f"knee_tol: {knee_tol!r}; need a positive number (Hz and pu at the horizon)")
     if m > 1 and optimizer is None and settings is None:
-        from agclab.tuning.optimizer import settings_for
-        from agclab.tuning.pareto import default_pareto_label
 
         settings = settings_for(default_pareto_label(m), n_objectives=m)
     settings = resolve_settings(optimizer, settings)
@@ -737,9 +439,8 @@ def run_study(
         folder = make_out_dir(out)
         head_p = folder / "study.json"
         runs_p = folder / "runs.jsonl"
-        from agclab.tuning.records import report_rejected, scan_runs
 
-        old = _read_header(head_p) if head_p.exists() else None
+        old = read_header(head_p) if head_p.exists() else None
         n_old = old.get("runs") if old is not None else None
         n_known = max(runs, n_old if isinstance(n_old, int) and not isinstance(n_old, bool) else 0)
         existing, rejected = scan_runs(runs_p, header, n_known)
@@ -801,7 +502,6 @@ def run_study(
 
     idx = tuple(k for k in sorted(records) if k < runs)
     if m > 1:
-        from agclab.tuning.pareto import ParetoStudyResult
 
         presult = ParetoStudyResult.from_records(
             desc, settings, int(seed), idx, [records[k] for k in idx], wall_s=time.perf_counter() - t0,
@@ -818,7 +518,7 @@ def run_study(
             for name, text in presult.files().items():
                 _atomic_write(folder / name, text)
         return presult
-    full = tuple(_full_params_of(records[k]) for k in idx)
+    full = tuple(full_params_of(records[k]) for k in idx)
     result = StudyResult(
         problem=desc,
         optimizer=optimizer_label(settings.label),
@@ -849,33 +549,6 @@ def run_study(
         else:  # a best that is not stable is never written as a result
             (folder / "best.json").unlink(missing_ok=True)
     return result
-
-
-def _with_saved_checks(res, folder: Path):
-    """A Pareto study read from ``folder`` with the settle checks its ``pareto.json`` holds
-    (written by :func:`run_study`), so its knee is the one the study chose."""
-    from dataclasses import replace
-
-    p = folder / "pareto.json"
-    try:
-        saved = json.loads(p.read_text()) if p.exists() else None
-    except (OSError, ValueError):
-        return res
-    front = res.front
-    keys = ("verdict", "settles", "df_end", "ace_end")
-    if not (isinstance(saved, list) and saved and len(saved) == len(front)
-            and all(isinstance(q, dict) and all(k in q for k in keys) for q in saved)
-            and all(q.get("params") == f["params"] for q, f in zip(saved, front))):
-        return res
-    tol = 1e-3
-    try:
-        tol = float(json.loads((folder / "summary.json").read_text())["best"]["constraint"]["tolerance"])
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
-    checks = tuple({"verdict": q["verdict"], "stable": q["verdict"] in ("stable", "settled"),
-                    "df_end": q["df_end"], "ace_end": q["ace_end"], "tolerance": tol,
-                    "settles": bool(q["settles"])} for q in saved)
-    return replace(res, checks=checks)
 
 
 def _run_verdicts(problem, full_params) -> tuple:
@@ -960,8 +633,6 @@ def run_group_task(problem, settings: OptimizerSettings, seeds: Sequence[int],
 
 def _run_groups(problem, settings, seeds, pending, size: int, finished, queue) -> None:
     """Run the pending runs in this process, ``size`` at a time in lockstep."""
-    from agclab.tuning.base import accepts_thresholds
-    from agclab.tuning.lockstep import run_lockstep
 
     use_thr = accepts_thresholds(problem)
     for group in _groups(pending, size):

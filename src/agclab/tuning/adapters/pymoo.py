@@ -124,6 +124,8 @@ class PymooSettings(AskTellSettings):
     family: ClassVar[str] = Optimizer.PYMOO.value
     name_field: ClassVar[str | None] = "algorithm"
     multi_objective: ClassVar[bool] = True
+    #: the algorithms that take several objectives (:data:`PYMOO_MULTI_OBJECTIVE`)
+    multi_objective_algorithms: ClassVar[tuple[str, ...]] = PYMOO_MULTI_OBJECTIVE
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -1,0 +1,110 @@
+"""The package's import graph has no cycle (issue 23: one seam per concern).
+
+What is compared: every ``import agclab...`` and ``from agclab... import ...`` statement of
+``src/agclab`` -- at module level and inside functions, since a function-level import that
+closes a loop hides a circle rather than removing it -- read with :mod:`ast` (nothing is
+imported), resolved to the module it names (``from agclab.tuning import study`` names
+``agclab.tuning.study``; ``from agclab.tuning.base import X`` names ``agclab.tuning.base``;
+a package's ``__init__`` is a module of its own).  The graph's strongly connected components
+(Tarjan) must all be single modules.  This is exact (no tolerance): one import that closes a
+loop fails, and the message names the modules of the loop.
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for p in sorted((SRC / "agclab").rglob("*.py")):
+        parts = list(p.relative_to(SRC).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = p
+    return out
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the agclab modules it imports (anywhere in its body)."""
+    mods = _modules()
+
+    def resolve(name: str) -> str | None:
+        while name and name not in mods:
+            name = name.rpartition(".")[0]
+        return name or None
+
+    edges: dict[str, set[str]] = {m: set() for m in mods}
+    for m, p in mods.items():
+        pkg = m if p.name == "__init__.py" else m.rpartition(".")[0]
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            targets: list[str | None] = []
+            if isinstance(node, ast.Import):
+                targets = [resolve(a.name) for a in node.names if a.name.split(".")[0] == "agclab"]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:  # relative: from . import x, from ..y import z
+                    up = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
+                    base = ".".join(up + ([base] if base else []))
+                if base.split(".")[0] != "agclab":
+                    continue
+                targets = [resolve(f"{base}.{a.name}") if f"{base}.{a.name}" in mods else resolve(base)
+                           for a in node.names]
+            edges[m].update(t for t in targets if t and t != m)
+    return edges
+
+
+def cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    sys.setrecursionlimit(max(sys.getrecursionlimit(), 10 * len(edges) + 100))
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(edges[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_package_has_no_import_cycle():
+    found = cycles(import_graph())
+    assert not found, "import cycles: " + "; ".join(" <-> ".join(c) for c in found)
+
+
+def test_the_reader_sees_function_level_imports_and_finds_a_cycle():
+    # the checker itself: a loop closed inside a function is found (the kind of circle the
+    # tuning package had before it was split: result -> optimizer -> driver -> result)
+    edges = import_graph()
+    assert "agclab.tuning.result" in edges["agclab.tuning.driver"]  # a module-level import
+    assert "agclab.simulate" in edges["agclab.tuning.problem"]  # an import inside a method
+    looped = {k: set(v) for k, v in edges.items()}
+    looped["agclab.tuning.result"].add("agclab.tuning.driver")
+    assert ["agclab.tuning.driver", "agclab.tuning.result"] in cycles(looped)

@@ -47,7 +47,7 @@ from agclab.catalogue.report import FIGURE_IDS, TABLE_IDS
 from agclab.catalogue.schema import SchemaError, validate
 from agclab.catalogue.study import COMPARISONS, CONFIGS, QUICK, CatalogueOptions
 from agclab.cli import main
-from agclab.reproduce.findings import _g
+from agclab.studies.findings import g as _g
 
 ARGS = ["--quick", "--horizon", "10", "--workers", "1", "--no-progress"]
 

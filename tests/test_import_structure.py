@@ -108,3 +108,36 @@ def test_the_reader_sees_function_level_imports_and_finds_a_cycle():
     looped = {k: set(v) for k, v in edges.items()}
     looped["agclab.tuning.result"].add("agclab.tuning.driver")
     assert ["agclab.tuning.driver", "agclab.tuning.result"] in cycles(looped)
+
+
+def private_imports() -> list[str]:
+    """``from M import _name`` where ``M`` is in another package than the importing module.
+
+    A module's package is its parent (``agclab.tuning.study`` -> ``agclab.tuning``; a
+    package's ``__init__`` is in that package).  The root package's private utility
+    modules (``agclab._io``, ``agclab._procs``, ``agclab._resources``, ``agclab._jit``) are
+    the package's own plumbing and may be imported by name from anywhere inside it; their
+    public functions are public to agclab.
+    """
+    mods = _modules()
+    out = []
+    for m, p in mods.items():
+        mine = m if p.name == "__init__.py" else m.rpartition(".")[0]
+        for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
+            if not (isinstance(node, ast.ImportFrom) and not node.level and node.module
+                    and node.module.split(".")[0] == "agclab"):
+                continue
+            src = node.module
+            theirs = src if mods.get(src) is not None and mods[src].name == "__init__.py" else src.rpartition(".")[0]
+            for a in node.names:
+                if not a.name.startswith("_") or theirs == mine:
+                    continue
+                if src == "agclab" and f"agclab.{a.name}" in mods:  # a root utility module
+                    continue
+                out.append(f"{m} imports {src}.{a.name}")
+    return out
+
+
+def test_no_private_name_is_imported_across_packages():
+    found = private_imports()
+    assert not found, "; ".join(found)

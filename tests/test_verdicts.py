@@ -383,10 +383,10 @@ def test_rank_based_optimisers_find_a_stable_pi_ipfc_best(opt, seed, tmp_path):
 
 # ------------------------------------------------------------------ benchmark percentiles
 def test_benchmark_percentiles_never_print_a_stand_in_for_infinity():
-    from agclab.tuning.benchmark import _percentiles
+    from agclab.tuning.benchmark import percentiles
 
     M = np.array([[1.0, np.inf], [2.0, np.inf], [np.inf, 3.0], [4.0, np.inf]])
-    q25, q50, q75, q100 = _percentiles(M, (25, 50, 75, 100))
+    q25, q50, q75, q100 = percentiles(M, (25, 50, 75, 100))
     # column 0: 1, 2, 4, inf -> Q25 = 1.75, Q50 = 3, Q75 interpolates towards inf
     np.testing.assert_allclose([q25[0], q50[0]], [1.75, 3.0])
     assert math.isinf(q75[0]) and math.isinf(q100[0])

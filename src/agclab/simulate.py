@@ -202,7 +202,7 @@ def _chunks_sizes(sizes: list[int]) -> list[tuple[int, int]]:
 _POOL: tuple[int, ThreadPoolExecutor] | None = None
 
 
-def _pool(n: int) -> ThreadPoolExecutor:
+def thread_pool(n: int) -> ThreadPoolExecutor:
     """A thread pool of at least ``n`` threads, kept for the process (a DE run calls the
     simulator 101 times; starting threads each time cost more than some generations)."""
     global _POOL
@@ -384,7 +384,7 @@ def simulate_population(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         chunks = _chunks_sizes([len(range(i, P, n)) for i in range(n)])
     else:
         order = None
-    futures = [_pool(len(chunks) - 1).submit(run, *c) for c in chunks[1:]]
+    futures = [thread_pool(len(chunks) - 1).submit(run, *c) for c in chunks[1:]]
     parts = [run(*chunks[0])] + [f.result() for f in futures]  # this thread runs one part
     J = np.concatenate([p_[0] for p_ in parts])
     st = np.concatenate([p_[1] for p_ in parts])

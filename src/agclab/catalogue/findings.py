@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping
 
-from agclab.reproduce.findings import _g
+from agclab.studies.findings import g
 
 __all__ = ["findings", "overview", "CLAIMS", "FIGURES", "verdict_of", "late_drop"]
 
@@ -45,7 +45,7 @@ def verdict_of(c: Mapping[str, Any]) -> bool | None:
 
 def _stats(cf: Mapping[str, Any]) -> str:
     s = cf["summary"]
-    txt = (f"best {_g(s['best'])}, median {_g(s['median'])}, IQR {_g(s['iqr'], 3)}, worst {_g(s['worst'])}")
+    txt = (f"best {g(s['best'])}, median {g(s['median'])}, IQR {g(s['iqr'], 3)}, worst {g(s['worst'])}")
     if s["n_finite"] < s["n"]:
         txt += f", {s['n'] - s['n_finite']} of {s['n']} runs without a stable candidate"
     return txt
@@ -74,8 +74,8 @@ def _rank_finding(res: Mapping[str, Any], cid: str) -> dict:
     holds = verdict_of(c)
     n = res["settings"]["runs"]
     text = (f"Final ITAE over {n} runs each: {la} {_stats(A)}; {lb} {_stats(B)}. "
-            f"Mann-Whitney U = {c['u']:g}, two-sided p = {_g(c['p_value'], 3)}, Holm-corrected p = "
-            f"{_g(c['p_holm'], 3)} ({len(res['comparisons'])} tests); P({la} run < {lb} run) = {c['a12']:.2f} "
+            f"Mann-Whitney U = {c['u']:g}, two-sided p = {g(c['p_value'], 3)}, Holm-corrected p = "
+            f"{g(c['p_holm'], 3)} ({len(res['comparisons'])} tests); P({la} run < {lb} run) = {c['a12']:.2f} "
             f"({c['magnitude']} effect). ")
     if c.get("note"):
         text += f"Undecided: {c['note']}."
@@ -91,7 +91,7 @@ def _rank_finding(res: Mapping[str, Any], cid: str) -> dict:
                  "correction.")
     ba, bb = A["summary"]["best"], B["summary"]["best"]
     if ba is not None and bb is not None:
-        text += f" The best runs: {_g(ba)} against {_g(bb)} ({'lower' if ba < bb else 'not lower'})."
+        text += f" The best runs: {g(ba)} against {g(bb)} ({'lower' if ba < bb else 'not lower'})."
     nums: dict[str, Any] = {"a": c["a_key"], "b": c["b_key"], "median_a": c["median_a"], "median_b": c["median_b"],
                             "best_a": ba, "best_b": bb, "p_value": c["p_value"], "p_holm": c["p_holm"],
                             "a12": c["a12"], "better": c["better"]}
@@ -106,7 +106,7 @@ def _rank_finding(res: Mapping[str, Any], cid: str) -> dict:
         nums["pid_as_fopid_itae"] = chk.get("itae")
         if chk.get("itae") is not None:
             text += (f" FOPID with lam = mu = 1 is this PID (the same filtered derivative): the PID's best gains "
-                     f"as a FOPID give ITAE {_g(chk['itae'])} (the PID's own {_g(chk['pid_itae'])}), so the FOPID's "
+                     f"as a FOPID give ITAE {g(chk['itae'])} (the PID's own {g(chk['pid_itae'])}), so the FOPID's "
                      "bounds hold a candidate as good as the PID's best")
             if holds is False and ba is not None and chk["itae"] < ba:
                 text += (f", lower than every FOPID run ended ({len(A['names'])} parameters against "
@@ -117,17 +117,17 @@ def _rank_finding(res: Mapping[str, Any], cid: str) -> dict:
         pa, pb = _peak(A), _peak(B)
         nums.update({"peak_abs_df_a_hz": pa, "peak_abs_df_b_hz": pb})
         if pa is not None and pb is not None:
-            text += (f" Largest |Δf| of the best responses: {_g(pa, 3)} Hz with RFB against {_g(pb, 3)} Hz "
+            text += (f" Largest |Δf| of the best responses: {g(pa, 3)} Hz with RFB against {g(pb, 3)} Hz "
                      f"without ({'smaller' if pa < pb else 'not smaller'} with RFB).")
         sto = (A.get("response") or {}).get("storage") or {}
         if sto:
             at = {k: v["at_limit_s"] for k, v in sto.items()}
             pk = max(v["peak_abs_p_pu"] for v in sto.values())
             lim = [v["pmax_pu"] for v in sto.values() if v["pmax_pu"]]
-            text += f" The RFBs' largest power is {_g(pk, 3)} pu"
+            text += f" The RFBs' largest power is {g(pk, 3)} pu"
             if lim:
                 busy = {k: v for k, v in at.items() if v > 0}
-                text += (f" (limit {_g(max(lim), 3)} pu; " + (
+                text += (f" (limit {g(max(lim), 3)} pu; " + (
                     "at the limit for " + ", ".join(f"{k} {v:.2f} s" for k, v in busy.items())
                     if busy else "never at the limit") + ")")
             text += "."
@@ -166,15 +166,15 @@ def overview(res: Mapping[str, Any]) -> list[str]:
     order = _order(res, CONTROLLER_KEYS)
     s = []
     s.append("By median final ITAE over the runs, the controllers with IPFC under the step load rank "
-             + " < ".join(f"{cf[k]['label'].split(' +')[0]} ({_g(cf[k]['summary']['median'])})" for k in order)
+             + " < ".join(f"{cf[k]['label'].split(' +')[0]} ({g(cf[k]['summary']['median'])})" for k in order)
              + "; by the best run "
-             + " < ".join(f"{cf[k]['label'].split(' +')[0]} ({_g(cf[k]['summary']['best'])})"
+             + " < ".join(f"{cf[k]['label'].split(' +')[0]} ({g(cf[k]['summary']['best'])})"
                           for k in sorted(CONTROLLER_KEYS, key=lambda k: (math.inf if cf[k]['summary']['best'] is None
                                                                           else cf[k]['summary']['best'], k)))
              + ".")
     fo = f["fopid_vs_fpid"]
     nf = fo["numbers"]
-    nums = (f"medians {_g(nf['median_a'])} and {_g(nf['median_b'])}, Holm-corrected p = {_g(nf['p_holm'], 3)}, "
+    nums = (f"medians {g(nf['median_a'])} and {g(nf['median_b'])}, Holm-corrected p = {g(nf['p_holm'], 3)}, "
             f"P(FOPID run < FPID run) = {nf['a12']:.2f}")
     if fo["holds"] is True:
         s.append(f"FOPID beats FPID on this plant ({nums}).")
@@ -190,8 +190,8 @@ def overview(res: Mapping[str, Any]) -> list[str]:
         nb = x["numbers"]
         verb = ("may or may not lower" if x["holds"] is None else "lowers" if x["holds"] else "does not lower")
         s.append(f"An RFB per area {verb} the tuned FPID + IPFC's ITAE "
-                 f"{where} (medians {_g(nb['median_a'])} with and {_g(nb['median_b'])} without, "
-                 f"Holm-corrected p = {_g(nb['p_holm'], 3)}).")
+                 f"{where} (medians {g(nb['median_a'])} with and {g(nb['median_b'])} without, "
+                 f"Holm-corrected p = {g(nb['p_holm'], 3)}).")
     held = sum(1 for x in res["findings"] if x["holds"] is True)
     s.append(f"{held} of {len(res['findings'])} claims hold.")
     return s

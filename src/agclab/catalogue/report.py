@@ -10,7 +10,7 @@ import numpy as np
 
 from agclab.catalogue.study import CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.reproduce.report import VERDICTS, _placer, _wall_text, write_study_report
+from agclab.studies.report import VERDICTS, placer, wall_text, write_study_report
 
 __all__ = ["build_report", "FIGURE_IDS", "TABLE_IDS", "COLORS"]
 
@@ -121,13 +121,13 @@ def _document(data, figs: dict[str, FigureRef]) -> Document:
           f"F = {S['de']['F']}, CR = {S['de']['CR']}) with NP = {S['pop_size']} and {S['generations']} generations "
           f"(the paper: 50 and 100), {S['runs']} independent runs each (the paper: 30), study seed {S['seed']}, "
           f"objective ITAE = {S['objective_definition']} over {S['horizon_s']:g} s (RK4, dt = {S['dt_s']:g} s). "
-          + _wall_text(info) + f" agclab {R['agclab_version']}.")
+          + wall_text(info) + f" agclab {R['agclab_version']}.")
     doc.p("Every statement below is computed from this study's numbers (agclab/catalogue/findings.py); a claim "
           f"'A beats B' holds when the Mann-Whitney U test of the runs' final ITAE, Holm-corrected over all "
           f"{len(R['comparisons'])} rank tests, is significant at alpha = {S['alpha']:g} and A's runs tend to end "
           "lower.")
 
-    fig = _placer(doc, figs)
+    fig = placer(doc, figs)
     doc.h(1, "Findings")
     verdicts = VERDICTS
     rows = []

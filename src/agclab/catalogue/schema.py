@@ -8,29 +8,29 @@ from __future__ import annotations
 
 from typing import Any
 
-from agclab.reproduce.schema import _EVAL, _FINDING, SchemaError
+from agclab.studies.schema import EVALUATION, FINDING, SchemaError
 from agclab.reproduce.schema import RESULTS_SCHEMA as _REPRODUCE
 from agclab.reproduce.schema import validate as _validate
 
 __all__ = ["RESULTS_SCHEMA", "validate", "SchemaError"]
 
-_NUM = {"type": ["number", "null"]}
-_SERIES = {"type": "array", "items": _NUM}
+NUM = {"type": ["number", "null"]}
+_SERIES = {"type": "array", "items": NUM}
 _NAMES = {"type": "array", "items": {"type": "string"}}
 _SUMMARY = {"type": "object",
             "required": ["n", "n_finite", "best", "median", "q25", "q75", "iqr", "mean", "std", "worst"],
             "properties": {"n": {"type": "integer", "minimum": 1}, "n_finite": {"type": "integer", "minimum": 0},
-                           **{k: _NUM for k in ("best", "median", "q25", "q75", "iqr", "mean", "std", "worst")}},
+                           **{k: NUM for k in ("best", "median", "q25", "q75", "iqr", "mean", "std", "worst")}},
             "additionalProperties": False}
 _RESPONSE = {
-    **_EVAL,
+    **EVALUATION,
     "properties": {
-        **_EVAL["properties"],
+        **EVALUATION["properties"],
         "peaks": {"type": "object", "required": ["abs_df_hz", "abs_tie_pu", "abs_u_pu"],
-                  "properties": {k: _NUM for k in ("abs_df_hz", "abs_tie_pu", "abs_u_pu")}},
+                  "properties": {k: NUM for k in ("abs_df_hz", "abs_tie_pu", "abs_u_pu")}},
         "storage": {"type": "object", "additionalProperties": {
             "type": "object", "required": ["peak_abs_p_pu", "pmax_pu", "at_limit_s", "energy_pu_s"],
-            "properties": {"peak_abs_p_pu": {"type": "number"}, "pmax_pu": _NUM,
+            "properties": {"peak_abs_p_pu": {"type": "number"}, "pmax_pu": NUM,
                            "at_limit_s": {"type": "number", "minimum": 0}, "energy_pu_s": {"type": "number"}}}},
         "sources": {"type": "object", "additionalProperties": {
             "type": "object", "required": ["peak_abs_p_pu"], "properties": {"peak_abs_p_pu": {"type": "number"}}}},
@@ -72,7 +72,7 @@ _COMPARISON = {
         "a_key": {"type": "string"}, "b_key": {"type": "string"}, "a": {"type": "string"}, "b": {"type": "string"},
         "test": {"enum": ["mann-whitney-u two-sided"]},
         "n_a": {"type": "integer", "minimum": 1}, "n_b": {"type": "integer", "minimum": 1},
-        "median_a": _NUM, "median_b": _NUM, "u": {"type": "number"},
+        "median_a": NUM, "median_b": NUM, "u": {"type": "number"},
         "p_value": {"type": "number", "minimum": 0}, "p_holm": {"type": "number", "minimum": 0},
         "a12": {"type": "number", "minimum": 0}, "magnitude": {"enum": ["negligible", "small", "medium", "large"]},
         "alpha": {"type": "number"}, "significant": {"type": "boolean"}, "better": {"enum": ["a", "b", None]},
@@ -118,9 +118,9 @@ RESULTS_SCHEMA: dict[str, Any] = {
                         "additionalProperties": _COMPARISON},
         "checks": {"type": "object", "required": ["pid_as_fopid"], "properties": {"pid_as_fopid": {
             "type": "object", "required": ["pid_itae", "itae", "params"],
-            "properties": {"pid_itae": _NUM, "itae": _NUM,
+            "properties": {"pid_itae": NUM, "itae": NUM,
                            "params": {"type": ["object", "null"], "additionalProperties": {"type": "number"}}}}}},
-        "findings": {"type": "array", "items": {**_FINDING, "required": _FINDING["required"] + ["figure"]}},
+        "findings": {"type": "array", "items": {**FINDING, "required": FINDING["required"] + ["figure"]}},
         "overview": {"type": "array", "items": {"type": "string"}},
         "run_info": {"type": "object",
                      "required": ["started_at", "finished_at", "wall_s", "stage_wall_s", "resumed_runs", "cpu_count",

@@ -44,7 +44,7 @@ from agclab.controllers import ControllerKind
 from agclab.errors import OptionError
 from agclab.catalogue.configs import (COMPARISONS, CONFIG_BY_KEY, CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS,
                                      Comparison, Config, Scenario)
-from agclab.reproduce.study import _f
+from agclab.studies.kit import num
 
 __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", "STORAGE_KEYS", "Comparison",
            "COMPARISONS", "CatalogueOptions", "run_catalogue", "SCHEMA_ID", "QUICK", "FULL", "problem_of"]
@@ -167,7 +167,7 @@ def _start_warmer(keys: Sequence[str], dt: float):
 
 
 class _Fixed:
-    """One compiled system as the ``structures`` argument of :func:`agclab.reproduce.study._evaluate`."""
+    """One compiled system as the ``structures`` argument of :func:`agclab.studies.kit.evaluate`."""
 
     def __init__(self, cs):
         self.cs = cs
@@ -178,21 +178,21 @@ class _Fixed:
 
 def _summary(sr) -> dict:
     """Best, median, quartiles, IQR, mean, std, worst of the final objectives (inf ranks last)."""
-    from agclab.tuning.benchmark import _percentiles
+    from agclab.tuning.benchmark import percentiles
 
     v = sr.objectives
     s = sr.summary.to_dict()
-    q25, q75 = _percentiles(v[:, None], (25, 75))
-    s.update({"q25": _f(q25[0]), "q75": _f(q75[0]),
-              "iqr": _f(q75[0] - q25[0]) if np.isfinite(q75[0]) else None})
+    q25, q75 = percentiles(v[:, None], (25, 75))
+    s.update({"q25": num(q25[0]), "q75": num(q75[0]),
+              "iqr": num(q75[0] - q25[0]) if np.isfinite(q75[0]) else None})
     return s
 
 
 def _response(cs, system, params, load, horizon: float, dt: float):
     """The best run simulated: reproduce's record plus peaks and the storage's use."""
-    from agclab.reproduce.study import _evaluate
+    from agclab.studies.kit import evaluate
 
-    rec, tr = _evaluate(_Fixed(cs), None, True, params, load, horizon, dt)
+    rec, tr = evaluate(_Fixed(cs), None, True, params, load, horizon, dt)
     if not rec["stable"]:
         return rec, tr
     names = tr.signal_names
@@ -266,7 +266,7 @@ def _pid_as_fopid(configs: dict, problems: dict) -> dict:
     params = {n: (1.0 if n.endswith((".lam", ".mu")) else float(pid["params"][n])) for n in names}
     x = pr.compiled.layout.vector(params)
     r = simulate_population(pr.compiled, x[None, :], pr.load, horizon=pr.horizon, dt=pr.dt)
-    out.update({"itae": _f(r.objectives[0, 0]) if bool(r.stable[0]) else None, "params": params})
+    out.update({"itae": num(r.objectives[0, 0]) if bool(r.stable[0]) else None, "params": params})
     return out
 
 
@@ -275,13 +275,13 @@ def _pid_as_fopid(configs: dict, problems: dict) -> dict:
 
 def _require_memory(o: CatalogueOptions) -> None:
     """Refuse (ResourceError) a study whose runs and trajectories the machine cannot hold."""
-    from agclab.reproduce.study import _require_study_memory
+    from agclab.studies.kit import require_study_memory
     from agclab.simulate import check_time
 
     n_steps = check_time(o.horizon, o.dt)
     dim, n_coef, n_signals = 27, 200, 40  # the largest structures (FPID + RFB, FOPID), rounded up
     traces = len(CONFIGS) * 8.0 * (n_steps + 1) * n_signals * 2
-    _require_study_memory(o, len(CONFIGS), dim, n_coef, traces, len(CONFIGS))
+    require_study_memory(o, len(CONFIGS), dim, n_coef, traces, len(CONFIGS))
 
 
 def _compare(configs: dict, objectives: dict, alpha: float) -> dict:
@@ -310,8 +310,8 @@ def run_catalogue(options: CatalogueOptions):
     document without ``report``, and the trajectories of the bests for the figures)."""
     import agclab
     from agclab.objectives import Objective
-    from agclab.reproduce.study import (_abort, _default_workers, _environment, _finish, _open_out, _Progress,
-                                        _tune, _tuned_doc, _utc, config_seed)
+    from agclab.studies.kit import (Progress, abort, config_seed, default_workers, environment, finish, open_out, tune,
+                                    tuned_doc, utc)
     from agclab.tuning import DESettings, Optimizer
     from agclab.tuning.study import cpu_count
 
@@ -322,13 +322,13 @@ def run_catalogue(options: CatalogueOptions):
     tuned_problems = apply_to_studies({cfg.key: problem_of(cfg, o.horizon, o.dt) for cfg in CONFIGS},
                                       o.tuning or TuningInputs())
     # before any work: the output folder, the memory, an unfinished study without --resume
-    out = _open_out(o, _require_memory)
-    started = _utc()
+    out = open_out(o, _require_memory)
+    started = utc()
     t_start = time.perf_counter()
     show = sys.stderr.isatty() if o.progress is None else bool(o.progress)
-    prog = _Progress(show, o.runs * len(CONFIGS), o.generations)
+    prog = Progress(show, o.runs * len(CONFIGS), o.generations)
     de = DESettings(pop_size=o.pop, generations=o.generations)
-    workers = _default_workers(o)
+    workers = default_workers(o)
     warmer = _start_warmer([c.key for c in CONFIGS], o.dt) if o.dask is None else None
 
     configs: dict[str, Any] = {}
@@ -343,7 +343,7 @@ def run_catalogue(options: CatalogueOptions):
             problem = tuned_problems[cfg.key]
             problems[cfg.key] = problem
             cseed = config_seed(o.seed, cfg.key)
-            sr = _tune(problem, Optimizer.DE, de, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
+            sr = tune(problem, Optimizer.DE, de, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
             tuning_wall[cfg.key] = time.perf_counter() - t0
             prog.configuration_done("catalogue-study", cfg.label, len(tuning_wall), len(CONFIGS), sr.summary,
                                     tuning_wall[cfg.key])
@@ -362,11 +362,11 @@ def run_catalogue(options: CatalogueOptions):
                 "facts": "ipfc",
                 "optimizer": "de",
                 "objective": Objective.ITAE.value,
-                **_tuned_doc(problem, de, sr, cseed, cfg.key, _summary(sr), sr.full_params[sr.best_position]),
+                **tuned_doc(problem, de, sr, cseed, cfg.key, _summary(sr), sr.full_params[sr.best_position]),
                 "n_states": int(cs.n_states),
             }
     except BaseException:
-        _abort(warmer, prog)
+        abort(warmer, prog)
         raise
     if warmer is not None:
         warmer.join()
@@ -407,7 +407,7 @@ def run_catalogue(options: CatalogueOptions):
                          "pmax_pu": float(dict(d.params).get("Pmax", 0.0))} for d in res_system.storage],
             "settling_band": "2 % of max|y| (spec section 6)",
         },
-        "environment": _environment(),
+        "environment": environment(),
         "configurations": configs,
         "comparisons": comparisons,
         "checks": checks,
@@ -425,7 +425,7 @@ def run_catalogue(options: CatalogueOptions):
 
     results["findings"] = findings(results)
     results["overview"] = overview(results)
-    return _finish(results, traces, o, prog, t_start)
+    return finish(results, traces, o, prog, t_start)
 
 
 def _argv_of(o: CatalogueOptions) -> list[str]:

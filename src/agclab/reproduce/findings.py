@@ -11,15 +11,9 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping
 
+from agclab.studies.findings import g
+
 __all__ = ["findings"]
-
-
-def _g(v, digits: int = 4) -> str:
-    if v is None:
-        return "n/a"
-    if isinstance(v, float) and not math.isfinite(v):
-        return "inf"
-    return f"{v:.{digits}g}"
 
 
 def _best(res, key):
@@ -50,7 +44,7 @@ def _ranking(res) -> dict:
     c1 = res["comparisons"]["fpid_vs_pi"]
     c2 = res["comparisons"]["pi_vs_i"]
     order = sorted(keys, key=lambda kv: math.inf if b[kv[0]] is None else b[kv[0]])
-    parts = [f"{lab} {_g(b[k])} (paper {_g(t16[lab])})" for k, lab in keys]
+    parts = [f"{lab} {g(b[k])} (paper {g(t16[lab])})" for k, lab in keys]
     text = (f"Best ITAE of {res['settings']['runs']} runs: " + "; ".join(parts) + ". "
             f"agclab's order of the best runs: {' < '.join(lab for _, lab in order)}. ")
     if holds_best:
@@ -63,9 +57,9 @@ def _ranking(res) -> dict:
         text += ". "
     else:
         text += "The paper's ranking FPID < PI < I does not hold on the best runs. "
-    text += (f"Over all runs (medians {_g(m['de-fpid'])}, {_g(m['de-pi'])}, {_g(m['de-i'])}) the ranking "
-             f"{'holds' if holds_med else 'does not hold'}; rank tests: FPID vs PI p = {_g(c1['p_value'], 3)}, "
-             f"P(FPID run < PI run) = {c1['a12']:.2f}; PI vs I p = {_g(c2['p_value'], 3)}, "
+    text += (f"Over all runs (medians {g(m['de-fpid'])}, {g(m['de-pi'])}, {g(m['de-i'])}) the ranking "
+             f"{'holds' if holds_med else 'does not hold'}; rank tests: FPID vs PI p = {g(c1['p_value'], 3)}, "
+             f"P(FPID run < PI run) = {c1['a12']:.2f}; PI vs I p = {g(c2['p_value'], 3)}, "
              f"P(PI run < I run) = {c2['a12']:.2f}.")
     return {"id": "ranking", "claim": "With IPFC, DE-tuned FPID beats PI, which beats I (ITAE, Table 16).",
             "holds": holds_best, "text": text,
@@ -83,17 +77,17 @@ def _de_vs_pso(res) -> dict:
     paper_holds = _lt(bi, bp) and _lt(bpi, bp)
     text = (f"The paper compares PSO only on a different structure (PID, ITAE {t16['PSO + PID + IPFC']}) and finds "
             f"it worse than DE + I ({t16['DE + I + IPFC']}) and DE + PI ({t16['DE + PI + IPFC']}). On agclab's "
-            f"model PSO + PID reaches {_g(bp)}, against DE + I {_g(bi)} and DE + PI {_g(bpi)}: the paper's "
+            f"model PSO + PID reaches {g(bp)}, against DE + I {g(bi)} and DE + PI {g(bpi)}: the paper's "
             f"ordering {'holds' if paper_holds else 'does not hold'}")
     if not paper_holds and bp is not None and bpi is not None and bp < bpi:
         if bd is not None and bd < bpi:
-            text += (f"; DE's own PID + IPFC ({_g(bd)}) also beats DE + PI, so it is the derivative term, "
+            text += (f"; DE's own PID + IPFC ({g(bd)}) also beats DE + PI, so it is the derivative term, "
                      "not the optimiser, that puts the PSO-tuned PID ahead of the DE-tuned PI")
         else:
-            text += f"; DE's own PID + IPFC reaches {_g(bd)}"
+            text += f"; DE's own PID + IPFC reaches {g(bd)}"
     text += (f". On the same structure (PID + IPFC, same budget, {c['a']['summary']['n']} runs each) DE's best is "
-             f"{_g(bd)} and PSO's {_g(bp)}; medians {_g(c['a']['summary']['median'])} (DE) and "
-             f"{_g(c['b']['summary']['median'])} (PSO). Mann-Whitney U two-sided p = {_g(c['p_value'], 3)}, "
+             f"{g(bd)} and PSO's {g(bp)}; medians {g(c['a']['summary']['median'])} (DE) and "
+             f"{g(c['b']['summary']['median'])} (PSO). Mann-Whitney U two-sided p = {g(c['p_value'], 3)}, "
              f"P(DE run < PSO run) = {c['a12']:.2f} ({c['magnitude']} effect): ")
     if c.get("note"):
         text += f"undecided, {c['note']}."
@@ -151,15 +145,15 @@ def _objectives(res) -> dict:
     best_obj = min(finite, key=finite.get) if finite else None
     holds = None if best_obj is None else best_obj == "itae"
     text = ("Mean settling time of df1-3 and ACE1-3 (2 % band) of FPID + IPFC tuned under each objective: "
-            + "; ".join(f"{k.upper()} {_g(ts[k], 3)} s (paper {paper_ts[k]:.3g} s)" for k in ts) + ". "
-            + "Largest |df|: " + "; ".join(f"{k.upper()} {_g(pk[k], 3)} Hz" for k in pk) + ". "
-            + "ITAE of each tuned controller: " + "; ".join(f"{k.upper()}-tuned {_g(itae_of[k])}" for k in itae_of)
+            + "; ".join(f"{k.upper()} {g(ts[k], 3)} s (paper {paper_ts[k]:.3g} s)" for k in ts) + ". "
+            + "Largest |df|: " + "; ".join(f"{k.upper()} {g(pk[k], 3)} Hz" for k in pk) + ". "
+            + "ITAE of each tuned controller: " + "; ".join(f"{k.upper()}-tuned {g(itae_of[k])}" for k in itae_of)
             + ". ")
     if holds:
         text += "As in the paper, the ITAE-tuned controller settles fastest."
     elif holds is False:
         text += (f"Unlike the paper, the {best_obj.upper()}-tuned controller settles fastest on average "
-                 f"({_g(ts[best_obj], 3)} s against {_g(ts['itae'], 3)} s for ITAE).")
+                 f"({g(ts[best_obj], 3)} s against {g(ts['itae'], 3)} s for ITAE).")
     else:
         text += "No tuned FPID was stable; the comparison is undecided."
     return {"id": "objectives", "claim": "ITAE gives a better time response than IAE, ITSE and ISE (Tables 1-4).",
@@ -188,9 +182,9 @@ def _random_loads(res) -> dict:
     last_change = max(ld["random"]["times"]) if ld else None
     text = ("FPID + IPFC under the random patterns (levels held 5 s, seed "
             f"{res['settings']['load_seed']}): " + "; ".join(
-                f"{ld[k]['name']}: {'stable' if stable[k] else 'unstable'}, ITAE {_g(itae[k])} (paper {paper[k]}), "
-                f"df settling {', '.join(_g(sett[k][s], 3) for s in ('df1', 'df2', 'df3'))} s (paper "
-                f"{', '.join(_g(rs[pmap[k]].get(s), 3) for s in ('df1', 'df2', 'df3'))} s)" for k in ld) + ". ")
+                f"{ld[k]['name']}: {'stable' if stable[k] else 'unstable'}, ITAE {g(itae[k])} (paper {paper[k]}), "
+                f"df settling {', '.join(g(sett[k][s], 3) for s in ('df1', 'df2', 'df3'))} s (paper "
+                f"{', '.join(g(rs[pmap[k]].get(s), 3) for s in ('df1', 'df2', 'df3'))} s)" for k in ld) + ". ")
     text += (f"The paper's ordering of the scenarios by ITAE ({' < '.join(paper_order)}) "
              f"{'holds' if holds_order else 'does not hold'} (agclab: {' < '.join(our_order)}). ")
     text += (f"The loads change until t = {last_change:g} s, so the lsiminfo settling time measures the last "
@@ -216,15 +210,15 @@ def _paper_gains(res) -> dict:
         nums[k] = {"with_ipfc_stable": w["stable"], "with_ipfc_itae": iw, "without_ipfc_stable": wo["stable"],
                    "paper_itae": t16[name[k]]}
         s = f"{k.upper()} (Tables {pg[k]['tables'][0]}-{pg[k]['tables'][1]}): with its IPFC "
-        s += (f"stable, ITAE {_g(iw)} against the paper's {t16[name[k]]}" if w["stable"]
+        s += (f"stable, ITAE {g(iw)} against the paper's {t16[name[k]]}" if w["stable"]
               else "unstable (diverges)")
         eig = w.get("eigen")
         if eig:
-            s += f" (eigenvalues: {'stable' if eig['stable'] else 'unstable'}, max Re {_g(eig['spectral_abscissa'], 3)})"
+            s += f" (eigenvalues: {'stable' if eig['stable'] else 'unstable'}, max Re {g(eig['spectral_abscissa'], 3)})"
         s += f"; without IPFC {'stable' if wo['stable'] else 'unstable'}"
         eig = wo.get("eigen")
         if eig:
-            s += f" (max Re {_g(eig['spectral_abscissa'], 3)})"
+            s += f" (max Re {g(eig['spectral_abscissa'], 3)})"
         parts.append(s)
     fp = nums["fpid"]
     same_order = (fp["with_ipfc_itae"] is not None
@@ -253,13 +247,13 @@ def _no_control(res) -> dict:
     m = nc.get("metrics") or {}
     dff = m.get("df1", {}).get("undershoot")
     text = (f"Without secondary control (and without IPFC) agclab's ITAE (int t * sum|ACE| dt over 50 s) is "
-            f"{_g(itae)}, against the paper's {t16}. ")
+            f"{g(itae)}, against the paper's {t16}. ")
     if closest:
         text += (f"Of the definitions tried, the closest to the paper's value is {defs[closest]['definition']} = "
-                 f"{_g(defs[closest]['value'])}; none matches (spec section 8), so the table shows agclab's own "
+                 f"{g(defs[closest]['value'])}; none matches (spec section 8), so the table shows agclab's own "
                  "definition.")
     if dff is not None:
-        text += f" The lowest df1 is {_g(dff, 3)} Hz (steady state -0.2431 Hz per spec section 1)."
+        text += f" The lowest df1 is {g(dff, 3)} Hz (steady state -0.2431 Hz per spec section 1)."
     return {"id": "no_control", "claim": "Without a controller the ITAE is 187.5810 (Table 16).",
             "holds": bool(itae is not None and abs(itae - t16) / t16 < 0.05), "text": text,
             "numbers": {"itae": itae, "paper": t16, "closest_definition": closest,
@@ -270,7 +264,7 @@ def _magnitude(res) -> dict:
     t16 = res["paper_reported"]["table16_itae"]
     b = _best(res, "de-fpid")
     ratio = None if b is None else b / t16["DE + FPID + IPFC"]
-    text = (f"agclab's best DE + FPID + IPFC reaches ITAE {_g(b)}, {_g(ratio, 3)} times the paper's "
+    text = (f"agclab's best DE + FPID + IPFC reaches ITAE {g(b)}, {g(ratio, 3)} times the paper's "
             f"{t16['DE + FPID + IPFC']} with a budget of {res['settings']['runs']} runs x NP "
             f"{res['settings']['pop_size']} x {res['settings']['generations']} generations. ")
     text += ("The paper's tables were computed on a model its text does not fully specify (spec section 8), so the "

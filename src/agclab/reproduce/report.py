@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
-import re
-import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.report.bundle import write_bundle
-from agclab.reproduce.study import CONFIG_BY_KEY, CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS, StudyData
+from agclab.reproduce.study import CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS
+from agclab.studies.kit import StudyData
+from agclab.studies.report import (  # noqa: F401 - SPEC_FILE, spec_text: names of this module too
+    SPEC_FILE,
+    VERDICTS,
+    placer,
+    spec_text,
+    wall_text,
+    write_study_report,
+)
 
 __all__ = ["build_report", "FIGURE_IDS", "TABLE_IDS"]
 
@@ -222,67 +227,6 @@ def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
 # --------------------------------------------------------------------------- document
 
 
-#: A finding's verdict in words, by its ``holds`` (None: the test could not decide).
-VERDICTS = {True: "holds", False: "does not hold", None: "undecided"}
-
-
-def _wall_text(info: dict) -> str:
-    """The study's wall time, the runs reused, the runs' summed time (each run's own: a run
-    in a lockstep group counts its share of the group's simulations) and the compile time
-    counted apart, as a sentence (``info`` the ``run_info`` of ``results.json``)."""
-    compile_s = info.get("compile_s_sum")
-    return (f"Wall time {info['wall_s']:.0f} s"
-            + (f" ({info['resumed_runs']} runs reused from an earlier invocation)" if info.get("resumed_runs") else "")
-            + f"; the tuning runs took {info.get('runs_wall_s_sum', 0):.0f} s summed over runs (each run's own "
-              "time)"
-            + (f", and compiling or loading the simulator kernels {compile_s:.0f} s more (not counted as "
-               "tuning time)" if compile_s is not None else "") + ".")
-
-
-#: The study specification the reports cite ("spec section 7"), shipped with agclab
-#: (``agclab/data/seed-study.md``, the same text as ``docs/seed-study.md``) and written
-#: beside each report, whose citations link to its sections.
-SPEC_FILE = "seed-study.md"
-_CITATION = re.compile(r"\bspec sections? (\d+)((?:\s*(?:-|–|,|and)\s*\d+)*)")
-
-
-def cite_spec(text: str) -> str:
-    """``text`` with each citation of the study spec (``spec section 7``, ``spec sections
-    1-4``) a link to its first section in :data:`SPEC_FILE` (``seed-study.md#section-7``)."""
-    return _CITATION.sub(lambda m: f"[{m.group(0)}]({SPEC_FILE}#section-{m.group(1)})", text)
-
-
-def link_citations(doc: Document) -> Document:
-    """Every paragraph, list item, table note and figure caption of ``doc`` with its spec
-    citations linked (table cells stay plain text: the CSV files hold them as they are)."""
-    for i, b in enumerate(doc.blocks):
-        if b[0] == "p":
-            doc.blocks[i] = ("p", cite_spec(b[1]))
-        elif b[0] == "ul":
-            doc.blocks[i] = ("ul", [cite_spec(t) for t in b[1]])
-        elif b[0] == "table" and b[1].note:
-            b[1].note = cite_spec(b[1].note)
-        elif b[0] == "figure" and b[1].caption:
-            b[1].caption = cite_spec(b[1].caption)
-    return doc
-
-
-def spec_text() -> str:
-    """The study specification as shipped with agclab."""
-    from importlib.resources import files
-
-    return files("agclab").joinpath("data", SPEC_FILE).read_text(encoding="utf-8")
-
-
-def _placer(doc: Document, figs: dict):
-    """``fig(id)``: put figure ``id`` into ``doc`` where it was drawn (a missing one is skipped)."""
-    def fig(fid):
-        if fid in figs:
-            doc.figure(figs[fid])
-
-    return fig
-
-
 def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     R = data.results
     S = R["settings"]
@@ -292,12 +236,12 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     doc = Document("agclab reproduce: Feleke et al. (2023), DE-based FPID + IPFC for three-area AGC")
     doc.p(f"Study `{R['study']}`, mode **{R['mode']}**: {S['runs']} independent runs per configuration, "
           f"NP = {S['pop_size']}, {S['generations']} generations (the paper: 30, 50, 100), study seed {S['seed']}, "
-          f"agclab {R['agclab_version']}, structures `{S['structures']}`. " + _wall_text(R["run_info"])
+          f"agclab {R['agclab_version']}, structures `{S['structures']}`. " + wall_text(R["run_info"])
           + " The paper's printed values are shown beside agclab's "
           "(columns marked (paper)); they come from a model its text does not fully specify (spec section 8), "
           "so they are qualitative targets, never fitted.")
 
-    fig = _placer(doc, figs)
+    fig = placer(doc, figs)
     doc.h(1, "Findings")
     verdicts = VERDICTS
     rows = []
@@ -488,46 +432,3 @@ def build_report(data: StudyData, out: str | Path | None = None) -> dict:
     return write_study_report(data, out, _figures, _document)
 
 
-def write_study_report(data, out, figures, document) -> dict:
-    """Write a study's report into ``out`` (default the study's ``--out``); returns results.
-
-    ``figures(data, root, formats)`` draws the figures (a dict id -> :class:`FigureRef`),
-    ``document(data, figs)`` writes the :class:`Document`; the stage times, the wall time
-    and the finishing time go into ``results.json`` (PNG always among the formats: the
-    HTML shows it).
-    """
-    from agclab._io import make_out_dir
-    from agclab.reproduce.study import _utc
-
-    o = data.options
-    root = make_out_dir(Path(out if out is not None else o.out))
-    t0 = time.perf_counter()
-    prog = getattr(data, "_progress", None)
-    formats = tuple(o.formats) if o is not None else ("png", "svg")
-    if "png" not in formats:
-        formats = ("png",) + formats
-    if prog is not None:
-        prog.stage_name("figures")
-    figs = figures(data, root, formats)
-    t_fig = time.perf_counter() - t0
-    R = data.results
-    R["run_info"]["stage_wall_s"]["figures"] = t_fig
-    t_start = getattr(data, "_t_start", None)
-    if t_start is not None:
-        R["run_info"]["wall_s"] = time.perf_counter() - t_start
-    doc = link_citations(document(data, figs))
-    from agclab._io import atomic_write_text
-
-    atomic_write_text(root / SPEC_FILE, spec_text())  # what the citations link to
-
-    def stamp(R):  # the report's own time and the finishing time, into results.json
-        R["report"]["files"]["spec"] = SPEC_FILE
-        R["run_info"]["stage_wall_s"]["report"] = time.perf_counter() - t0 - t_fig
-        R["run_info"]["finished_at"] = _utc()
-        if t_start is not None:
-            R["run_info"]["wall_s"] = time.perf_counter() - t_start
-
-    write_bundle(doc, root, R, formats, before_results=stamp)
-    if prog is not None:
-        prog.close()
-    return R

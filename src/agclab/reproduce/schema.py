@@ -10,33 +10,15 @@ from __future__ import annotations
 
 from typing import Any
 
+from agclab.studies.schema import EVALUATION, FINDING, NUM, SchemaError
+from agclab.studies.schema import validate as _validate
+
 __all__ = ["RESULTS_SCHEMA", "validate", "SchemaError"]
 
-_NUM = {"type": ["number", "null"]}
-_METRIC = {"type": "object", "required": ["settling_time", "undershoot", "overshoot"],
-           "properties": {"settling_time": _NUM, "undershoot": _NUM, "overshoot": _NUM},
-           "additionalProperties": False}
-_OBJ = {"type": ["object", "null"], "required": ["itae", "iae", "itse", "ise", "itae_ft"],
-        "properties": {k: _NUM for k in ("itae", "iae", "itse", "ise", "itae_ft")}}
-_EVAL = {
-    "type": "object",
-    "required": ["stable", "objectives", "metrics"],
-    "properties": {
-        "stable": {"type": "boolean"},
-        "verdict": {"type": "string", "enum": ["stable", "unstable", "settled", "decaying", "oscillating",
-                                                "bounded", "growing", "diverged"]},
-        "objectives": _OBJ,
-        "metrics": {"type": ["object", "null"], "additionalProperties": _METRIC},
-        "final_abs_df_max": _NUM,
-        "diverged_at_s": _NUM,
-        "eigen": {"type": ["object", "null"], "required": ["stable", "spectral_abscissa"],
-                  "properties": {"stable": {"type": "boolean"}, "spectral_abscissa": _NUM}},
-    },
-}
 _SUMMARY = {"type": "object", "required": ["n", "n_finite", "best", "mean", "median", "std", "worst"],
             "properties": {"n": {"type": "integer", "minimum": 1}, "n_finite": {"type": "integer", "minimum": 0},
-                           **{k: _NUM for k in ("best", "mean", "median", "std", "worst")}}}
-_SERIES = {"type": "array", "items": _NUM}
+                           **{k: NUM for k in ("best", "mean", "median", "std", "worst")}}}
+_SERIES = {"type": "array", "items": NUM}
 _CONFIG = {
     "type": "object",
     "required": ["label", "controller", "optimizer", "objective", "role", "seed", "names", "bounds", "settings",
@@ -57,17 +39,17 @@ _CONFIG = {
         "summary": _SUMMARY,
         "evaluations": {"type": "integer", "minimum": 0},
         "best": {"type": "object", "required": ["run", "seed", "objective", "params"],
-                 "properties": {"run": {"type": "integer"}, "seed": {"type": ["integer", "null"]}, "objective": _NUM,
+                 "properties": {"run": {"type": "integer"}, "seed": {"type": ["integer", "null"]}, "objective": NUM,
                                 "params": {"type": "object", "additionalProperties": {"type": "number"}}}},
         "runs": {"type": "array", "items": {
             "type": "object", "required": ["run", "seed", "objective", "evaluations", "generations", "wall_s"],
-            "properties": {"run": {"type": "integer"}, "seed": {"type": ["integer", "null"]}, "objective": _NUM,
+            "properties": {"run": {"type": "integer"}, "seed": {"type": ["integer", "null"]}, "objective": NUM,
                            "evaluations": {"type": "integer"}, "generations": {"type": "integer"},
                            "wall_s": {"type": "number"}}}},
         "convergence": {"type": "object", "required": ["generations", "min", "q25", "median", "q75", "max"],
                         "properties": {"generations": {"type": "array", "items": {"type": "integer"}},
                                        **{k: _SERIES for k in ("min", "q25", "median", "q75", "max")}}},
-        "step": _EVAL,
+        "step": EVALUATION,
         "study_folder": {"type": "string"},
     },
 }
@@ -91,7 +73,7 @@ _PAPER_GAIN = {
     "properties": {"label": {"type": "string"}, "controller": {"enum": ["i", "pi", "fpid"]},
                    "tables": {"type": "array", "items": {"type": "integer"}},
                    "params": {"type": "object", "additionalProperties": {"type": "number"}},
-                   "with_ipfc": _EVAL, "without_ipfc": _EVAL},
+                   "with_ipfc": EVALUATION, "without_ipfc": EVALUATION},
 }
 _LOAD = {
     "type": "object",
@@ -99,12 +81,8 @@ _LOAD = {
     "properties": {"label": {"type": "string"}, "name": {"type": "string"}, "seed": {"type": "integer"},
                    "hold_s": {"type": "number"}, "times": {"type": "array", "items": {"type": "number"}},
                    "values": {"type": "array", "items": {"type": "array", "items": {"type": "number"}}},
-                   "controllers": {"type": "object", "additionalProperties": _EVAL}},
+                   "controllers": {"type": "object", "additionalProperties": EVALUATION}},
 }
-_FINDING = {"type": "object", "required": ["id", "claim", "holds", "text", "numbers"],
-            "properties": {"id": {"type": "string"}, "claim": {"type": "string"},
-                           "holds": {"type": ["boolean", "null"]}, "text": {"type": "string"},
-                           "numbers": {"type": "object"}, "figure": {"type": ["string", "null"]}}}
 
 #: JSON Schema of ``results.json`` (schema id ``agclab-reproduce/1``).
 RESULTS_SCHEMA: dict[str, Any] = {
@@ -136,15 +114,15 @@ RESULTS_SCHEMA: dict[str, Any] = {
                                         "de-fpid-ise"],
                            "additionalProperties": _CONFIG},
         "paper_gains": {"type": "object", "required": ["fpid", "i", "pi"], "additionalProperties": _PAPER_GAIN},
-        "no_control": {**_EVAL, "required": ["stable", "objectives", "metrics", "itae_definitions"],
-                       "properties": {**_EVAL["properties"], "itae_definitions": {
+        "no_control": {**EVALUATION, "required": ["stable", "objectives", "metrics", "itae_definitions"],
+                       "properties": {**EVALUATION["properties"], "itae_definitions": {
                            "type": "object", "additionalProperties": {
                                "type": "object", "required": ["value", "definition"],
                                "properties": {"value": {"type": "number"}, "definition": {"type": "string"}}}}}},
         "loads": {"type": "object", "required": ["random", "case1", "case2", "case3"], "additionalProperties": _LOAD},
         "comparisons": {"type": "object", "required": ["de_vs_pso_pid"], "additionalProperties": _COMPARISON},
         "paper_reported": {"type": "object", "required": ["gains", "time_response", "table16_itae"]},
-        "findings": {"type": "array", "items": _FINDING},
+        "findings": {"type": "array", "items": FINDING},
         "run_info": {"type": "object", "required": ["started_at", "finished_at", "wall_s", "stage_wall_s"],
                      "properties": {"started_at": {"type": "string"}, "finished_at": {"type": ["string", "null"]},
                                     "wall_s": {"type": ["number", "null"]}, "stage_wall_s": {"type": "object"},
@@ -164,61 +142,7 @@ RESULTS_SCHEMA: dict[str, Any] = {
 }
 
 
-class SchemaError(ValueError):
-    """A document does not match the schema; ``errors`` lists every mismatch."""
-
-    def __init__(self, errors: list[str]):
-        super().__init__("; ".join(errors[:10]) + (f" (+{len(errors) - 10} more)" if len(errors) > 10 else ""))
-        self.errors = errors
-
-
-_TYPES = {"object": dict, "array": list, "string": str, "boolean": bool, "null": type(None)}
-
-
-def _is(v, t: str) -> bool:
-    if t == "integer":
-        return isinstance(v, int) and not isinstance(v, bool)
-    if t == "number":
-        return isinstance(v, (int, float)) and not isinstance(v, bool)
-    return isinstance(v, _TYPES[t])
-
-
-def _check(v, s, path: str, errs: list[str], root) -> None:
-    if "$ref" in s:
-        ref = s["$ref"].split("/")[-1]
-        s = root["$defs"][ref]
-    if "enum" in s and v not in s["enum"]:
-        errs.append(f"{path}: {v!r} not one of {s['enum']}")
-        return
-    if "type" in s:
-        ts = s["type"] if isinstance(s["type"], list) else [s["type"]]
-        if not any(_is(v, t) for t in ts):
-            errs.append(f"{path}: expected {'/'.join(ts)}, got {type(v).__name__}")
-            return
-    if "minimum" in s and _is(v, "number") and v < s["minimum"]:
-        errs.append(f"{path}: {v} < minimum {s['minimum']}")
-    if isinstance(v, dict):
-        for k in s.get("required", ()):
-            if k not in v:
-                errs.append(f"{path}: missing {k!r}")
-        props = s.get("properties", {})
-        add = s.get("additionalProperties", True)
-        for k, x in v.items():
-            if k in props:
-                _check(x, props[k], f"{path}.{k}", errs, root)
-            elif add is False:
-                errs.append(f"{path}: unexpected key {k!r}")
-            elif isinstance(add, dict):
-                _check(x, add, f"{path}.{k}", errs, root)
-    if isinstance(v, list) and "items" in s:
-        for i, x in enumerate(v):
-            _check(x, s["items"], f"{path}[{i}]", errs, root)
-
-
 def validate(doc: Any, schema: dict | None = None) -> None:
-    """Raise :class:`SchemaError` listing every mismatch of ``doc`` against the schema."""
-    schema = RESULTS_SCHEMA if schema is None else schema
-    errs: list[str] = []
-    _check(doc, schema, "$", errs, schema)
-    if errs:
-        raise SchemaError(errs)
+    """Raise :class:`SchemaError` listing every mismatch of ``doc`` against the schema
+    (default :data:`RESULTS_SCHEMA`, ``agclab reproduce``'s)."""
+    _validate(doc, RESULTS_SCHEMA if schema is None else schema)

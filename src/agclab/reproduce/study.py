@@ -20,21 +20,31 @@ structures to rounding (about 1e-12, see the tests).
 
 from __future__ import annotations
 
-import math
 import os
-import platform
 import sys
 import time
-import zlib
-from dataclasses import dataclass, field
-from datetime import datetime, timezone
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from agclab.errors import AgclabError, OptionError
+from agclab.errors import OptionError
 from agclab.reproduce.configs import CONFIG_BY_KEY, CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS, Config
+from agclab.studies.kit import (
+    Progress,
+    StudyData,
+    abort,
+    config_seed,
+    default_workers,
+    environment,
+    evaluate,
+    finish,
+    open_out,
+    require_study_memory,
+    tune,
+    tuned_doc,
+    utc,
+)
 
 __all__ = ["Config", "CONFIGS", "MAIN_KEYS", "OBJECTIVE_KEYS", "ReproduceOptions", "StudyData",
            "run_reproduce", "config_seed", "SCHEMA_ID"]
@@ -100,21 +110,6 @@ class ReproduceOptions:
         if (self.runs, self.pop, self.generations) == (QUICK["runs"], QUICK["pop"], QUICK["generations"]):
             return "quick"
         return "custom"
-
-
-def config_seed(study_seed: int, key: str) -> int:
-    """The study seed of one configuration (depends only on the study seed and the key)."""
-    ss = np.random.SeedSequence([int(study_seed), zlib.crc32(key.encode())])
-    return int(ss.generate_state(1, np.uint32)[0])
-
-
-def _utc() -> str:
-    return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-
-
-def _f(x) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 # --------------------------------------------------------------------------- structures
@@ -216,146 +211,7 @@ def _start_warmer(mode: str, keys, horizon: float, dt: float):
 # --------------------------------------------------------------------------- progress
 
 
-class _Progress:
-    """Rich progress display on stderr (a no-op when disabled)."""
-
-    def __init__(self, enabled: bool, total_runs: int, generations: int):
-        self.enabled = enabled
-        self.p = None
-        if enabled:
-            from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self.p = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                              TimeElapsedColumn(), console=Console(stderr=True), transient=False)
-            self.p.start()
-            self.runs = self.p.add_task("tuning runs", total=total_runs)
-            self.gen = self.p.add_task("  generation", total=max(1, generations))
-            self.stage = self.p.add_task("stage: tuning", total=None)
-
-    def stage_name(self, text: str) -> None:
-        if self.p:
-            self.p.update(self.stage, description=f"stage: {text}")
-
-    def reporter(self, label: str):
-        from agclab.tuning.study import Reporter
-
-        outer = self
-
-        class R(Reporter):
-            wants_generations = outer.enabled
-
-            def start(self, total, done, settings):
-                if outer.p:
-                    outer.p.update(outer.runs, advance=done, description=f"tuning runs ({label})")
-
-            def generation(self, index, generation, evaluations, best):
-                if outer.p:
-                    b = f"{best:.4g}" if math.isfinite(best) else "-"
-                    outer.p.update(outer.gen, completed=generation,
-                                   description=f"  run {index} generation, best {b}")
-
-            def run_done(self, record):
-                if outer.p:
-                    outer.p.update(outer.runs, advance=1)
-
-        return R()
-
-    def configuration_done(self, command: str, label: str, k: int, n: int, summary, wall_s: float) -> None:
-        """Without the live display (not a terminal, or ``--no-progress``), one line on stdout
-        per tuned configuration, so that a log of a long study is not silent for minutes."""
-        if self.enabled:
-            return
-        best = summary.best if math.isfinite(summary.best) else None
-        print(f"agclab {command}: tuned {k}/{n} {label}: {summary.n} runs, best "
-              f"{'unstable' if best is None else f'{best:.6g}'}, {wall_s:.0f} s", flush=True)
-
-    def close(self) -> None:
-        if self.p:
-            self.p.update(self.stage, description="stage: done", total=1, completed=1)
-            self.p.stop()
-
-
 # --------------------------------------------------------------------------- evaluation
-
-
-@dataclass
-class StudyData:
-    """The ``results.json`` document and what the figures need beyond it."""
-
-    results: dict
-    traces: dict = field(default_factory=dict)   # name -> TrajectoryResult (one candidate)
-    options: ReproduceOptions | None = None
-
-
-def _evaluate(structs: Structures, controller: str, facts: bool, params: Mapping[str, float], load,
-              horizon: float, dt: float, linear: bool = False):
-    """Simulate one controller; returns (record, TrajectoryResult)."""
-    from agclab.metrics import trajectory_metrics
-    from agclab.objectives import Objective
-    from agclab.simulate import simulate_trajectories
-
-    from agclab.verdict import loop_verdicts
-
-    cs, x = structs.vector(controller, facts, params)
-    tr = simulate_trajectories(cs, x[None, :], load, horizon=horizon, dt=dt)
-    # "stable" is the loop's verdict (agclab.verdict: eigenvalues of a linear loop, the
-    # free response of another), not "did not diverge within the horizon"
-    verdict = loop_verdicts(cs, x[None, :], load, horizon=horizon, dt=dt, trajectory=tr)[0]
-    stable = verdict.stable
-    rec: dict[str, Any] = {
-        "stable": stable,
-        "verdict": verdict.verdict.value,
-        "objectives": {o.value: _f(tr.objectives[0, o.index]) for o in Objective},
-        "metrics": None,
-    }
-    if stable:
-        sig = [s for s in ("df1", "df2", "df3", "ace1", "ace2", "ace3", "P12", "P23", "P13") if s in tr.signal_names]
-        rec["metrics"] = {s: m.as_dict() for s, m in trajectory_metrics(tr, 0, signals=sig).items()}
-        k = tr.t >= horizon - 5.0
-        rec["final_abs_df_max"] = _f(np.nanmax(np.abs(np.stack([tr[s][k, 0] for s in ("df1", "df2", "df3")]))))
-    else:
-        good = np.isfinite(tr["df1"][:, 0])
-        rec["diverged_at_s"] = _f(tr.t[int(np.argmin(good))]) if not good.all() else None
-    if linear:
-        rec["eigen"] = _modal(cs, x)
-    return rec, tr
-
-
-def _modal(cs, x) -> dict | None:
-    try:
-        from agclab.linear import modal_analysis
-
-        m = modal_analysis(cs, x)
-        lam = m.eigenvalues[m.least_damped]
-        return {"stable": bool(m.stable), "spectral_abscissa": _f(m.spectral_abscissa),
-                "least_damped": {"real": float(lam.real), "imag": float(lam.imag),
-                                 "damping": _f(m.damping[m.least_damped])}}
-    except Exception:  # the linear analysis is optional for this report
-        return None
-
-
-def _convergence(records: Sequence[Mapping]) -> dict:
-    H = []
-    for r in records:
-        h = np.array([np.inf if v is None else v for v in r["history"]["best"]], dtype=float)
-        H.append(h)
-    L = max(len(h) for h in H)
-    A = np.full((len(H), L), np.nan)
-    for i, h in enumerate(H):
-        A[i, :len(h)] = h
-        A[i, len(h):] = h[-1]
-    # nearest-rank percentiles over the runs (order statistics of monotone runs are
-    # monotone); an unstable run (inf) ranks last, via a huge stand-in mapped back to None
-    big = 1e300
-    B = np.where(np.isfinite(A), A, big)
-
-    def q(p):
-        v = np.percentile(B, p, axis=0, method="nearest")  # always one run's value
-        return [None if x >= big else float(x) for x in v]
-
-    return {"generations": list(range(L)), "min": q(0), "q25": q(25), "median": q(50), "q75": q(75),
-            "max": q(100)}
 
 
 def _paper_params(rep: Mapping, controller: str) -> tuple[dict, dict]:
@@ -407,37 +263,9 @@ def _load_label(key: str) -> str:
 # --------------------------------------------------------------------------- the study
 
 
-def _check_out(out: Path, resume: bool) -> None:
-    runs = out / "runs"
-    if resume or not runs.is_dir():
-        return
-    complete = (out / "results.json").exists()
-    has_runs = any((d / "runs.jsonl").exists() for d in runs.iterdir() if d.is_dir())
-    if has_runs and not complete:
-        raise OptionError(
-            f"{out} holds the runs of an unfinished study; pass --resume to continue it, "
-            "or choose another --out folder (or delete that one)")
-    if has_runs:
-        import shutil
-
-        shutil.rmtree(runs)  # a finished study we overwrite (use --resume to reuse its runs)
-
-
 #: Trajectories the report keeps: 8 configurations, 6 paper-gain loops, no control and
 #: 4 random loads x 4 controllers.
 N_TRACES = len(CONFIGS) + 6 + 1 + len(LOAD_KEYS) * len(MAIN_KEYS)
-
-
-def _require_study_memory(o, n_configs: int, dim: int, n_coef: int, trace_bytes: float, n_traces: int) -> None:
-    """Refuse (ResourceError) ``n_configs`` studies of ``o``'s budget (the largest structure:
-    ``dim`` decision variables, ``n_coef`` coefficient rows) and ``trace_bytes`` of the
-    report's ``n_traces`` trajectories, if the machine cannot hold them."""
-    from agclab._resources import require_memory, study_bytes
-
-    studies = n_configs * study_bytes(o.runs, o.pop, o.generations, dim, n_coef, min(o.runs, 10))
-    require_memory(studies + trace_bytes, f"the study ({n_configs} configurations x {o.runs:,} runs x NP {o.pop:,} "
-                   f"x {o.generations:,} generations, and {n_traces} trajectories for the report)",
-                   "ask for fewer --runs, a smaller --pop or fewer --generations")
 
 
 def _require_memory(o: ReproduceOptions) -> None:
@@ -447,93 +275,7 @@ def _require_memory(o: ReproduceOptions) -> None:
     n_steps = check_time(o.horizon, o.dt)
     dim, n_coef, n_signals = 21, 70, 32  # the largest structure of the study (FPID + IPFC), rounded up
     traces = N_TRACES * 8.0 * (n_steps + 1) * n_signals + 8.0 * 16 * (n_steps + 1) * n_signals
-    _require_study_memory(o, len(CONFIGS), dim, n_coef, traces, N_TRACES)
-
-
-def _open_out(o, require_memory) -> Path:
-    """The output folder of options ``o``, checked and made before any work: its path,
-    then ``require_memory(o)``, then an unfinished study without --resume."""
-    from agclab._io import check_out_dir, make_out_dir
-
-    out = Path(o.out)
-    check_out_dir(out)
-    require_memory(o)
-    _check_out(out, o.resume)
-    make_out_dir(out)
-    return out
-
-
-def _default_workers(o) -> int | None:
-    """``o.workers``, or where neither it nor ``o.dask`` is given: in-process runs for small
-    budgets (spawning workers costs more than it saves), else one per CPU."""
-    from agclab.tuning.study import cpu_count
-
-    workers = o.workers
-    if workers is None and o.dask is None:
-        workers = 1 if o.pop * (o.generations + 1) * o.runs <= 20000 else cpu_count()
-    return workers
-
-
-def _tune(problem, opt, settings, o, seed: int, out: Path, key: str, workers, reporter):
-    """One configuration's seeded runs (:func:`agclab.tuning.study.run_study`) in
-    ``out/runs/<key>``; a study error becomes an :class:`OptionError` naming the key."""
-    from agclab.tuning.study import StudyError, run_study
-
-    try:
-        return run_study(problem, opt, settings, runs=o.runs, seed=seed, out=out / "runs" / key,
-                         resume=o.resume, workers=None if o.dask else workers, dask=o.dask, reporter=reporter)
-    except StudyError as exc:
-        raise OptionError(f"{key}: {exc}") from None
-
-
-def _tuned_doc(problem, settings, sr, seed: int, key: str, summary: dict, best_params: Mapping) -> dict:
-    """The tuning part of a configuration's entry in ``results.json``, from ``seed`` to
-    ``study_folder`` (``sr`` the :class:`~agclab.tuning.study_result.StudyResult`)."""
-    recs = sr.records()
-    return {
-        "seed": seed,
-        "names": list(problem.names),
-        "bounds": {"lower": [float(v) for v in problem.lower], "upper": [float(v) for v in problem.upper]},
-        "fixed": problem.describe()["fixed"],
-        "requested": list(problem.requested),
-        "settings": settings.to_dict(),
-        "summary": summary,
-        "evaluations": sr.evaluations,
-        "best": {"run": int(sr.indices[sr.best_position]), "seed": sr.best.seed,
-                 "objective": _f(sr.best.objective), "params": dict(best_params)},
-        "runs": [{"run": int(r["run"]), "seed": r["seed"], "objective": r["objective"],
-                  "evaluations": r["evaluations"], "generations": r["generations"],
-                  "wall_s": r["wall_s"]} for r in recs],
-        "convergence": _convergence(recs),
-        "study_folder": f"runs/{key}",
-    }
-
-
-def _abort(warmer, prog) -> None:
-    """On an interrupted tuning: stop the background compile (do not wait for it) and the display."""
-    if warmer is not None and warmer.is_alive():
-        warmer.terminate()
-    prog.close()
-
-
-def _environment() -> dict:
-    """The versions and platform the study ran on."""
-    import numba
-    import scipy
-
-    return {"python": platform.python_version(), "numpy": np.__version__,
-            "scipy": scipy.__version__, "numba": numba.__version__,
-            "platform": platform.platform(terse=True)}
-
-
-def _finish(results: dict, traces: dict, o, prog, t_start: float) -> StudyData:
-    """The study's data, its wall time stamped, the display on to the report stage."""
-    results["run_info"]["wall_s"] = time.perf_counter() - t_start
-    prog.stage_name("report")
-    data = StudyData(results, traces, o)
-    data._progress = prog  # type: ignore[attr-defined]
-    data._t_start = t_start  # type: ignore[attr-defined]
-    return data
+    require_study_memory(o, len(CONFIGS), dim, n_coef, traces, N_TRACES)
 
 
 def run_reproduce(options: ReproduceOptions) -> StudyData:
@@ -555,13 +297,13 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     tuned_problems = apply_to_studies({cfg.key: structs.problem(cfg, step, o.horizon, o.dt) for cfg in CONFIGS},
                                       o.tuning or TuningInputs())
     # before any work: the output folder, and the memory of the eight studies and the report
-    out = _open_out(o, _require_memory)
-    started = _utc()
+    out = open_out(o, _require_memory)
+    started = utc()
     t_start = time.perf_counter()
     stage_wall: dict[str, Any] = {"tuning": {}}
     rep = paper_reported()
     show = sys.stderr.isatty() if o.progress is None else bool(o.progress)
-    prog = _Progress(show, o.runs * len(CONFIGS), o.generations)
+    prog = Progress(show, o.runs * len(CONFIGS), o.generations)
 
     warmer = None
     if o.dask is None:
@@ -570,7 +312,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
 
     de = DESettings(pop_size=o.pop, generations=o.generations)
     pso = PSOSettings(swarm_size=o.pop, generations=o.generations)
-    workers = _default_workers(o)
+    workers = default_workers(o)
 
     configs: dict[str, Any] = {}
     studies: dict[str, Any] = {}
@@ -582,7 +324,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
             opt = Optimizer.DE if cfg.optimizer == "de" else Optimizer.PSO
             settings = de if opt is Optimizer.DE else pso
             cseed = config_seed(o.seed, cfg.key)
-            sr = _tune(problem, opt, settings, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
+            sr = tune(problem, opt, settings, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
             resumed_runs += sr.resumed
             studies[cfg.key] = sr
             stage_wall["tuning"][cfg.key] = time.perf_counter() - t0
@@ -595,10 +337,10 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
                 "objective": cfg.objective,
                 "role": cfg.role,
                 "facts": "ipfc",
-                **_tuned_doc(problem, settings, sr, cseed, cfg.key, sr.summary.to_dict(), sr.best.params),
+                **tuned_doc(problem, settings, sr, cseed, cfg.key, sr.summary.to_dict(), sr.best.params),
             }
     except BaseException:
-        _abort(warmer, prog)
+        abort(warmer, prog)
         raise
     if warmer is not None:
         warmer.join()
@@ -612,7 +354,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
         if c["best"]["objective"] is None:
             c["step"] = {"stable": False, "objectives": None, "metrics": None}
             continue
-        rec, tr = _evaluate(structs, cfg.controller, True, c["best"]["params"], step, o.horizon, o.dt,
+        rec, tr = evaluate(structs, cfg.controller, True, c["best"]["params"], step, o.horizon, o.dt,
                             linear=cfg.controller != "fpid")
         c["step"] = rec
         traces[cfg.key] = tr
@@ -623,16 +365,16 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
         cp, ip = _paper_params(rep, ctrl)
         entry = {"label": f"paper's {label} gains (Table {tabs[0]})", "controller": ctrl, "tables": list(tabs),
                  "params": {**cp, **ip}}
-        rec, tr = _evaluate(structs, ctrl, True, {**cp, **ip}, step, o.horizon, o.dt, linear=ctrl != "fpid")
+        rec, tr = evaluate(structs, ctrl, True, {**cp, **ip}, step, o.horizon, o.dt, linear=ctrl != "fpid")
         entry["with_ipfc"] = rec
         traces[f"paper-{ctrl}"] = tr
-        rec2, tr2 = _evaluate(structs, ctrl, False, cp, step, o.horizon, o.dt, linear=ctrl != "fpid")
+        rec2, tr2 = evaluate(structs, ctrl, False, cp, step, o.horizon, o.dt, linear=ctrl != "fpid")
         entry["without_ipfc"] = rec2
         traces[f"paper-{ctrl}-noipfc"] = tr2
         paper_gains[ctrl] = entry
 
     # the loop without secondary control (and without IPFC)
-    rec, tr = _evaluate(structs, "none", False, {}, step, o.horizon, o.dt, linear=True)
+    rec, tr = evaluate(structs, "none", False, {}, step, o.horizon, o.dt, linear=True)
     rec["itae_definitions"] = _itae_definitions(tr)
     rec["label"] = "without secondary control (no IPFC)"
     traces["none"] = tr
@@ -652,7 +394,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
             if c["best"]["objective"] is None:
                 entry["controllers"][key] = {"stable": False, "objectives": None, "metrics": None}
                 continue
-            r, trl = _evaluate(structs, cfg.controller, True, c["best"]["params"], ld, o.horizon, o.dt)
+            r, trl = evaluate(structs, cfg.controller, True, c["best"]["params"], ld, o.horizon, o.dt)
             entry["controllers"][key] = r
             traces[f"{lk}:{key}"] = trl
         loads_doc[lk] = entry
@@ -690,7 +432,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
                 "itse": "int_0^T t * sum_i ACE_i^2 dt", "ise": "int_0^T sum_i ACE_i^2 dt",
                 "itae_ft": "int_0^T t * (sum_i |df_i| + sum_lines |P_ij|) dt"},
         },
-        "environment": _environment(),
+        "environment": environment(),
         "configurations": configs,
         "paper_gains": paper_gains,
         "no_control": no_control,
@@ -709,7 +451,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     from agclab.reproduce.findings import findings
 
     results["findings"] = findings(results)
-    return _finish(results, traces, o, prog, t_start)
+    return finish(results, traces, o, prog, t_start)
 
 
 def _argv_of(o: ReproduceOptions) -> list[str]:

@@ -62,7 +62,7 @@ from agclab.tuning.base import TuningError, agclab_version, finite_or_none
 from agclab.tuning.optimizer import OptimizerSettings
 from agclab.tuning.study import StudyError, StudyResult, Summary, _atomic_write, run_study
 
-__all__ = ["BENCHMARK_FORMAT", "benchmark_optimizers", "analyse", "holm", "slug", "curve_grid"]
+__all__ = ["BENCHMARK_FORMAT", "benchmark_optimizers", "analyse", "holm", "percentiles", "slug", "curve_grid"]
 
 BENCHMARK_FORMAT = "agclab-benchmark-optimizers/1"
 #: Points of the stored best-so-far curves (plus every multiple of the batch size, at most).
@@ -97,7 +97,7 @@ def curve_grid(budget: int, points: int = CURVE_POINTS) -> np.ndarray:
     return g
 
 
-def _percentiles(M: np.ndarray, qs: Sequence[float]) -> list[np.ndarray]:
+def percentiles(M: np.ndarray, qs: Sequence[float]) -> list[np.ndarray]:
     """Percentiles over axis 0 with ``+inf`` (an unstable run) treated as the largest value.
 
     A percentile that falls on or interpolates towards an unstable run is ``+inf`` ("no
@@ -304,14 +304,14 @@ def analyse(studies: Sequence[StudyResult], *, budget: int, alpha: float = 0.05)
         rr = [st.runs[pos[k]] for k in idx]
         v = np.array([r.objective for r in rr], dtype=float)
         samples.append(v)
-        q25, q50, q75 = _percentiles(v[:, None], (25, 50, 75))
+        q25, q50, q75 = percentiles(v[:, None], (25, 50, 75))
         summ = Summary.of(v).to_dict()
         summ.update({"q25": finite_or_none(q25[0]), "q75": finite_or_none(q75[0]),
                      "iqr": finite_or_none(q75[0] - q25[0]) if np.isfinite(q75[0]) else None})
         w = np.array([r.wall_s for r in rr], dtype=float)
         ev = np.array([r.evaluations for r in rr], dtype=np.int64)
         C = np.stack([r.best_so_far(grid) for r in rr])
-        c25, c50, c75, c0, c100 = _percentiles(C, (25, 50, 75, 0, 100))
+        c25, c50, c75, c0, c100 = percentiles(C, (25, 50, 75, 0, 100))
         reasons: dict[str, int] = {}
         for r in rr:
             reasons[r.stop_reason.value] = reasons.get(r.stop_reason.value, 0) + 1

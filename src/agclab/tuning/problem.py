@@ -258,9 +258,9 @@ class TuningProblem:
         object.__setattr__(self, "columns", cols_a)
         object.__setattr__(self, "base", base)
         # validate time grid early (raises ParameterError)
-        from agclab.simulate import _check_time
+        from agclab.simulate import check_time
 
-        _check_time(self.horizon, self.dt)
+        check_time(self.horizon, self.dt)
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle without the compiled system's in-process kernel cache (a dict of

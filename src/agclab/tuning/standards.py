@@ -186,7 +186,7 @@ def population_scores(cs, F: np.ndarray, load, horizon: float, dt: float, settin
         ``objectives`` are the kernel's integrals of the same runs (the record kernel
         integrates them too).
     """
-    from agclab.simulate import _pool, check_time, default_threads, record_trajectories
+    from agclab.simulate import thread_pool, check_time, default_threads, record_trajectories
 
     F = np.atleast_2d(np.asarray(F, dtype=float))
     P = F.shape[0]
@@ -219,7 +219,7 @@ def population_scores(cs, F: np.ndarray, load, horizon: float, dt: float, settin
     if len(parts) == 1 or n_thr == 1:
         results = [run(a, b) for a, b in parts]
     else:
-        results = list(_pool(min(n_thr, len(parts))).map(lambda ab: run(*ab), parts))
+        results = list(thread_pool(min(n_thr, len(parts))).map(lambda ab: run(*ab), parts))
     for a, b, j, st, sc in results:
         if J is None:
             J = np.empty((P, j.shape[1]))

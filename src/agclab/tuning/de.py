@@ -67,7 +67,7 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Generator, Mapping, Sequence
 
 import numpy as np
@@ -80,7 +80,7 @@ from agclab.tuning.base import (
     apply_bounds,
 )
 from agclab.tuning.driver import PopulationSearch, drive, population_steps, variable_names
-from agclab.tuning.optimizer import OptimizerSettings
+from agclab.tuning.optimizer import GenerationSettings
 from agclab.tuning.result import Optimizer, RunResult
 
 __all__ = [
@@ -121,7 +121,7 @@ class FMode(enum.Enum):
 
 
 @dataclass(frozen=True)
-class DESettings(OptimizerSettings):
+class DESettings(GenerationSettings):
     r"""Settings of a DE run (defaults: the paper's DE/rand/1/bin); family ``"de"``.
 
     Parameters
@@ -198,38 +198,7 @@ class DESettings(OptimizerSettings):
                 f"fuzzy_levels: {s.fuzzy_levels!r}; need three numbers in (0, 2]"
             )
         object.__setattr__(self, "fuzzy_levels", tuple(float(v) for v in fl))
-        if s.max_evaluations is not None and (
-            not _is_int(s.max_evaluations) or s.max_evaluations < s.pop_size
-        ):
-            raise TuningError(
-                f"max_evaluations: {s.max_evaluations!r}; need an integer >= pop_size "
-                f"({s.pop_size}) or None"
-            )
-        if s.target is not None and not (isinstance(s.target, (int, float)) and not math.isnan(s.target)):
-            raise TuningError(f"target: {s.target!r}; need a number or None")
-
-    @property
-    def expected_evaluations(self) -> int:
-        """Evaluations of a run that is not stopped by its target: min(E, NP (G + 1))."""
-        n = self.pop_size * (self.generations + 1)
-        return n if self.max_evaluations is None else min(n, self.max_evaluations)
-
-    def with_(self, **changes: Any) -> "DESettings":
-        """A copy with some fields changed (validated again)."""
-        return replace(self, **changes)
-
-    @classmethod
-    def for_budget(cls, name: str | None, *, pop_size: int, max_evaluations: int,
-                   target: float | None = None) -> "DESettings":
-        """The defaults with pop_size = ``pop_size`` and just enough generations for the
-        budget, which is then counted exactly (``max_evaluations``)."""
-        if name is not None:
-            raise TuningError(f"optimizer {cls.family}:{name}: {cls.family} takes no algorithm name")
-        if not _is_int(pop_size) or not _is_int(max_evaluations) or max_evaluations < pop_size:
-            raise TuningError(f"max_evaluations: {max_evaluations!r}; {cls.family} needs an integer "
-                              f">= its population ({pop_size!r})")
-        G = max(0, math.ceil(max_evaluations / pop_size) - 1)
-        return cls(pop_size=pop_size, generations=G, max_evaluations=max_evaluations, target=target)
+        self.check_budget()
 
     def steps(self, lower: Any, upper: Any, *, seed: int | np.random.Generator | None = None,
               names: Sequence[str] | None = None, callback: ProgressCallback | None = None):

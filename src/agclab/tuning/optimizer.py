@@ -104,6 +104,7 @@ __all__ = [
     "AskTell",
     "OptimizerSettings",
     "AskTellSettings",
+    "GenerationSettings",
     "ask_tell_steps",
     "register_optimizer",
     "optimizer_families",
@@ -304,6 +305,53 @@ def _json_value(v: Any) -> Any:
 
 def _is_int(v: Any) -> bool:
     return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
+
+
+class GenerationSettings(OptimizerSettings):
+    """The budget every generation-based optimiser's settings share (DE, PSO): a
+    population of ``population_field`` candidates per generation (``pop_size`` for DE,
+    ``swarm_size`` for PSO), ``generations`` after the first, an optional exact
+    ``max_evaluations`` and an optional ``target``.  A frozen dataclass subclasses this
+    and calls :meth:`check_budget` from its ``__post_init__``."""
+
+    #: the name of the population-size field
+    population_field: ClassVar[str] = "pop_size"
+
+    def check_budget(self) -> None:
+        """Refuse (TuningError) a ``max_evaluations`` below one population or a target that
+        is not a number."""
+        n = getattr(self, self.population_field)
+        m = self.max_evaluations  # type: ignore[attr-defined]
+        if m is not None and (not _is_int(m) or m < n):
+            raise TuningError(f"max_evaluations: {m!r}; need an integer >= {self.population_field} ({n}) or None")
+        tg = self.target  # type: ignore[attr-defined]
+        if tg is not None and not (isinstance(tg, (int, float)) and not math.isnan(tg)):
+            raise TuningError(f"target: {tg!r}; need a number or None")
+
+    @property
+    def expected_evaluations(self) -> int:
+        """Evaluations of a run that is not stopped by its target: min(E, NP (G + 1))."""
+        n = getattr(self, self.population_field) * (self.generations + 1)  # type: ignore[attr-defined]
+        m = self.max_evaluations  # type: ignore[attr-defined]
+        return n if m is None else min(n, m)
+
+    def with_(self, **changes: Any) -> "GenerationSettings":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+    @classmethod
+    def for_budget(cls, name: str | None, *, pop_size: int, max_evaluations: int,
+                   target: float | None = None) -> "GenerationSettings":
+        """The defaults with a population of ``pop_size`` and just enough generations for
+        the budget, which is then counted exactly (``max_evaluations``)."""
+        if name is not None:
+            raise TuningError(f"optimizer {cls.family}:{name}: {cls.family} takes no algorithm name")
+        if not _is_int(pop_size) or not _is_int(max_evaluations) or max_evaluations < pop_size:
+            raise TuningError(f"max_evaluations: {max_evaluations!r}; {cls.family} needs an integer "
+                              f">= its population ({pop_size!r})")
+        G = max(0, math.ceil(max_evaluations / pop_size) - 1)
+        return cls(**{cls.population_field: pop_size}, generations=G, max_evaluations=max_evaluations,
+                   target=target)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -43,8 +43,7 @@ personal bests (always exact values).
 from __future__ import annotations
 
 import enum
-import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any, Callable, ClassVar, Generator, Mapping, Sequence
 
 import numpy as np
@@ -58,7 +57,7 @@ from agclab.tuning.base import (
 )
 from agclab.tuning.de import _finite, _is_int
 from agclab.tuning.driver import PopulationSearch, drive, population_steps
-from agclab.tuning.optimizer import OptimizerSettings
+from agclab.tuning.optimizer import GenerationSettings
 from agclab.tuning.result import Optimizer, RunResult
 
 __all__ = [
@@ -87,7 +86,7 @@ _DEFAULTS = {
 
 
 @dataclass(frozen=True)
-class PSOSettings(OptimizerSettings):
+class PSOSettings(GenerationSettings):
     """Settings of a PSO run (family ``"pso"``).  Coefficients left at None take the
     variant's defaults.
 
@@ -128,6 +127,7 @@ class PSOSettings(OptimizerSettings):
     target: float | None = None
 
     family: ClassVar[str] = Optimizer.PSO.value
+    population_field: ClassVar[str] = "swarm_size"
 
     def __post_init__(self) -> None:
         if not isinstance(self.variant, PSOVariant):
@@ -149,43 +149,12 @@ class PSOSettings(OptimizerSettings):
             raise TuningError(f"c1, c2: {self.c1}, {self.c2}; need numbers >= 0")
         if not self.vmax_fraction > 0:
             raise TuningError(f"vmax_fraction: {self.vmax_fraction}; need a number > 0")
-        if self.max_evaluations is not None and (
-            not _is_int(self.max_evaluations) or self.max_evaluations < self.swarm_size
-        ):
-            raise TuningError(
-                f"max_evaluations: {self.max_evaluations!r}; need an integer >= swarm_size "
-                f"({self.swarm_size}) or None"
-            )
-        if self.target is not None and not (isinstance(self.target, (int, float)) and not math.isnan(self.target)):
-            raise TuningError(f"target: {self.target!r}; need a number or None")
+        self.check_budget()
 
     @property
     def pop_size(self) -> int:
         """Alias of ``swarm_size`` (the population of one iteration)."""
         return self.swarm_size
-
-    @property
-    def expected_evaluations(self) -> int:
-        """Evaluations of a run not stopped by its target: min(E, S (G + 1))."""
-        n = self.swarm_size * (self.generations + 1)
-        return n if self.max_evaluations is None else min(n, self.max_evaluations)
-
-    def with_(self, **changes: Any) -> "PSOSettings":
-        """A copy with some fields changed (validated again)."""
-        return replace(self, **changes)
-
-    @classmethod
-    def for_budget(cls, name: str | None, *, pop_size: int, max_evaluations: int,
-                   target: float | None = None) -> "PSOSettings":
-        """The defaults with swarm_size = ``pop_size`` and just enough generations for the
-        budget, which is then counted exactly (``max_evaluations``)."""
-        if name is not None:
-            raise TuningError(f"optimizer {cls.family}:{name}: {cls.family} takes no algorithm name")
-        if not _is_int(pop_size) or not _is_int(max_evaluations) or max_evaluations < pop_size:
-            raise TuningError(f"max_evaluations: {max_evaluations!r}; {cls.family} needs an integer "
-                              f">= its population ({pop_size!r})")
-        G = max(0, math.ceil(max_evaluations / pop_size) - 1)
-        return cls(swarm_size=pop_size, generations=G, max_evaluations=max_evaluations, target=target)
 
     def steps(self, lower: Any, upper: Any, *, seed: int | np.random.Generator | None = None,
               names: Sequence[str] | None = None, callback: ProgressCallback | None = None):

@@ -130,7 +130,8 @@ def private_imports() -> list[str]:
             src = node.module
             theirs = src if mods.get(src) is not None and mods[src].name == "__init__.py" else src.rpartition(".")[0]
             for a in node.names:
-                if not a.name.startswith("_") or theirs == mine:
+                dunder = a.name.startswith("__") and a.name.endswith("__")  # __version__ is public
+                if not a.name.startswith("_") or dunder or theirs == mine:
                     continue
                 if src == "agclab" and f"agclab.{a.name}" in mods:  # a root utility module
                     continue

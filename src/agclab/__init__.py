@@ -7,14 +7,8 @@ Layers (see docs/architecture.md): model description (:mod:`agclab.model`,
 studies, CLI, report and plotting at the edge.
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
-
 from . import _jit  # noqa: F401  (numba settings; before any kernel is compiled)
-
-try:
-    __version__ = _version("agclab")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0.0.0+unknown"
+from ._version import __version__
 
 from .builtin import load_builtin
 from .compiled import CompiledSystem, compile_system

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, Mapping
 
+from .components.controllers.derivative import DerivativeMode
 from .errors import OptionError
 
 __all__ = ["ControllerKind", "DerivativeMode", "ControllerSpec", "controller_parameters", "controller_spec",
@@ -73,13 +74,6 @@ _EXACT_DERIVATIVE = (ControllerKind.FPID, ControllerKind.FPID3)
 _SPEC_FIELDS = ("derivative", "N", "saturate", "tune_mf")
 #: what an unset field reads as on a component that does not declare it
 _LEGACY_DEFAULTS = {"N": 100.0, "saturate": True, "tune_mf": False}
-
-
-class DerivativeMode(Enum):
-    """How a derivative of ACE is formed."""
-
-    FILTERED = "filtered"  #: N s / (s + N), one extra state
-    EXACT = "exact"        #: taken exactly from the state derivative
 
 
 @dataclass(frozen=True, repr=False)

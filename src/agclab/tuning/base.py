@@ -41,6 +41,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
+from agclab._version import __version__
 from agclab.errors import AgclabError
 
 __all__ = [
@@ -290,21 +291,8 @@ def apply_bounds(
 
 
 def agclab_version() -> str:
-    """agclab's version: ``agclab.__version__`` or the installed distribution's."""
-    try:
-        import agclab
-
-        v = getattr(agclab, "__version__", None)
-        if isinstance(v, str) and v:
-            return v
-    except Exception:  # pragma: no cover - agclab is importable when this runs
-        pass
-    try:
-        from importlib.metadata import version
-
-        return version("agclab")
-    except Exception:  # pragma: no cover
-        return "unknown"
+    """agclab's version (``agclab.__version__``: the installed distribution's)."""
+    return __version__
 
 
 def finite_or_none(x: float) -> float | None:

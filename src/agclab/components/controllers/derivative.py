@@ -7,10 +7,18 @@ the state derivative (it does not depend on the control signal).
 
 from __future__ import annotations
 
-from ...controllers import DerivativeMode
+from enum import Enum
+
 from ..base import State
 
-__all__ = ["FILTER_STATE", "derivative"]
+__all__ = ["DerivativeMode", "FILTER_STATE", "derivative"]
+
+
+class DerivativeMode(Enum):
+    """How a derivative of ACE is formed (an option of the PID-type controllers)."""
+
+    FILTERED = "filtered"  #: N s / (s + N), one extra state
+    EXACT = "exact"        #: taken exactly from the state derivative
 
 #: The state of the derivative filter.
 FILTER_STATE = State("dfilt", "derivative filter state", "pu")

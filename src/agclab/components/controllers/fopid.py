@@ -34,7 +34,7 @@ lambda ``lam`` and ``mu`` (default bounds [0, 1]).  Options: ``order``, ``wb``, 
 
 from __future__ import annotations
 
-from ...controllers import DerivativeMode
+from .derivative import DerivativeMode
 from .. import expr as E
 from ..base import Controller, Option, Param, ParamKind, State
 from . import oustaloup as O

@@ -14,7 +14,7 @@ symmetric sets' peaks (-1, -a, 0, a, 1) of e1, e2 and y are decision variables
 
 from __future__ import annotations
 
-from ...controllers import DerivativeMode
+from .derivative import DerivativeMode
 from ...errors import ConfigError
 from .. import expr as E
 from ..base import Controller, Option, Param, ParamKind, Section, State, with_param_kind

@@ -27,7 +27,7 @@ sets' peaks ``a_e1``, ``a_e2``, ``a_y`` become decision variables, as for the FP
 
 from __future__ import annotations
 
-from ...controllers import DerivativeMode
+from .derivative import DerivativeMode
 from .. import expr as E
 from ..base import Controller, Option, Param, ParamKind, State
 from .derivative import FILTER_STATE

@@ -6,7 +6,7 @@ one (:mod:`agclab.components.controllers.derivative`).
 
 from __future__ import annotations
 
-from ...controllers import DerivativeMode
+from .derivative import DerivativeMode
 from ..base import Controller, Option, Param, ParamKind, State
 from .derivative import FILTER_STATE, derivative
 

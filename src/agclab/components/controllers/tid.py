@@ -24,7 +24,7 @@ Options: ``order``, ``wb``, ``wh``, ``N``, ``derivative``.
 
 from __future__ import annotations
 
-from ...controllers import DerivativeMode
+from .derivative import DerivativeMode
 from .. import expr as E
 from ..base import Controller, Option, Param, ParamKind, State
 from . import oustaloup as O

@@ -200,11 +200,6 @@ class ControllerSpec:
         except ConfigError as e:
             raise OptionError(f"controller {self.name}: {e}") from None
 
-    @property
-    def n_states(self) -> int:
-        """Controller states per area (integrator, derivative filter)."""
-        return len(self.component().state_names())
-
 
 def controller_spec(kind, **options) -> ControllerSpec:
     """A :class:`ControllerSpec` from a name (``"pi"``, ``"file.py:Class"``, a plugin name),

@@ -82,11 +82,6 @@ _FILES: dict[str, object] = {}
 _LABELS: dict[type, str] = {}
 
 
-def register_builtin(role: Role, name: str, target: str) -> None:
-    """Add a built-in component (used by agclab's own catalogue modules)."""
-    _BUILTIN[role][name] = target
-
-
 def _load(target: str, what: str) -> type:
     mod_name, _, cls_name = target.rpartition(":")
     try:

@@ -386,11 +386,6 @@ class ParetoRunResult:
             raise TuningError(f"run record: malformed or missing field ({exc!r})") from exc
 
 
-def is_pareto_record(d: Mapping[str, Any]) -> bool:
-    """Whether a run record is a multi-objective one (it has a ``front``)."""
-    return isinstance(d, Mapping) and "front" in d
-
-
 def pareto_record(index: int, r: ParetoRunResult, problem) -> dict[str, Any]:
     """The ``runs.jsonl`` record of a multi-objective run of ``problem``.
 

@@ -346,7 +346,7 @@ def test_graded_penalties_order_unstable_candidates_and_are_never_reported():
     np.testing.assert_allclose(v1[bad], INFEASIBLE * (1 + infeasibility(cs, X[bad])), rtol=1e-15)
     assert graded.describe() == plain.describe()          # not part of the problem's identity
     # a run whose candidates are all infeasible reports +inf, not a penalty
-    from agclab.tuning.base import record_steps
+    from agclab.tuning.driver import record_steps
     from agclab.tuning.optimizer import settings_for
 
     s = settings_for("cma", pop_size=8, max_evaluations=16)
@@ -383,10 +383,10 @@ def test_rank_based_optimisers_find_a_stable_pi_ipfc_best(opt, seed, tmp_path):
 
 # ------------------------------------------------------------------ benchmark percentiles
 def test_benchmark_percentiles_never_print_a_stand_in_for_infinity():
-    from agclab.tuning.benchmark import _percentiles
+    from agclab.tuning.benchmark import percentiles
 
     M = np.array([[1.0, np.inf], [2.0, np.inf], [np.inf, 3.0], [4.0, np.inf]])
-    q25, q50, q75, q100 = _percentiles(M, (25, 50, 75, 100))
+    q25, q50, q75, q100 = percentiles(M, (25, 50, 75, 100))
     # column 0: 1, 2, 4, inf -> Q25 = 1.75, Q50 = 3, Q75 interpolates towards inf
     np.testing.assert_allclose([q25[0], q50[0]], [1.75, 3.0])
     assert math.isinf(q75[0]) and math.isinf(q100[0])

@@ -1,5 +1,5 @@
 """The report of the standards study: figures, tables (CSV), report.md, report.html and
-results.json (written by :func:`agclab.reproduce.report.write_study_report`, as the other
+results.json (written by :func:`agclab.studies.report.write_study_report`, as the other
 studies' reports)."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.reproduce.report import write_study_report
+from agclab.studies.report import write_study_report
 from agclab.standards_study.configs import CONFIGS, ts_key
 
 __all__ = ["build_report", "figure_ids", "TABLE_IDS", "COLORS"]

@@ -323,25 +323,25 @@ def _verdicts(cs, X: np.ndarray, load, horizon: float, dt: float) -> list[dict]:
 # --------------------------------------------------------------------------- the study folder
 
 
+def _require_memory(o: StandardsStudyOptions) -> None:
+    """Refuse (ResourceError) a study whose runs and records the machine cannot hold: the
+    tunings (the FPID + IPFC structure's size, rounded up) and one scoring call's record (64
+    candidates at the shortest AGC cycle, twice for the kernel's copy)."""
+    from agclab.studies.kit import require_study_memory
+    from agclab.tuning.standards import sample_stride
+
+    n_rows = int(round(o.horizon / o.dt)) // sample_stride(o.dt, min(o.agc_periods)) + 1
+    record = 2 * 8.0 * n_rows * 32 * 64
+    require_study_memory(o, len(CONFIGS) * (1 + len(o.agc_periods)), 21, 70, record, 64)
+
+
 def _open_out(o: StandardsStudyOptions) -> Path:
-    """The output folder, checked and made before any work; an unfinished study there
-    without ``--resume`` is refused, a finished one's runs are replaced."""
-    import shutil
+    """The output folder, checked and made before any work (:func:`agclab.studies.kit.open_out`:
+    its path, the memory, an unfinished study there without ``--resume`` refused, a finished
+    one's runs replaced)."""
+    from agclab.studies.kit import open_out
 
-    from agclab._io import check_out_dir, make_out_dir
-
-    out = Path(o.out)
-    check_out_dir(out)
-    runs = out / "runs"
-    if not o.resume and runs.is_dir():
-        has_runs = any((d / "runs.jsonl").exists() for d in runs.iterdir() if d.is_dir())
-        if has_runs and not (out / "results.json").exists():
-            raise OptionError(f"{out} holds the runs of an unfinished study; pass --resume to continue it, "
-                              "or choose another --out folder (or delete that one)")
-        if has_runs:
-            shutil.rmtree(runs)
-    make_out_dir(out)
-    return out
+    return open_out(o, _require_memory)
 
 
 def _workers(o: StandardsStudyOptions) -> int | None:
@@ -406,12 +406,12 @@ def _say(show: bool, text: str) -> None:
 
 
 def run_standards(options: StandardsStudyOptions):
-    """Run the study; returns :class:`agclab.reproduce.study.StudyData` (the results
+    """Run the study; returns :class:`agclab.studies.kit.StudyData` (the results
     document without ``report``; the figures read their series from it)."""
     import agclab
     from agclab.loads import LoadKind, paper_load
     from agclab.regulation import regulation_load
-    from agclab.reproduce.study import StudyData, config_seed
+    from agclab.studies.kit import StudyData, config_seed
     from agclab.standards import bias_mw_per_01hz, l10
     from agclab.tuning import DESettings
     from agclab.tuning.bounds import TuningInputs, apply_to_studies

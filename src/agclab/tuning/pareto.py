@@ -58,7 +58,6 @@ Ties go to the first point of the front in its lexicographic order.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, replace
 from typing import Any, Mapping, Sequence
@@ -75,7 +74,6 @@ __all__ = [
     "KNEE_RULE",
     "ParetoArchive",
     "ParetoRunResult",
-    "ParetoStudyResult",
     "default_pareto_label",
 ]
 
@@ -388,11 +386,6 @@ class ParetoRunResult:
             raise TuningError(f"run record: malformed or missing field ({exc!r})") from exc
 
 
-def is_pareto_record(d: Mapping[str, Any]) -> bool:
-    """Whether a run record is a multi-objective one (it has a ``front``)."""
-    return isinstance(d, Mapping) and "front" in d
-
-
 def pareto_record(index: int, r: ParetoRunResult, problem) -> dict[str, Any]:
     """The ``runs.jsonl`` record of a multi-objective run of ``problem``.
 
@@ -413,190 +406,3 @@ def pareto_record(index: int, r: ParetoRunResult, problem) -> dict[str, Any]:
 # --------------------------------------------------------------------------- a study
 
 
-@dataclass(frozen=True)
-class ParetoStudyResult:
-    """The runs of a multi-objective study and their combined front.
-
-    Attributes
-    ----------
-    problem : dict
-        The problem's description (with ``objectives``).
-    optimizer : str
-        The optimiser's label.
-    settings : OptimizerSettings
-    seed : int
-        The study seed.
-    indices : tuple of int
-        Run indices, ascending.
-    runs : tuple of ParetoRunResult
-        One front per run.
-    full_params : tuple of tuples of dict
-        Each run's front points as full decision vectors by name.
-    wall_s, out, resumed
-        As in :class:`~agclab.tuning.study.StudyResult`.
-    """
-
-    problem: dict
-    optimizer: Any
-    settings: Any
-    seed: int
-    indices: tuple[int, ...]
-    runs: tuple[ParetoRunResult, ...]
-    full_params: tuple[tuple[dict, ...], ...]
-    wall_s: float = 0.0
-    out: str | None = None
-    resumed: int = 0
-    #: per point of :attr:`front` (same order), whether it does the control job
-    #: (:meth:`agclab.tuning.problem.TuningProblem.settle_checks`); empty when not checked
-    checks: tuple = ()
-
-    @classmethod
-    def from_records(cls, problem: dict, settings: Any, seed: int, indices: Sequence[int],
-                     records: Sequence[Mapping[str, Any]], **kw: Any) -> "ParetoStudyResult":
-        """The result of a study from its run records (as in ``runs.jsonl``)."""
-        from agclab.tuning.result import optimizer_label
-
-        runs = tuple(ParetoRunResult.from_dict(r) for r in records)
-        fulls = tuple(tuple(dict(p.get("full_params") or p["params"]) for p in r["front"])
-                      for r in records)
-        return cls(problem=problem, optimizer=optimizer_label(settings.label), settings=settings,
-                   seed=int(seed), indices=tuple(int(k) for k in indices), runs=runs,
-                   full_params=fulls, **kw)
-
-    @property
-    def objective_names(self) -> tuple[str, ...]:
-        names = self.problem.get("objectives")
-        if names:
-            return tuple(names)
-        return self.runs[0].objective_names if self.runs else ()
-
-    @property
-    def evaluations(self) -> int:
-        return int(sum(r.evaluations for r in self.runs))
-
-    def _combined(self) -> tuple[np.ndarray, list[tuple[int, int]]]:
-        m = len(self.objective_names)
-        F = [np.asarray(r.F, dtype=float).reshape(-1, m) for r in self.runs]
-        src = [(pos, i) for pos, r in enumerate(self.runs) for i in range(len(r.F))]
-        allF = np.concatenate(F) if F else np.zeros((0, m))
-        keep = non_dominated(allF)
-        o = front_order(allF[keep])
-        keep = keep[o]
-        return allF[keep], [src[i] for i in keep]
-
-    @property
-    def front(self) -> list[dict[str, Any]]:
-        """The combined front: ``[{"params": {full vector}, "objectives": {...}, "run": k}]``,
-        mutually non-dominated and finite, in the lexicographic order of the objectives."""
-        F, src = self._combined()
-        names = self.objective_names
-        rep = self._reported
-        out = [{"params": dict(self.full_params[pos][i]),
-                "objectives": {n: rep(n, v) for n, v in zip(names, f)},
-                "run": int(self.indices[pos])}
-               for f, (pos, i) in zip(F, src)]
-        if self.checks:  # whether each point does the control job (see knee_position)
-            for pt, c in zip(out, self.checks):
-                pt.update({"verdict": c["verdict"], "settles": c["settles"], "df_end": c["df_end"],
-                           "ace_end": c["ace_end"]})
-        return out
-
-    def _reported(self, name: str, value: float) -> float:
-        """A front value as reported: a standards score (cps1) in %, higher better (the
-        runs minimised its negative); the kernel's objectives as they are."""
-        if self.problem.get("standards"):
-            from agclab.tuning.standards import reported
-
-            return reported(name, value)
-        return float(value)
-
-    @property
-    def knee_position(self) -> int | None:
-        """Position of the knee in :attr:`front` (:func:`knee_index`), or None if it is empty.
-
-        With :attr:`checks`, the knee is chosen among the points that settle (stable, and
-        |df| and |ACE| at the horizon within the tolerance): a controller that does not
-        restore frequency is no compromise; None when no point settles."""
-        F, _ = self._combined()
-        if not F.shape[0]:
-            return None
-        if not self.checks:
-            return knee_index(F)
-        ok = np.flatnonzero([bool(c["settles"]) for c in self.checks])
-        if ok.size == 0:
-            return None
-        return int(ok[knee_index(F[ok])])
-
-    @property
-    def knee(self) -> dict[str, Any] | None:
-        """The knee point of the combined front (:func:`knee_index`), or None if it is empty."""
-        k = self.knee_position
-        return None if k is None else self.front[k]
-
-    def records(self) -> list[dict[str, Any]]:
-        """The run records (as in ``runs.jsonl``), by run index."""
-        out = []
-        for k, r, fulls in zip(self.indices, self.runs, self.full_params):
-            rec = {"run": int(k)}
-            rec.update(r.to_dict())
-            for p, full in zip(rec["front"], fulls):
-                if list(full) != list(p["params"]):
-                    p["full_params"] = dict(full)
-            out.append(rec)
-        return out
-
-    def to_dict(self) -> dict[str, Any]:
-        """The ``agclab tune --objectives ... --json`` object.
-
-        ``{"pareto": [points], "knee": point, "best": {"params", "objectives", "run",
-        "seed"} (the knee; what ``simulate --params-file`` reads), "summary": {...},
-        "runs": [run records], "problem", "optimizer", "settings", "seed", ...}``.
-        """
-        from agclab.tuning.study import _study_fields
-
-        front = self.front
-        F, _ = self._combined()
-        k = self.knee_position
-        knee = front[k] if k is not None else None
-        best = None
-        if knee is not None:
-            pos = self.indices.index(knee["run"])
-            best = {"params": dict(knee["params"]), "objectives": dict(knee["objectives"]),
-                    "run": knee["run"], "seed": self.runs[pos].seed}
-            if self.checks:
-                c = self.checks[k]
-                best["constraint"] = {"rule": "settles: a stable verdict and max |df_i(T)| (Hz) and "
-                                              "max |ACE_i(T)| (pu) at most the tolerance",
-                                      "tolerance": c["tolerance"], "df_end": c["df_end"],
-                                      "ace_end": c["ace_end"], "verdict": c["verdict"], "met": True}
-        return {
-            "objectives": list(self.objective_names),
-            "pareto": front,
-            "knee": knee,
-            "knee_rule": KNEE_RULE,
-            "best": best,
-            "summary": {
-                "n": len(self.runs),
-                "front_size": len(front),
-                "run_front_sizes": [r.front_size for r in self.runs],
-                "ideal": {n: self._reported(n, v) for n, v in zip(self.objective_names, F.min(axis=0))}
-                if front else None,
-                "nadir": {n: self._reported(n, v) for n, v in zip(self.objective_names, F.max(axis=0))}
-                if front else None,
-                **({"settling_points": int(sum(bool(c["settles"]) for c in self.checks))} if self.checks else {}),
-            },
-            **_study_fields(self),
-        }
-
-    def files(self) -> dict[str, str]:
-        """The files a study folder gets: ``pareto.json``, ``summary.json`` and (when the
-        front is not empty) ``best.json``, the knee's full decision vector."""
-        d = self.to_dict()
-        out = {"pareto.json": json.dumps(d["pareto"], indent=2, allow_nan=False) + "\n"}
-        summary = {k: v for k, v in d.items() if k not in ("runs", "pareto")}
-        out["summary.json"] = json.dumps(summary, indent=2, allow_nan=False) + "\n"
-        if d["best"] is not None:
-            from agclab.tuning.study import best_json
-
-            out["best.json"] = best_json(d)
-        return out

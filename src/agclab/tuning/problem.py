@@ -118,7 +118,7 @@ class TuningProblem:
         rank-based optimiser (CMA-ES, NGOpt, GA) sees a slope out of the unstable region
         instead of a plateau.  Runs set it for the optimisers that ask for it
         (``settings.graded_infeasibility``); the run's results map such values back to
-        ``+inf`` (:func:`agclab.tuning.base.record_steps`), so a penalty is never reported
+        ``+inf`` (:func:`agclab.tuning.driver.record_steps`), so a penalty is never reported
         as an objective.  Not part of the problem's identity (:meth:`describe`).
     standards : agclab.tuning.standards.StandardsSettings, optional
         With a standards objective (``StandardsObjective.CPS1``, alone or among
@@ -258,9 +258,9 @@ class TuningProblem:
         object.__setattr__(self, "columns", cols_a)
         object.__setattr__(self, "base", base)
         # validate time grid early (raises ParameterError)
-        from agclab.simulate import _check_time
+        from agclab.simulate import check_time
 
-        _check_time(self.horizon, self.dt)
+        check_time(self.horizon, self.dt)
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle without the compiled system's in-process kernel cache (a dict of

@@ -287,6 +287,15 @@ class Emitter:
 #: docs/tuning.md); fuzzy loops have 12-42 and are bound by arithmetic (no gain).
 FUSE_MAX_OPS_PER_STATE = float(os.environ.get("AGCLAB_FUSE_MAX_OPS_PER_STATE", "10"))
 
+#: ... and at most this many decaying states (:func:`agclab.components.expr.decay`).  A
+#: fused step keeps eight values per decaying state live across its four stages and loads
+#: six exponential-RK4 weights per state and lane; with the 69 of an FOPID + IPFC loop (36
+#: of a TID) LLVM leaves the loop body scalar (no packed arithmetic in its machine code),
+#: and the stage loop, whose decay pass is a vectorised loop over the decaying states, runs
+#: 1.6x faster (FOPID) and compiles in a third of the time (docs/benchmarks.md, 2026-12-24).
+#: The PIDN's three filter states stay fused.
+FUSE_MAX_DECAYS = int(os.environ.get("AGCLAB_FUSE_MAX_DECAYS", "8"))
+
 #: work-array rows per decaying state (see Emitter.decay_row): E, E2, Q, f1, f2, f3, the
 #: rate left to RK4, and three scratch rows (the first stage's n, the stage-2 input, this
 #: stage's n, which the stage loop's decay pass reads: _decay_pass)
@@ -539,41 +548,48 @@ def _decay_pass(em: Emitter, ind: str, lanes: str) -> list[str]:
     stage's ``n0`` (row 7), the stage-2 input ``a`` (row 8), the accumulator ``A += w n``
     with ``w = f1, 2 f2, 2 f2, f3`` and the next stage's input.  The arithmetic is the same
     per element; what changes is that a system with many decaying states (the 66 Oustaloup
-    sections of an FOPID loop) compiles one loop, not six lines per state.  ``DECAY_ROW``
-    and ``DECAY_STATE`` (module constants) are the states' first decay rows and indices.
+    sections of an FOPID loop) compiles one loop, not six lines per state.  ``DECAY_W``,
+    ``DECAY_XS``, ``DECAY_XA`` and ``DECAY_XX`` (module constants) are the offsets in ``W``
+    of each state's first decay row and of its ``XS``, ``A`` and ``X`` rows.
     """
     if not em.graph.decays:
         return []
-    B = "B"
+    B = em.B
+    # unsigned offsets (module constants, already times B) and an unsigned lane index:
+    # numba wraps a signed index that may be negative (i < 0: i + n), a select per access
+    # that turns every load and store of these loops into scalar code; with uint64 ones
+    # the loops over the lanes vectorise (5x faster measured, docs/benchmarks.md)
+    rows = "".join(f"    w{k}_ = r_ + np.uint64({k * B})\n" for k in (2, 3, 4, 5, 7, 8, 9))
     lines = [
-        "for j_ in range(DECAY_ROW.shape[0]):",
-        f"    r_ = DECAY_ROW[j_] * {B}",
-        f"    i_ = DECAY_STATE[j_]",
-        f"    xs_ = ({em.oXS} + i_) * {B}",
-        f"    xa_ = ({em.oA} + i_) * {B}",
-        f"    xx_ = ({em.oX} + i_) * {B}",
+        f"nu_ = np.uint64({lanes})",
+        "for j_ in range(DECAY_W.shape[0]):",
+        "    r_ = DECAY_W[j_]",
+        *rows.rstrip("\n").split("\n"),
+        "    xs_ = DECAY_XS[j_]",
+        "    xa_ = DECAY_XA[j_]",
+        "    xx_ = DECAY_XX[j_]",
         "    if st == 0:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[r_ + 7 * {B} + b] = k_",
-        f"            W[xa_ + b] += W[r_ + 3 * {B} + b] * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[r_ + 2 * {B} + b] * k_",
+        "        for b in range(nu_):",
+        "            k_ = W[w9_ + b]",
+        "            W[w7_ + b] = k_",
+        "            W[xa_ + b] += W[w3_ + b] * k_",
+        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
         "    elif st == 1:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[r_ + 8 * {B} + b] = W[xs_ + b]",
-        f"            W[xa_ + b] += (2.0 * W[r_ + 4 * {B} + b]) * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[r_ + 2 * {B} + b] * k_",
+        "        for b in range(nu_):",
+        "            k_ = W[w9_ + b]",
+        "            W[w8_ + b] = W[xs_ + b]",
+        "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
+        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
         "    elif st == 2:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[xa_ + b] += (2.0 * W[r_ + 4 * {B} + b]) * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[r_ + 8 * {B} + b] + W[r_ + 2 * {B} + b] * (2.0 * k_ - W[r_ + 7 * {B} + b])",
+        "        for b in range(nu_):",
+        "            k_ = W[w9_ + b]",
+        "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
+        "            W[xs_ + b] = W[r_ + b] * W[w8_ + b] + W[w2_ + b] * (2.0 * k_ - W[w7_ + b])",
         "    else:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[xa_ + b] += W[r_ + 5 * {B} + b] * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[r_ + 2 * {B} + b] * k_",
+        "        for b in range(nu_):",
+        "            k_ = W[w9_ + b]",
+        "            W[xa_ + b] += W[w5_ + b] * k_",
+        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
     ]
     return [ind + ln for ln in lines]
 
@@ -763,14 +779,14 @@ def _decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
     lines = [
         f"for b in range({lanes}):",
         "    NRD[b] = 0.0",
-        "for j_ in range(DECAY_ROW.shape[0]):",
-        "    r_ = DECAY_ROW[j_] * B",
-        "    i_ = DECAY_STATE[j_]",
-        f"    xs_ = ({em.oXS} + i_) * B",
-        f"    xa_ = ({em.oA} + i_) * B",
-        f"    xx_ = ({em.oX} + i_) * B",
-        f"    for b in range({lanes}):",
-        "        n_ = W[r_ + B + b] * W[xx_ + b] + W[xa_ + b]",
+        f"nu_ = np.uint64({lanes})",
+        "for j_ in range(DECAY_W.shape[0]):",  # unsigned indices: see _decay_pass
+        f"    w1_ = DECAY_W[j_] + np.uint64({em.B})",
+        "    xs_ = DECAY_XS[j_]",
+        "    xa_ = DECAY_XA[j_]",
+        "    xx_ = DECAY_XX[j_]",
+        "    for b in range(nu_):",
+        "        n_ = W[w1_ + b] * W[xx_ + b] + W[xa_ + b]",
         "        NRD[b] += abs(n_)",
         "        W[xx_ + b] = n_",
         "        W[xs_ + b] = n_",
@@ -803,7 +819,8 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     update_only = [_emit_update(em, " " * 16, only=k) for k in range(N_OBJECTIVES)]
     # small systems (linear controllers) run a whole step per loop body: their stage loop is
     # bound by loads and stores, not arithmetic
-    fuse = em.graph.ops_per_state() <= FUSE_MAX_OPS_PER_STATE
+    fuse = (em.graph.ops_per_state() <= FUSE_MAX_OPS_PER_STATE
+            and len(em.graph.decays) <= FUSE_MAX_DECAYS)
     fused_plain = _emit_step_fused(em, " " * 20) if fuse else None
     fused_only = [(_emit_step_fused(em, " " * 20, only=k) if fuse else None) for k in range(N_OBJECTIVES)]
     sampled = em.graph.sampled
@@ -836,7 +853,11 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         _SEL_SOURCE,
         *([f"THRESHOLD = {_ETD_THRESHOLD!r}", _ETD_SOURCE] if em.graph.decays else []),
         *([f"DECAY_ROW = np.array({[em.decay_row(i) for i, _ in em.graph.decays]!r}, dtype=np.int64)",
-           f"DECAY_STATE = np.array({[i for i, _ in em.graph.decays]!r}, dtype=np.int64)", ""]
+           # the stage loop's decay pass and update index the block's work array with these
+           # unsigned element offsets (row times B): see _decay_pass
+           *[f"DECAY_{nm} = np.array({[(f(i)) * em.B for i, _ in em.graph.decays]!r}, dtype=np.uint64)"
+             for nm, f in (("W", em.decay_row), ("XS", lambda i: em.oXS + i), ("XA", lambda i: em.oA + i),
+                           ("XX", lambda i: em.oX + i))], ""]
           if em.graph.decays else []),
         *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),
         *(["from agclab._jit import stack_align64", ""] if ALIGN_STACK else []),

@@ -109,9 +109,11 @@ class Emitter:
         self.oJ = self.oA + cs.n_states
         self.oS = self.oJ + N_OBJECTIVES   # signals of the current stage (for recording)
         # per decaying state: E = exp(-rate h/2), E2 = exp(-rate h), Q, f1, f2, f3 (the
-        # exponential-RK4 weights) and two scratch rows (its first stage's n, its stage-2 input)
+        # exponential-RK4 weights), the rate left to RK4 and three scratch rows, field by
+        # field (decay_row): a field of consecutive decaying states is one stretch of W
         self.oE = self.oS + cs.n_signals
         self._decay_index = {i: j for j, (i, _) in enumerate(self.graph.decays)}
+        self.n_decays = len(self._decay_index)
         # a sampled AGC's held controller inputs, then its held outputs (none when continuous)
         self.oH = self.oE + _DECAY_ROWS * len(self._decay_index)
         self.held = [nm for nm, _ in self.graph.held_inputs + self.graph.held_outputs]
@@ -121,9 +123,13 @@ class Emitter:
         """Work-array row of a held controller input or output (sampled AGC)."""
         return self.oH + self.held.index(name)
 
-    def decay_row(self, state: int) -> int:
-        """First of the :data:`_DECAY_ROWS` rows of a decaying state."""
-        return self.oE + _DECAY_ROWS * self._decay_index[state]
+    def decay_row(self, state: int, field: int = 0) -> int:
+        """Row of field ``field`` (0 to :data:`_DECAY_ROWS` - 1) of a decaying state.
+
+        The rows are field-major (field ``k`` of every decaying state, then field ``k + 1``),
+        so that the decay pass runs over a stretch of consecutive decaying states as one long
+        loop (:func:`_decay_runs`) instead of one loop of ``B`` lanes per state."""
+        return self.oE + field * self.n_decays + self._decay_index[state]
 
     def decay_init(self, ind: str, target: str) -> list[str]:
         """Lines computing the decay factors of lane ``b`` from its coefficients in ``target``
@@ -139,11 +145,12 @@ class Emitter:
             loads = [f"{ind}c{r} = {target.format(row=r)}" for r in sorted(_coef_rows(rate))]
             # the rate is stashed in the stage-n row (scratch until the first stage), and one
             # loop over the decaying states computes the factors: one call site, not one per state
-            out += loads + body + [f"{ind}{target.format(row=self.decay_row(i) + 9)} = {code}"]
-        rows = ", ".join(target.format(row=f"(r_ + {k})") for k in range(7))
+            out += loads + body + [f"{ind}{target.format(row=self.decay_row(i, 9))} = {code}"]
+        nd = self.n_decays
+        rows = ", ".join(target.format(row=f"(r_ + {k * nd})") for k in range(7))
         out += [f"{ind}for j_ in range(DECAY_ROW.shape[0]):",
                 f"{ind}    r_ = DECAY_ROW[j_]",
-                f"{ind}    {rows} = _etd({target.format(row='(r_ + 9)')}, h)"]
+                f"{ind}    {rows} = _etd({target.format(row=f'(r_ + {9 * nd})')}, h)"]
         return out
 
     def w(self, row: int) -> str:
@@ -530,8 +537,7 @@ def _emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) ->
             # (the stage's n is stored here and _decay_pass, a loop over the decaying states
             # after this loop over the lanes, applies the weights: one loop instead of
             # straight-line code per state keeps the kernel short to compile)
-            r = em.decay_row(i)
-            L(f"{em.w(r + 9)} = k{i} - {em.w(r + 6)} * s{i}")
+            L(f"{em.w(em.decay_row(i, 9))} = k{i} - {em.w(em.decay_row(i, 6))} * s{i}")
             continue
         # A = 0 + k, A + 2k, A + 2k, A + k: the same roundings as keep * A + aw * k
         L(f"{em.w(em.oA + i)} += aw * k{i}")
@@ -539,54 +545,71 @@ def _emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) ->
     return out
 
 
-def _decay_pass(em: Emitter, ind: str, lanes: str) -> list[str]:
-    """The exponential-RK4 weights of every decaying state at stage ``st`` (see
-    :func:`_emit_stage`), as loops over the decaying states and the lanes.
+def _decay_runs(em: Emitter) -> list[tuple[int, int, int]]:
+    """``(first decay index j, first state i, length)`` of each stretch of decaying states
+    that are consecutive both among the decaying states and in the state vector (an
+    Oustaloup operator's sections, with the filter before them: one stretch per area)."""
+    runs: list[list[int]] = []
+    for j, (i, _) in enumerate(em.graph.decays):
+        if runs and runs[-1][1] + runs[-1][2] == i:
+            runs[-1][2] += 1
+        else:
+            runs.append([j, i, 1])
+    return [tuple(r) for r in runs]
 
-    The stage's lane loop stored each decaying state's ``n`` (row 9 of its decay rows); this
-    pass, after that loop, forms from it what the straight-line stage used to: the first
-    stage's ``n0`` (row 7), the stage-2 input ``a`` (row 8), the accumulator ``A += w n``
-    with ``w = f1, 2 f2, 2 f2, f3`` and the next stage's input.  The arithmetic is the same
-    per element; what changes is that a system with many decaying states (the 66 Oustaloup
-    sections of an FOPID loop) compiles one loop, not six lines per state.  ``DECAY_W``,
-    ``DECAY_XS``, ``DECAY_XA`` and ``DECAY_XX`` (module constants) are the offsets in ``W``
-    of each state's first decay row and of its ``XS``, ``A`` and ``X`` rows.
+
+def _decay_pass(em: Emitter, ind: str) -> list[str]:
+    """The exponential-RK4 weights of every decaying state at stage ``st`` (see
+    :func:`_emit_stage`), as one loop per stretch of consecutive decaying states.
+
+    The stage's lane loop stored each decaying state's ``n`` (field 9 of its decay rows);
+    this pass, after that loop, forms from it what the straight-line stage used to: the
+    first stage's ``n0`` (field 7), the stage-2 input ``a`` (field 8), the accumulator
+    ``A += w n`` with ``w = f1, 2 f2, 2 f2, f3`` and the next stage's input.  The arithmetic
+    is the same per element; what changes is that a system with many decaying states (the
+    66 Oustaloup sections of an FOPID loop) compiles a few loops, not six lines per state.
+    Each loop runs over every lane of a stretch of states (:func:`_decay_runs`; the rows of
+    a field and the ``X``, ``XS`` and ``A`` rows of consecutive states are consecutive), so
+    it is long (23 states x ``B`` lanes for an FOPID area) and vectorises with one set of
+    overlap checks, not one per state; the lanes past ``nl`` of a part-full block hold no
+    candidate, and their numbers are never read.  ``DECAY_RUNS`` (a module constant, one
+    row per stretch) holds the offsets in ``W`` of its field 0 and of its ``XS``, ``A`` and
+    ``X`` rows, and its length, all times ``B``.
     """
     if not em.graph.decays:
         return []
-    B = em.B
-    # unsigned offsets (module constants, already times B) and an unsigned lane index:
-    # numba wraps a signed index that may be negative (i < 0: i + n), a select per access
-    # that turns every load and store of these loops into scalar code; with uint64 ones
-    # the loops over the lanes vectorise (5x faster measured, docs/benchmarks.md)
-    rows = "".join(f"    w{k}_ = r_ + np.uint64({k * B})\n" for k in (2, 3, 4, 5, 7, 8, 9))
+    step = em.n_decays * em.B
+    # unsigned offsets and loop index: numba wraps a signed index that may be negative
+    # (i < 0: i + n), a select per access that turns every load and store of these loops
+    # into scalar code; with uint64 ones they vectorise (docs/benchmarks.md, 2026-12-24)
+    rows = [f"    w{k}_ = r_ + np.uint64({k * step})" for k in (2, 3, 4, 5, 7, 8, 9)]
     lines = [
-        f"nu_ = np.uint64({lanes})",
-        "for j_ in range(DECAY_W.shape[0]):",
-        "    r_ = DECAY_W[j_]",
-        *rows.rstrip("\n").split("\n"),
-        "    xs_ = DECAY_XS[j_]",
-        "    xa_ = DECAY_XA[j_]",
-        "    xx_ = DECAY_XX[j_]",
+        "for q_ in range(DECAY_RUNS.shape[0]):",
+        "    r_ = DECAY_RUNS[q_, 0]",
+        *rows,
+        "    xs_ = DECAY_RUNS[q_, 1]",
+        "    xa_ = DECAY_RUNS[q_, 2]",
+        "    xx_ = DECAY_RUNS[q_, 3]",
+        "    m_ = DECAY_RUNS[q_, 4]",
         "    if st == 0:",
-        "        for b in range(nu_):",
+        "        for b in range(m_):",
         "            k_ = W[w9_ + b]",
         "            W[w7_ + b] = k_",
         "            W[xa_ + b] += W[w3_ + b] * k_",
         "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
         "    elif st == 1:",
-        "        for b in range(nu_):",
+        "        for b in range(m_):",
         "            k_ = W[w9_ + b]",
         "            W[w8_ + b] = W[xs_ + b]",
         "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
         "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
         "    elif st == 2:",
-        "        for b in range(nu_):",
+        "        for b in range(m_):",
         "            k_ = W[w9_ + b]",
         "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
         "            W[xs_ + b] = W[r_ + b] * W[w8_ + b] + W[w2_ + b] * (2.0 * k_ - W[w7_ + b])",
         "    else:",
-        "        for b in range(nu_):",
+        "        for b in range(m_):",
         "            k_ = W[w9_ + b]",
         "            W[xa_ + b] += W[w5_ + b] * k_",
         "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
@@ -624,9 +647,8 @@ def _emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[li
     for i in range(n):
         L(f"s{i} = {em.w(em.oX + i)}")
     for i in decays:
-        r = em.decay_row(i)
         for k, nm in ((0, "e"), (2, "q"), (3, "f1"), (4, "f2"), (5, "f3"), (6, "rl")):
-            L(f"{nm}{i} = {em.w(r + k)}")
+            L(f"{nm}{i} = {em.w(em.decay_row(i, k))}")
     xin = [f"s{i}" for i in range(n)]
     for t in range(4):
         K = [f"k{i}_{t}" for i in range(n)]
@@ -666,7 +688,7 @@ def _emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[li
     # x_next, the divergence test, the running maximum of |df|
     for i in range(n):
         if i in decays:
-            L(f"n{i} = {em.w(em.decay_row(i) + 1)} * s{i} + a{i}")
+            L(f"n{i} = {em.w(em.decay_row(i, 1))} * s{i} + a{i}")
         else:
             L(f"n{i} = s{i} + h6 * a{i}")
     out += _emit_check(em, ind, only)
@@ -781,7 +803,7 @@ def _decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
         "    NRD[b] = 0.0",
         f"nu_ = np.uint64({lanes})",
         "for j_ in range(DECAY_W.shape[0]):",  # unsigned indices: see _decay_pass
-        f"    w1_ = DECAY_W[j_] + np.uint64({em.B})",
+        f"    w1_ = DECAY_W[j_] + np.uint64({em.n_decays * em.B})",
         "    xs_ = DECAY_XS[j_]",
         "    xa_ = DECAY_XA[j_]",
         "    xx_ = DECAY_XX[j_]",
@@ -857,7 +879,10 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
            # unsigned element offsets (row times B): see _decay_pass
            *[f"DECAY_{nm} = np.array({[(f(i)) * em.B for i, _ in em.graph.decays]!r}, dtype=np.uint64)"
              for nm, f in (("W", em.decay_row), ("XS", lambda i: em.oXS + i), ("XA", lambda i: em.oA + i),
-                           ("XX", lambda i: em.oX + i))], ""]
+                           ("XX", lambda i: em.oX + i))],
+           "DECAY_RUNS = np.array({!r}, dtype=np.uint64)".format(
+               [[(em.oE + j) * em.B, (em.oXS + i) * em.B, (em.oA + i) * em.B, (em.oX + i) * em.B, n * em.B]
+                for j, i, n in _decay_runs(em)]), ""]
           if em.graph.decays else []),
         *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),
         *(["from agclab._jit import stack_align64", ""] if ALIGN_STACK else []),
@@ -918,7 +943,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         f"{ind}    for b in range(B):",
         *[f"{ind}        {ln}" for ln in coef_loads],
         *stage,
-        *_decay_pass(em, f"{ind}    ", "B"),
+        *_decay_pass(em, f"{ind}    "),
         # sim_rec: the stage's signals sit in rows of W (stored unconditionally: a test
         # inside the loop would stop vectorisation); recorded steps copy them out here
         *([f"{ind}    if rec_now:",
@@ -963,7 +988,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "                    for b in range(nl):",
         *[f"                        {ln}" for ln in coef_loads],
         *["    " + ln for ln in stage],
-        *_decay_pass(em, " " * 20, "nl"),
+        *_decay_pass(em, " " * 20),
         *_decay_update(em, " " * 16, "nl"),
         "                for b in range(nl):",
         *["    " + ln for ln in update],

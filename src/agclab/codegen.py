@@ -565,8 +565,9 @@ def _decay_pass(em: Emitter, ind: str) -> list[str]:
     The stage's lane loop stored each decaying state's ``n`` (field 9 of its decay rows);
     this pass, after that loop, forms from it what the straight-line stage used to: the
     first stage's ``n0`` (field 7), the stage-2 input ``a`` (field 8), the accumulator
-    ``A += w n`` with ``w = f1, 2 f2, 2 f2, f3`` and the next stage's input.  The arithmetic
-    is the same per element; what changes is that a system with many decaying states (the
+    ``A += w n`` with ``w = f1, 2 f2, 2 f2, f3`` (the first stage assigns ``A = f1 n0``,
+    so the update need not zero it) and the next stage's input (none after the last
+    stage: the update writes it).  The arithmetic is the same per element; what changes is that a system with many decaying states (the
     66 Oustaloup sections of an FOPID loop) compiles a few loops, not six lines per state.
     Each loop runs over every lane of a stretch of states (:func:`_decay_runs`; the rows of
     a field and the ``X``, ``XS`` and ``A`` rows of consecutive states are consecutive), so
@@ -595,7 +596,7 @@ def _decay_pass(em: Emitter, ind: str) -> list[str]:
         "        for b in range(m_):",
         "            k_ = W[w9_ + b]",
         "            W[w7_ + b] = k_",
-        "            W[xa_ + b] += W[w3_ + b] * k_",
+        "            W[xa_ + b] = W[w3_ + b] * k_",  # A = 0 + f1 n0: no stale A to read
         "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
         "    elif st == 1:",
         "        for b in range(m_):",
@@ -608,11 +609,9 @@ def _decay_pass(em: Emitter, ind: str) -> list[str]:
         "            k_ = W[w9_ + b]",
         "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
         "            W[xs_ + b] = W[r_ + b] * W[w8_ + b] + W[w2_ + b] * (2.0 * k_ - W[w7_ + b])",
-        "    else:",
+        "    else:",  # the last stage: the update, not a next stage, reads A
         "        for b in range(m_):",
-        "            k_ = W[w9_ + b]",
-        "            W[xa_ + b] += W[w5_ + b] * k_",
-        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
+        "            W[xa_ + b] += W[w5_ + b] * W[w9_ + b]",
     ]
     return [ind + ln for ln in lines]
 
@@ -794,25 +793,29 @@ def _emit_update(em: Emitter, ind: str, only: int | None = None) -> list[str]:
 
 def _decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
     """The step's update of every decaying state, ``x = E2 x + A`` (exponential RK4), as
-    loops over those states and the lanes, before the lane loop of :func:`_emit_update`;
-    their 1-norm goes to ``NRD`` (that update's divergence test adds it)."""
+    one loop per stretch of consecutive decaying states (as :func:`_decay_pass`), before the
+    lane loop of :func:`_emit_update`; their 1-norm, summed in the states' order, goes to
+    ``NRD`` (that update's divergence test adds it).  ``A`` is not zeroed: the first stage's
+    pass assigns it."""
     if not em.graph.decays:
         return []
     lines = [
+        "for q_ in range(DECAY_RUNS.shape[0]):",  # unsigned indices: see _decay_pass
+        f"    w1_ = DECAY_RUNS[q_, 0] + np.uint64({em.n_decays * em.B})",
+        "    xs_ = DECAY_RUNS[q_, 1]",
+        "    xa_ = DECAY_RUNS[q_, 2]",
+        "    xx_ = DECAY_RUNS[q_, 3]",
+        "    for b in range(DECAY_RUNS[q_, 4]):",
+        "        n_ = W[w1_ + b] * W[xx_ + b] + W[xa_ + b]",
+        "        W[xx_ + b] = n_",
+        "        W[xs_ + b] = n_",
         f"for b in range({lanes}):",
         "    NRD[b] = 0.0",
         f"nu_ = np.uint64({lanes})",
-        "for j_ in range(DECAY_W.shape[0]):",  # unsigned indices: see _decay_pass
-        f"    w1_ = DECAY_W[j_] + np.uint64({em.n_decays * em.B})",
-        "    xs_ = DECAY_XS[j_]",
-        "    xa_ = DECAY_XA[j_]",
+        "for j_ in range(DECAY_XX.shape[0]):",
         "    xx_ = DECAY_XX[j_]",
         "    for b in range(nu_):",
-        "        n_ = W[w1_ + b] * W[xx_ + b] + W[xa_ + b]",
-        "        NRD[b] += abs(n_)",
-        "        W[xx_ + b] = n_",
-        "        W[xs_ + b] = n_",
-        "        W[xa_ + b] = 0.0",
+        "        NRD[b] += abs(W[xx_ + b])",
     ]
     return [ind + ln for ln in lines]
 
@@ -877,9 +880,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         *([f"DECAY_ROW = np.array({[em.decay_row(i) for i, _ in em.graph.decays]!r}, dtype=np.int64)",
            # the stage loop's decay pass and update index the block's work array with these
            # unsigned element offsets (row times B): see _decay_pass
-           *[f"DECAY_{nm} = np.array({[(f(i)) * em.B for i, _ in em.graph.decays]!r}, dtype=np.uint64)"
-             for nm, f in (("W", em.decay_row), ("XS", lambda i: em.oXS + i), ("XA", lambda i: em.oA + i),
-                           ("XX", lambda i: em.oX + i))],
+           f"DECAY_XX = np.array({[(em.oX + i) * em.B for i, _ in em.graph.decays]!r}, dtype=np.uint64)",
            "DECAY_RUNS = np.array({!r}, dtype=np.uint64)".format(
                [[(em.oE + j) * em.B, (em.oXS + i) * em.B, (em.oA + i) * em.B, (em.oX + i) * em.B, n * em.B]
                 for j, i, n in _decay_runs(em)]), ""]

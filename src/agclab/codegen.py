@@ -298,14 +298,14 @@ FUSE_MAX_OPS_PER_STATE = float(os.environ.get("AGCLAB_FUSE_MAX_OPS_PER_STATE", "
 #: fused step keeps eight values per decaying state live across its four stages and loads
 #: six exponential-RK4 weights per state and lane; with the 69 of an FOPID + IPFC loop (36
 #: of a TID) LLVM leaves the loop body scalar (no packed arithmetic in its machine code),
-#: and the stage loop, whose decay pass is a vectorised loop over the decaying states, runs
-#: 1.6x faster (FOPID) and compiles in a third of the time (docs/benchmarks.md, 2026-12-24).
-#: The PIDN's three filter states stay fused.
+#: and the stage loop, whose decay pass is a few long vectorised loops over the decaying
+#: states' rows, runs 1.6x faster (FOPID; 1.4x TID) and compiles in about half the time
+#: (docs/benchmarks.md, 2026-12-24).  The PIDN's three filter states stay fused.
 FUSE_MAX_DECAYS = int(os.environ.get("AGCLAB_FUSE_MAX_DECAYS", "8"))
 
-#: work-array rows per decaying state (see Emitter.decay_row): E, E2, Q, f1, f2, f3, the
-#: rate left to RK4, and three scratch rows (the first stage's n, the stage-2 input, this
-#: stage's n, which the stage loop's decay pass reads: _decay_pass)
+#: work-array rows (fields) per decaying state, field-major (see Emitter.decay_row): E, E2,
+#: Q, f1, f2, f3, the rate left to RK4, and three scratch rows (the first stage's n, the
+#: stage-2 input, this stage's n, which the stage loop's decay pass reads: _decay_pass)
 _DECAY_ROWS = 10
 #: rate * h above which a decay is integrated exponentially (RK4's stability limit on the
 #: negative real axis is 2.785; below the threshold RK4 is stable and, coupled with the

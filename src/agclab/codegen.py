@@ -109,9 +109,11 @@ class Emitter:
         self.oJ = self.oA + cs.n_states
         self.oS = self.oJ + N_OBJECTIVES   # signals of the current stage (for recording)
         # per decaying state: E = exp(-rate h/2), E2 = exp(-rate h), Q, f1, f2, f3 (the
-        # exponential-RK4 weights) and two scratch rows (its first stage's n, its stage-2 input)
+        # exponential-RK4 weights), the rate left to RK4 and three scratch rows, field by
+        # field (decay_row): a field of consecutive decaying states is one stretch of W
         self.oE = self.oS + cs.n_signals
         self._decay_index = {i: j for j, (i, _) in enumerate(self.graph.decays)}
+        self.n_decays = len(self._decay_index)
         # a sampled AGC's held controller inputs, then its held outputs (none when continuous)
         self.oH = self.oE + _DECAY_ROWS * len(self._decay_index)
         self.held = [nm for nm, _ in self.graph.held_inputs + self.graph.held_outputs]
@@ -121,9 +123,13 @@ class Emitter:
         """Work-array row of a held controller input or output (sampled AGC)."""
         return self.oH + self.held.index(name)
 
-    def decay_row(self, state: int) -> int:
-        """First of the :data:`_DECAY_ROWS` rows of a decaying state."""
-        return self.oE + _DECAY_ROWS * self._decay_index[state]
+    def decay_row(self, state: int, field: int = 0) -> int:
+        """Row of field ``field`` (0 to :data:`_DECAY_ROWS` - 1) of a decaying state.
+
+        The rows are field-major (field ``k`` of every decaying state, then field ``k + 1``),
+        so that the decay pass runs over a stretch of consecutive decaying states as one long
+        loop (:func:`_decay_runs`) instead of one loop of ``B`` lanes per state."""
+        return self.oE + field * self.n_decays + self._decay_index[state]
 
     def decay_init(self, ind: str, target: str) -> list[str]:
         """Lines computing the decay factors of lane ``b`` from its coefficients in ``target``
@@ -139,11 +145,12 @@ class Emitter:
             loads = [f"{ind}c{r} = {target.format(row=r)}" for r in sorted(_coef_rows(rate))]
             # the rate is stashed in the stage-n row (scratch until the first stage), and one
             # loop over the decaying states computes the factors: one call site, not one per state
-            out += loads + body + [f"{ind}{target.format(row=self.decay_row(i) + 9)} = {code}"]
-        rows = ", ".join(target.format(row=f"(r_ + {k})") for k in range(7))
+            out += loads + body + [f"{ind}{target.format(row=self.decay_row(i, 9))} = {code}"]
+        nd = self.n_decays
+        rows = ", ".join(target.format(row=f"(r_ + {k * nd})") for k in range(7))
         out += [f"{ind}for j_ in range(DECAY_ROW.shape[0]):",
                 f"{ind}    r_ = DECAY_ROW[j_]",
-                f"{ind}    {rows} = _etd({target.format(row='(r_ + 9)')}, h)"]
+                f"{ind}    {rows} = _etd({target.format(row=f'(r_ + {9 * nd})')}, h)"]
         return out
 
     def w(self, row: int) -> str:
@@ -287,9 +294,18 @@ class Emitter:
 #: docs/tuning.md); fuzzy loops have 12-42 and are bound by arithmetic (no gain).
 FUSE_MAX_OPS_PER_STATE = float(os.environ.get("AGCLAB_FUSE_MAX_OPS_PER_STATE", "10"))
 
-#: work-array rows per decaying state (see Emitter.decay_row): E, E2, Q, f1, f2, f3, the
-#: rate left to RK4, and three scratch rows (the first stage's n, the stage-2 input, this
-#: stage's n, which the stage loop's decay pass reads: _decay_pass)
+#: ... and at most this many decaying states (:func:`agclab.components.expr.decay`).  A
+#: fused step keeps eight values per decaying state live across its four stages and loads
+#: six exponential-RK4 weights per state and lane; with the 69 of an FOPID + IPFC loop (36
+#: of a TID) LLVM leaves the loop body scalar (no packed arithmetic in its machine code),
+#: and the stage loop, whose decay pass is a few long vectorised loops over the decaying
+#: states' rows, runs 1.6x faster (FOPID; 1.4x TID) and compiles in about half the time
+#: (docs/benchmarks.md, 2026-12-24).  The PIDN's three filter states stay fused.
+FUSE_MAX_DECAYS = int(os.environ.get("AGCLAB_FUSE_MAX_DECAYS", "8"))
+
+#: work-array rows (fields) per decaying state, field-major (see Emitter.decay_row): E, E2,
+#: Q, f1, f2, f3, the rate left to RK4, and three scratch rows (the first stage's n, the
+#: stage-2 input, this stage's n, which the stage loop's decay pass reads: _decay_pass)
 _DECAY_ROWS = 10
 #: rate * h above which a decay is integrated exponentially (RK4's stability limit on the
 #: negative real axis is 2.785; below the threshold RK4 is stable and, coupled with the
@@ -521,8 +537,7 @@ def _emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) ->
             # (the stage's n is stored here and _decay_pass, a loop over the decaying states
             # after this loop over the lanes, applies the weights: one loop instead of
             # straight-line code per state keeps the kernel short to compile)
-            r = em.decay_row(i)
-            L(f"{em.w(r + 9)} = k{i} - {em.w(r + 6)} * s{i}")
+            L(f"{em.w(em.decay_row(i, 9))} = k{i} - {em.w(em.decay_row(i, 6))} * s{i}")
             continue
         # A = 0 + k, A + 2k, A + 2k, A + k: the same roundings as keep * A + aw * k
         L(f"{em.w(em.oA + i)} += aw * k{i}")
@@ -530,50 +545,73 @@ def _emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) ->
     return out
 
 
-def _decay_pass(em: Emitter, ind: str, lanes: str) -> list[str]:
-    """The exponential-RK4 weights of every decaying state at stage ``st`` (see
-    :func:`_emit_stage`), as loops over the decaying states and the lanes.
+def _decay_runs(em: Emitter) -> list[tuple[int, int, int]]:
+    """``(first decay index j, first state i, length)`` of each stretch of decaying states
+    that are consecutive both among the decaying states and in the state vector (an
+    Oustaloup operator's sections, with the filter before them: one stretch per area)."""
+    runs: list[list[int]] = []
+    for j, (i, _) in enumerate(em.graph.decays):
+        if runs and runs[-1][1] + runs[-1][2] == i:
+            runs[-1][2] += 1
+        else:
+            runs.append([j, i, 1])
+    return [tuple(r) for r in runs]
 
-    The stage's lane loop stored each decaying state's ``n`` (row 9 of its decay rows); this
-    pass, after that loop, forms from it what the straight-line stage used to: the first
-    stage's ``n0`` (row 7), the stage-2 input ``a`` (row 8), the accumulator ``A += w n``
-    with ``w = f1, 2 f2, 2 f2, f3`` and the next stage's input.  The arithmetic is the same
-    per element; what changes is that a system with many decaying states (the 66 Oustaloup
-    sections of an FOPID loop) compiles one loop, not six lines per state.  ``DECAY_ROW``
-    and ``DECAY_STATE`` (module constants) are the states' first decay rows and indices.
+
+def _decay_pass(em: Emitter, ind: str) -> list[str]:
+    """The exponential-RK4 weights of every decaying state at stage ``st`` (see
+    :func:`_emit_stage`), as one loop per stretch of consecutive decaying states.
+
+    The stage's lane loop stored each decaying state's ``n`` (field 9 of its decay rows);
+    this pass, after that loop, forms from it what the straight-line stage used to: the
+    first stage's ``n0`` (field 7), the stage-2 input ``a`` (field 8), the accumulator
+    ``A += w n`` with ``w = f1, 2 f2, 2 f2, f3`` (the first stage assigns ``A = f1 n0``,
+    so the update need not zero it) and the next stage's input (none after the last
+    stage: the update writes it).  The arithmetic is the same per element; what changes is that a system with many decaying states (the
+    66 Oustaloup sections of an FOPID loop) compiles a few loops, not six lines per state.
+    Each loop runs over every lane of a stretch of states (:func:`_decay_runs`; the rows of
+    a field and the ``X``, ``XS`` and ``A`` rows of consecutive states are consecutive), so
+    it is long (23 states x ``B`` lanes for an FOPID area) and vectorises with one set of
+    overlap checks, not one per state; the lanes past ``nl`` of a part-full block hold no
+    candidate, and their numbers are never read.  ``DECAY_RUNS`` (a module constant, one
+    row per stretch) holds the offsets in ``W`` of its field 0 and of its ``XS``, ``A`` and
+    ``X`` rows, and its length, all times ``B``.
     """
     if not em.graph.decays:
         return []
-    B = "B"
+    step = em.n_decays * em.B
+    # unsigned offsets and loop index: numba wraps a signed index that may be negative
+    # (i < 0: i + n), a select per access that turns every load and store of these loops
+    # into scalar code; with uint64 ones they vectorise (docs/benchmarks.md, 2026-12-24)
+    rows = [f"    w{k}_ = r_ + np.uint64({k * step})" for k in (2, 3, 4, 5, 7, 8, 9)]
     lines = [
-        "for j_ in range(DECAY_ROW.shape[0]):",
-        f"    r_ = DECAY_ROW[j_] * {B}",
-        f"    i_ = DECAY_STATE[j_]",
-        f"    xs_ = ({em.oXS} + i_) * {B}",
-        f"    xa_ = ({em.oA} + i_) * {B}",
-        f"    xx_ = ({em.oX} + i_) * {B}",
+        "for q_ in range(DECAY_RUNS.shape[0]):",
+        "    r_ = DECAY_RUNS[q_, 0]",
+        *rows,
+        "    xs_ = DECAY_RUNS[q_, 1]",
+        "    xa_ = DECAY_RUNS[q_, 2]",
+        "    xx_ = DECAY_RUNS[q_, 3]",
+        "    m_ = DECAY_RUNS[q_, 4]",
         "    if st == 0:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[r_ + 7 * {B} + b] = k_",
-        f"            W[xa_ + b] += W[r_ + 3 * {B} + b] * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[r_ + 2 * {B} + b] * k_",
+        "        for b in range(m_):",
+        "            k_ = W[w9_ + b]",
+        "            W[w7_ + b] = k_",
+        "            W[xa_ + b] = W[w3_ + b] * k_",  # A = 0 + f1 n0: no stale A to read
+        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
         "    elif st == 1:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[r_ + 8 * {B} + b] = W[xs_ + b]",
-        f"            W[xa_ + b] += (2.0 * W[r_ + 4 * {B} + b]) * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[r_ + 2 * {B} + b] * k_",
+        "        for b in range(m_):",
+        "            k_ = W[w9_ + b]",
+        "            W[w8_ + b] = W[xs_ + b]",
+        "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
+        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
         "    elif st == 2:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[xa_ + b] += (2.0 * W[r_ + 4 * {B} + b]) * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[r_ + 8 * {B} + b] + W[r_ + 2 * {B} + b] * (2.0 * k_ - W[r_ + 7 * {B} + b])",
-        "    else:",
-        f"        for b in range({lanes}):",
-        f"            k_ = W[r_ + 9 * {B} + b]",
-        f"            W[xa_ + b] += W[r_ + 5 * {B} + b] * k_",
-        f"            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[r_ + 2 * {B} + b] * k_",
+        "        for b in range(m_):",
+        "            k_ = W[w9_ + b]",
+        "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
+        "            W[xs_ + b] = W[r_ + b] * W[w8_ + b] + W[w2_ + b] * (2.0 * k_ - W[w7_ + b])",
+        "    else:",  # the last stage: the update, not a next stage, reads A
+        "        for b in range(m_):",
+        "            W[xa_ + b] += W[w5_ + b] * W[w9_ + b]",
     ]
     return [ind + ln for ln in lines]
 
@@ -608,9 +646,8 @@ def _emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[li
     for i in range(n):
         L(f"s{i} = {em.w(em.oX + i)}")
     for i in decays:
-        r = em.decay_row(i)
         for k, nm in ((0, "e"), (2, "q"), (3, "f1"), (4, "f2"), (5, "f3"), (6, "rl")):
-            L(f"{nm}{i} = {em.w(r + k)}")
+            L(f"{nm}{i} = {em.w(em.decay_row(i, k))}")
     xin = [f"s{i}" for i in range(n)]
     for t in range(4):
         K = [f"k{i}_{t}" for i in range(n)]
@@ -650,7 +687,7 @@ def _emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[li
     # x_next, the divergence test, the running maximum of |df|
     for i in range(n):
         if i in decays:
-            L(f"n{i} = {em.w(em.decay_row(i) + 1)} * s{i} + a{i}")
+            L(f"n{i} = {em.w(em.decay_row(i, 1))} * s{i} + a{i}")
         else:
             L(f"n{i} = s{i} + h6 * a{i}")
     out += _emit_check(em, ind, only)
@@ -756,25 +793,29 @@ def _emit_update(em: Emitter, ind: str, only: int | None = None) -> list[str]:
 
 def _decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
     """The step's update of every decaying state, ``x = E2 x + A`` (exponential RK4), as
-    loops over those states and the lanes, before the lane loop of :func:`_emit_update`;
-    their 1-norm goes to ``NRD`` (that update's divergence test adds it)."""
+    one loop per stretch of consecutive decaying states (as :func:`_decay_pass`), before the
+    lane loop of :func:`_emit_update`; their 1-norm, summed in the states' order, goes to
+    ``NRD`` (that update's divergence test adds it).  ``A`` is not zeroed: the first stage's
+    pass assigns it."""
     if not em.graph.decays:
         return []
     lines = [
-        f"for b in range({lanes}):",
-        "    NRD[b] = 0.0",
-        "for j_ in range(DECAY_ROW.shape[0]):",
-        "    r_ = DECAY_ROW[j_] * B",
-        "    i_ = DECAY_STATE[j_]",
-        f"    xs_ = ({em.oXS} + i_) * B",
-        f"    xa_ = ({em.oA} + i_) * B",
-        f"    xx_ = ({em.oX} + i_) * B",
-        f"    for b in range({lanes}):",
-        "        n_ = W[r_ + B + b] * W[xx_ + b] + W[xa_ + b]",
-        "        NRD[b] += abs(n_)",
+        "for q_ in range(DECAY_RUNS.shape[0]):",  # unsigned indices: see _decay_pass
+        f"    w1_ = DECAY_RUNS[q_, 0] + np.uint64({em.n_decays * em.B})",
+        "    xs_ = DECAY_RUNS[q_, 1]",
+        "    xa_ = DECAY_RUNS[q_, 2]",
+        "    xx_ = DECAY_RUNS[q_, 3]",
+        "    for b in range(DECAY_RUNS[q_, 4]):",
+        "        n_ = W[w1_ + b] * W[xx_ + b] + W[xa_ + b]",
         "        W[xx_ + b] = n_",
         "        W[xs_ + b] = n_",
-        "        W[xa_ + b] = 0.0",
+        f"for b in range({lanes}):",
+        "    NRD[b] = 0.0",
+        f"nu_ = np.uint64({lanes})",
+        "for j_ in range(DECAY_XX.shape[0]):",
+        "    xx_ = DECAY_XX[j_]",
+        "    for b in range(nu_):",
+        "        NRD[b] += abs(W[xx_ + b])",
     ]
     return [ind + ln for ln in lines]
 
@@ -803,7 +844,8 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     update_only = [_emit_update(em, " " * 16, only=k) for k in range(N_OBJECTIVES)]
     # small systems (linear controllers) run a whole step per loop body: their stage loop is
     # bound by loads and stores, not arithmetic
-    fuse = em.graph.ops_per_state() <= FUSE_MAX_OPS_PER_STATE
+    fuse = (em.graph.ops_per_state() <= FUSE_MAX_OPS_PER_STATE
+            and len(em.graph.decays) <= FUSE_MAX_DECAYS)
     fused_plain = _emit_step_fused(em, " " * 20) if fuse else None
     fused_only = [(_emit_step_fused(em, " " * 20, only=k) if fuse else None) for k in range(N_OBJECTIVES)]
     sampled = em.graph.sampled
@@ -836,7 +878,12 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         _SEL_SOURCE,
         *([f"THRESHOLD = {_ETD_THRESHOLD!r}", _ETD_SOURCE] if em.graph.decays else []),
         *([f"DECAY_ROW = np.array({[em.decay_row(i) for i, _ in em.graph.decays]!r}, dtype=np.int64)",
-           f"DECAY_STATE = np.array({[i for i, _ in em.graph.decays]!r}, dtype=np.int64)", ""]
+           # the stage loop's decay pass and update index the block's work array with these
+           # unsigned element offsets (row times B): see _decay_pass
+           f"DECAY_XX = np.array({[(em.oX + i) * em.B for i, _ in em.graph.decays]!r}, dtype=np.uint64)",
+           "DECAY_RUNS = np.array({!r}, dtype=np.uint64)".format(
+               [[(em.oE + j) * em.B, (em.oXS + i) * em.B, (em.oA + i) * em.B, (em.oX + i) * em.B, n * em.B]
+                for j, i, n in _decay_runs(em)]), ""]
           if em.graph.decays else []),
         *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),
         *(["from agclab._jit import stack_align64", ""] if ALIGN_STACK else []),
@@ -897,7 +944,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         f"{ind}    for b in range(B):",
         *[f"{ind}        {ln}" for ln in coef_loads],
         *stage,
-        *_decay_pass(em, f"{ind}    ", "B"),
+        *_decay_pass(em, f"{ind}    "),
         # sim_rec: the stage's signals sit in rows of W (stored unconditionally: a test
         # inside the loop would stop vectorisation); recorded steps copy them out here
         *([f"{ind}    if rec_now:",
@@ -942,7 +989,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "                    for b in range(nl):",
         *[f"                        {ln}" for ln in coef_loads],
         *["    " + ln for ln in stage],
-        *_decay_pass(em, " " * 20, "nl"),
+        *_decay_pass(em, " " * 20),
         *_decay_update(em, " " * 16, "nl"),
         "                for b in range(nl):",
         *["    " + ln for ln in update],

@@ -35,16 +35,16 @@ import os
 import shlex
 import sys
 import time
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
 
-from agclab.controllers import ControllerKind
 from agclab.errors import OptionError
 from agclab.catalogue.configs import (COMPARISONS, CONFIG_BY_KEY, CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS,
                                      Comparison, Config, Scenario)
-from agclab.studies.kit import num
+from agclab.studies.kit import PAPER_BUDGET, Budget, num, resolve_budget
 
 __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", "STORAGE_KEYS", "Comparison",
            "COMPARISONS", "CatalogueOptions", "run_catalogue", "SCHEMA_ID", "QUICK", "FULL", "problem_of"]
@@ -52,14 +52,10 @@ __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", 
 SCHEMA_ID = "agclab-catalogue-study/1"
 
 
-QUICK = {"runs": 3, "pop": 20, "generations": 20}
-FULL = {"runs": 30, "pop": 50, "generations": 100}
-
-
-def _int(v, option: str, low: int, need: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-        raise OptionError(f"{option}: {v!r}; need {need}")
-    return int(v)
+#: the quick budget (``--quick``) and the full one (the paper's), as dicts (runs, pop, generations)
+QUICK_BUDGET = Budget(3, 20, 20)
+QUICK = dataclasses.asdict(QUICK_BUDGET)
+FULL = dataclasses.asdict(PAPER_BUDGET)
 
 
 @dataclass
@@ -92,18 +88,8 @@ class CatalogueOptions:
         from agclab.errors import ParameterError
         from agclab.simulate import check_time
 
-        base = QUICK if self.quick else FULL
         o = CatalogueOptions(**{**self.__dict__})
-        o.runs = _int(base["runs"] if self.runs is None else self.runs, "--runs", 1, "an integer >= 1")
-        o.pop = _int(base["pop"] if self.pop is None else self.pop, "--pop", 4,
-                     "an integer >= 4 (DE/rand/1 draws three others)")
-        o.generations = _int(base["generations"] if self.generations is None else self.generations,
-                             "--generations", 0, "an integer >= 0")
-        o.seed = _int(self.seed, "--seed", 0, "an integer >= 0")
-        if o.workers is not None:
-            o.workers = _int(o.workers, "--workers", 1, "an integer >= 1")
-            if o.dask is not None:
-                raise OptionError("choose either --workers or --dask, not both")
+        resolve_budget(o, QUICK_BUDGET)
         if not (isinstance(o.alpha, (int, float)) and 0.0 < float(o.alpha) < 1.0):
             raise OptionError(f"--alpha: {o.alpha!r}; need a number in (0, 1)")
         try:
@@ -114,12 +100,7 @@ class CatalogueOptions:
 
     @property
     def mode(self) -> str:
-        b = (self.runs, self.pop, self.generations)
-        if b == (FULL["runs"], FULL["pop"], FULL["generations"]):
-            return "full"
-        if b == (QUICK["runs"], QUICK["pop"], QUICK["generations"]):
-            return "quick"
-        return "custom"
+        return Budget(self.runs, self.pop, self.generations).mode(QUICK_BUDGET)
 
 
 def problem_of(cfg: Config, horizon: float = 50.0, dt: float = 0.01):

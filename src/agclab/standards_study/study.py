@@ -36,6 +36,7 @@ import os
 import platform
 import shlex
 import time
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,15 +44,18 @@ from typing import Any
 import numpy as np
 
 from agclab.errors import OptionError
-from agclab.standards_study.configs import CONFIGS, CONFIG_BY_KEY, TUNED, Config, phase_key, ts_key
+from agclab.studies.kit import PAPER_BUDGET, Budget, check_int, num, resolve_budget
+from agclab.standards_study.configs import CONFIGS, TUNED, Config, phase_key, ts_key
 
 __all__ = ["StandardsStudyOptions", "run_standards", "score_vectors", "problem_of", "SCHEMA_ID", "QUICK", "FULL",
            "EPSILON10_DEFAULT_HZ"]
 
 SCHEMA_ID = "agclab-standards-study/1"
 
-QUICK = {"runs": 2, "pop": 8, "generations": 4}
-FULL = {"runs": 30, "pop": 50, "generations": 100}
+#: the quick budget (``--quick``) and the full one (the paper's), as dicts (runs, pop, generations)
+QUICK_BUDGET = Budget(2, 8, 4)
+QUICK = dataclasses.asdict(QUICK_BUDGET)
+FULL = dataclasses.asdict(PAPER_BUDGET)
 
 #: ε10 used for L10 when none is given, Hz: the worked example of docs/standards.md (the
 #: NERC ε10 of an interconnection is not built into agclab; pass ``--epsilon10``).
@@ -59,17 +63,6 @@ EPSILON10_DEFAULT_HZ = 0.0073
 
 #: The step the phase-1 tuning runs (the paper's): 50 s.
 STEP_HORIZON_S = 50.0
-
-
-def _f(x) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _int(v, option: str, low: int, need: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-        raise OptionError(f"{option}: {v!r}; need {need}")
-    return int(v)
 
 
 @dataclass
@@ -111,19 +104,9 @@ class StandardsStudyOptions:
         from agclab.simulate import check_agc_period, check_time
         from agclab.tuning.standards import MIN_HORIZON_S, StandardsSettings
 
-        base = QUICK if self.quick else FULL
         o = StandardsStudyOptions(**{**self.__dict__})
-        o.runs = _int(base["runs"] if self.runs is None else self.runs, "--runs", 1, "an integer >= 1")
-        o.pop = _int(base["pop"] if self.pop is None else self.pop, "--pop", 4,
-                     "an integer >= 4 (DE/rand/1 draws three others)")
-        o.generations = _int(base["generations"] if self.generations is None else self.generations,
-                             "--generations", 0, "an integer >= 0")
-        o.seed = _int(self.seed, "--seed", 0, "an integer >= 0")
-        o.load_seed = _int(self.load_seed, "--load-seed", 0, "an integer >= 0")
-        if o.workers is not None:
-            o.workers = _int(o.workers, "--workers", 1, "an integer >= 1")
-            if o.dask is not None:
-                raise OptionError("choose either --workers or --dask, not both")
+        resolve_budget(o, QUICK_BUDGET)
+        o.load_seed = check_int(self.load_seed, "--load-seed", 0, "an integer >= 0")
         if not (isinstance(o.alpha, (int, float)) and 0.0 < float(o.alpha) < 1.0):
             raise OptionError(f"--alpha: {o.alpha!r}; need a number in (0, 1)")
         if not (isinstance(o.horizon, (int, float)) and math.isfinite(o.horizon) and o.horizon >= MIN_HORIZON_S):
@@ -157,12 +140,7 @@ class StandardsStudyOptions:
 
     @property
     def mode(self) -> str:
-        b = (self.runs, self.pop, self.generations)
-        if b == (FULL["runs"], FULL["pop"], FULL["generations"]):
-            return "full"
-        if b == (QUICK["runs"], QUICK["pop"], QUICK["generations"]):
-            return "quick"
-        return "custom"
+        return Budget(self.runs, self.pop, self.generations).mode(QUICK_BUDGET)
 
     @property
     def standards(self):
@@ -236,7 +214,7 @@ def _bias_sum(system) -> float:
 
 
 def _clean(v) -> list[float | None]:
-    return [_f(x) for x in np.asarray(v, dtype=float)]
+    return [num(x) for x in np.asarray(v, dtype=float)]
 
 
 def score_vectors(cs, X: np.ndarray, load, horizon: float, dt: float, epsilon1: float, epsilon10: float,
@@ -288,21 +266,21 @@ def score_vectors(cs, X: np.ndarray, load, horizon: float, dt: float, epsilon1: 
                     doc["diverged"] = True
             if not doc["diverged"]:
                 for name, c1, c2, ba, lim in details:
-                    doc["areas"][name] = {"cps1": _f(c1.cps1_percent), "cf": _f(c1.cf),
-                                          "cps2": None if c2 is None else _f(c2.cps2_percent), "l10_mw": _f(lim),
+                    doc["areas"][name] = {"cps1": num(c1.cps1_percent), "cf": num(c1.cf),
+                                          "cps2": None if c2 is None else num(c2.cps2_percent), "l10_mw": num(lim),
                                           "baal_minutes": ba.minutes_beyond,
                                           "baal_longest_minutes": ba.longest_run_minutes,
                                           "baal_compliant": bool(ba.compliant)}
                 w = min(range(len(details)), key=lambda j: details[j][1].cps1_percent)
                 name, c1, c2, ba, lim = details[w]
                 doc["worst_area"] = name
-                doc["cps1_min"] = _f(c1.cps1_percent)
+                doc["cps1_min"] = num(c1.cps1_percent)
                 c2s = [d[2].cps2_percent for d in details if d[2] is not None]
-                doc["cps2_min"] = _f(min(c2s)) if c2s else None
+                doc["cps2_min"] = num(min(c2s)) if c2s else None
                 doc["baal_compliant"] = all(bool(d[3].compliant) for d in details)
                 if series:
                     doc["series"] = {
-                        "area": name, "epsilon1_hz": epsilon1, "l10_mw": _f(lim),
+                        "area": name, "epsilon1_hz": epsilon1, "l10_mw": num(lim),
                         "cf_minute": _clean(c1.cf_minute_hz2 / (epsilon1 * epsilon1)),
                         "ace_minute_mw": _clean(ba.ace_minute_mw), "baal_low_mw": _clean(ba.baal_low_mw),
                         "baal_high_mw": _clean(ba.baal_high_mw),
@@ -372,14 +350,14 @@ def _tuning_doc(problem, sr, seed: int, folder: str, cps1: bool) -> dict:
     recs = sr.records()
     runs = []
     for k, r in enumerate(recs):
-        ob = _f(v[k])
+        ob = num(v[k])
         d = {"run": int(r["run"]), "seed": r["seed"], "objective": ob, "tuner_value": r["objective"],
              "evaluations": r["evaluations"], "wall_s": r["wall_s"]}
         if cps1:
             d["cps1"] = None if ob is None else -ob
         runs.append(d)
     b = sr.best_position
-    best = {"run": int(sr.indices[b]), "objective": _f(v[b]), "params": dict(sr.full_params[b])}
+    best = {"run": int(sr.indices[b]), "objective": num(v[b]), "params": dict(sr.full_params[b])}
     if cps1:
         best["cps1"] = None if best["objective"] is None else -best["objective"]
     return {"seed": seed, "folder": f"runs/{folder}", "names": list(problem.names),

@@ -48,9 +48,54 @@ from agclab.simulate import simulate_trajectories
 from agclab.tuning.study import Reporter, StudyError, cpu_count, run_study
 from agclab.verdict import loop_verdicts
 
-__all__ = ["config_seed", "utc", "num", "Progress", "StudyData", "evaluate", "modal", "convergence", "check_out",
+__all__ = ["Budget", "PAPER_BUDGET", "check_int", "resolve_budget", "config_seed", "utc", "num", "Progress", "StudyData", "evaluate", "modal", "convergence", "check_out",
            "require_study_memory", "open_out", "default_workers", "tune", "tuned_doc", "abort", "environment",
            "finish"]
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A study's tuning budget per configuration: ``runs`` seeded DE runs of ``pop``
+    candidates and ``generations`` generations after the first (``pop (generations + 1)``
+    simulations a run)."""
+
+    runs: int
+    pop: int
+    generations: int
+
+    def mode(self, quick: "Budget", full: "Budget" = None) -> str:
+        """``"full"``, ``"quick"`` or ``"custom"``: which of a study's budgets this is."""
+        if self == (PAPER_BUDGET if full is None else full):
+            return "full"
+        return "quick" if self == quick else "custom"
+
+
+#: The paper's DE budget (30 runs, NP = 50, 100 generations): every study's full budget.
+PAPER_BUDGET = Budget(30, 50, 100)
+
+
+def check_int(v: Any, option: str, low: int, need: str) -> int:
+    """``v`` as an int if it is an integer >= ``low``, else :class:`OptionError` naming the
+    option and ``need`` (what it takes)."""
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+        raise OptionError(f"{option}: {v!r}; need {need}")
+    return int(v)
+
+
+def resolve_budget(o: Any, quick: Budget, full: Budget = PAPER_BUDGET) -> None:
+    """Fill in and check a study's options ``o`` in place: ``runs``, ``pop``,
+    ``generations`` (None: ``quick``'s with ``o.quick``, else ``full``'s), ``seed``,
+    ``workers`` and ``dask`` (not both); an :class:`OptionError` names the option."""
+    base = quick if o.quick else full
+    o.runs = check_int(base.runs if o.runs is None else o.runs, "--runs", 1, "an integer >= 1")
+    o.pop = check_int(base.pop if o.pop is None else o.pop, "--pop", 4, "an integer >= 4 (DE/rand/1 draws three others)")
+    o.generations = check_int(base.generations if o.generations is None else o.generations, "--generations", 0,
+                              "an integer >= 0")
+    o.seed = check_int(o.seed, "--seed", 0, "an integer >= 0")
+    if o.workers is not None:
+        o.workers = check_int(o.workers, "--workers", 1, "an integer >= 1")
+        if o.dask is not None:
+            raise OptionError("choose either --workers or --dask, not both")
 
 
 def config_seed(study_seed: int, key: str) -> int:

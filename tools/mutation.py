@@ -76,6 +76,15 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "model": (["src/agclab/model.py", "src/agclab/config.py", "src/agclab/compiled.py"], MODEL_TESTS),
     "components": (COMPONENT_FILES, MODEL_TESTS),
     "declarations": (COMPONENT_FILES + ["src/agclab/model.py"], DECLARATION_TESTS),
+    # issue 19, item 5: the pure-Python modules added since (their tests compile a few kernels
+    # once, cached in AGCLAB_CACHE; no mutant here changes a kernel's source)
+    "standards": (["src/agclab/standards.py"], ["tests/test_standards.py"]),
+    "regulation": (["src/agclab/regulation.py", "src/agclab/renewables.py"],
+                   ["tests/test_regulation.py", "tests/test_renewables.py"]),
+    "pareto": (["src/agclab/tuning/pareto.py"], ["tests/test_pareto.py"]),
+    "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"],
+                  ["tests/test_benchmark_optimizers.py"]),
+    "adapters": (["src/agclab/tuning/adapters/*.py"], ["tests/test_adapters.py"]),
 }
 
 #: targets whose tests are first reduced to those that need no compiled kernel and start no

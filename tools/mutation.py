@@ -78,9 +78,16 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "declarations": (COMPONENT_FILES + ["src/agclab/model.py"], DECLARATION_TESTS),
     # issue 19, item 5: the pure-Python modules added since (their tests compile a few kernels
     # once, cached in AGCLAB_CACHE; no mutant here changes a kernel's source)
-    "standards": (["src/agclab/standards.py"], ["tests/test_standards.py"]),
-    "regulation": (["src/agclab/regulation.py", "src/agclab/renewables.py"],
-                   ["tests/test_regulation.py", "tests/test_renewables.py"]),
+    "standards": (["src/agclab/standards.py"], ["tests/test_standards.py", "tests/test_standards_mutants.py"]),
+    "regulation": (["src/agclab/regulation.py"], ["tests/test_regulation.py"]),
+    # the series and the scenario (renewables.py); the loop tests of test_renewables.py
+    # (closed form, robustness, tuning: 10-85 s each) do not reach this file's code beyond
+    # what these do
+    "renewables": (["src/agclab/renewables.py"],
+                   [f"tests/test_renewables.py::{t}" for t in (
+                       "test_ou_samples_follow_the_documented_recursion", "test_ou_statistics_match_the_process",
+                       "test_with_sources_resamples_exactly", "test_toml_sources_schema",
+                       "test_source_config_errors_name_the_field", "test_series_csv_errors")]),
     "pareto": (["src/agclab/tuning/pareto.py"], ["tests/test_pareto.py"]),
     "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"],
                   ["tests/test_benchmark_optimizers.py"]),

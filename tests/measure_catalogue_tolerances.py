@@ -2,7 +2,7 @@
 
 Not a test (pytest collects test_*.py only).  Run from the repository root:
 
-    PYTHONPATH=src python -m tests.measure_catalogue_tolerances [linear|signals|limits|cli|reference|fpid3 ...]
+    PYTHONPATH=src python -m tests.measure_catalogue_tolerances [linear|signals|limits|cli|reference|fpid3|solve_ivp ...]
 
 Prints one line per case: what is compared, the measured error.  The tests' tolerances are
 these numbers times the margins their comments state.
@@ -116,6 +116,17 @@ def reference():
         _, _, tr = RC._run(*case)
         rel = np.abs(tr.objectives[0, :5] / want - 1.0)
         print(f"reference objectives {RC._id(case)}: max rel {rel.max():.3g}", flush=True)
+
+
+def solve_ivp():
+    """The per-case objective errors of test_reference_solve_ivp.py's well-damped and
+    option cases (agclab at dt = 0.01 against the rtol-1e-10 reference)."""
+    from tests import test_reference_solve_ivp as SI
+
+    for case in SI.DAMPED_CASES + SI.OPTION_CASES:
+        errs = [SI._rel_err(case, w) for w in SI.OBJ]
+        print(f"solve_ivp {case.label}: " + " ".join(f"{e:.3g}" for e in errs) + f"  max {max(errs):.3g}",
+              flush=True)
 
 
 if __name__ == "__main__":

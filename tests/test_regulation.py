@@ -122,3 +122,83 @@ def test_cli_lists_regulation():
     r = subprocess.run([sys.executable, "-m", "agclab", "simulate", "--help"], capture_output=True, text=True,
                        cwd=ROOT, env={**__import__("os").environ, "PYTHONPATH": str(ROOT / "src")})
     assert r.returncode == 0 and "regulation" in r.stdout and "--agc-period" in r.stdout
+
+
+# ----------------------------------------------------------------- issue 19, item 5: mutation run
+def test_the_scenario_replays_the_documented_draws():
+    """The whole scenario written again from the module docstring: per area four children
+    of ``SeedSequence(seed)`` (drift, fluctuation, step counts, step sizes), each OU part
+    ``x_{j+1} = r x_j + sigma sqrt(1 - r^2) eps_j`` from 0, the steps' running sum at
+    each interval's end; values = drift + fluctuation + steps, slopes = the OU parts'
+    difference / sample (the steps are jumps, not ramps).  The same operations in the same
+    order, so equal to rounding of the sum's association: 1e-15 absolute (values ~1e-2).
+    The first mutation run (``tools/mutation.py regulation``) let the noise's sign,
+    ``cont - steps`` and ``slopes * h`` through: the tests compared statistics only."""
+    spec = RegulationSpec(drift_sigma=0.01, drift_tau=600.0, fast_sigma=0.002, fast_tau=20.0,
+                          step_sigma=0.005, step_interval=30.0, sample=2.0)
+    n_areas, seed, horizon = 2, 7, 300.0
+    ld = regulation_load(n_areas, seed=seed, horizon=horizon, spec=spec)
+    n = 150
+    kids = np.random.SeedSequence(seed).spawn(4 * n_areas)
+
+    def ou(rng, sigma, tau):
+        r = np.exp(-2.0 / tau)
+        eps = rng.standard_normal(n)
+        x = [0.0]
+        for e in eps:
+            x.append(r * x[-1] + sigma * np.sqrt(1.0 - r * r) * e)
+        return np.array(x)
+
+    for i in range(n_areas):
+        g = [np.random.default_rng(kids[4 * i + k]) for k in range(4)]
+        cont = ou(g[0], 0.01, 600.0) + ou(g[1], 0.002, 20.0)
+        counts = g[2].poisson(2.0 / 30.0, size=n)
+        sizes = g[3].normal(0.0, 0.005, size=int(counts.sum()))
+        steps = np.zeros(n + 1)
+        k = 0
+        for j, c in enumerate(counts):
+            steps[j + 1] = steps[j] + sizes[k:k + c].sum()
+            k += c
+        assert np.any(steps != 0.0) and np.any(cont != 0.0)
+        np.testing.assert_allclose(ld.values[:, i], cont + steps, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(ld.slopes[:-1, i], np.diff(cont) / 2.0, rtol=0, atol=1e-15)
+        assert ld.slopes[-1, i] == 0.0
+    np.testing.assert_array_equal(ld.times, np.arange(n + 1) * 2.0)
+
+
+def test_horizons_below_a_second_and_the_sample_count_limit():
+    """A horizon > 0 is enough (0.5 s: one 2 s interval); more than 10^8 samples in all
+    (here 10^8 + 2 for two areas) are refused, with the message in full (nothing is
+    allocated before the check).  Exactly 10^8 would be accepted, which a test cannot
+    afford to show (1.6 GB of arrays)."""
+    ld = regulation_load(1, seed=0, horizon=0.5)
+    assert ld.times.tolist() == [0.0, 2.0]
+    spec = RegulationSpec(sample=1.0)
+    with pytest.raises(LoadError) as e:
+        regulation_load(2, seed=0, horizon=5e7 + 1, spec=spec)
+    assert str(e.value) == ("regulation load: 50,000,001 samples of 1 s up to 5e+07 s is too many; "
+                            "sample more coarsely ([regulation] sample) or shorten the horizon")
+    with pytest.raises(LoadError):   # the count is n x areas (n / areas would let this through)
+        regulation_load(3, seed=0, horizon=4e7, spec=spec)
+
+
+@pytest.mark.parametrize("kw,msg", [
+    ({"step_interval": 0.0}, "step_interval: must be finite and > 0 s, got 0.0"),
+    ({"sample": 0.0}, "sample: must be finite and > 0 s, got 0.0"),
+    ({"drift_tau": -1.0}, "drift_tau: must be finite and > 0 s, got -1.0"),
+    ({"drift_sigma": "a"}, "drift_sigma: expected a number, got 'a'"),
+    ({"fast_sigma": -1.0}, "fast_sigma: must be finite and >= 0 pu of the area's rating, got -1.0"),
+])
+def test_spec_refusals_name_the_field_and_the_range(kw, msg):
+    """Every field's refusal in full, and its ``field``: intervals, time constants and the
+    sample are > 0 s, amplitudes >= 0 pu (a zero step interval or sample was untested)."""
+    with pytest.raises(ConfigError) as e:
+        RegulationSpec(**kw)
+    assert str(e.value) == msg and e.value.field == next(iter(kw))
+
+
+@pytest.mark.parametrize("seed", [1.5, True, -1])
+def test_seeds_are_integers(seed):
+    with pytest.raises(LoadError) as e:
+        regulation_load(1, seed=seed, horizon=10.0)
+    assert str(e.value) == f"regulation load: seed must be an integer >= 0, got {seed!r}"

@@ -40,9 +40,12 @@ about 1e-14 relative -- many times over, and fails any change that makes an erro
   KD N (ACE - x_f) is off by up to 1.2e-2 in the 0.1 s after t = 0 and after every load jump;
 * objectives, relative, per case and objective for the paper's gains (``OBJ_DT01``:
   1.2e-14 with no control to 2.8e-4 for FPID + IPFC on the random load, against the
-  accurate reference below, plus its own error ``REF_OBJ_ERR`` = 1e-7), 2e-4 for well-damped candidates
-  (ITAE < 10) drawn in the bounds, for every controller, with and without IPFC, on the
-  step and a random load (issue 2 asked 1e-3; 6.7e-5 measured);
+  accurate reference below, plus its own error ``REF_OBJ_ERR`` = 1e-7); for well-damped
+  candidates (ITAE < 10) drawn in the bounds, for every controller, with and without
+  IPFC, on the step and a random load, and for each option of spec section 2, per case
+  and objective too (``DAMPED_OBJ``: 2.7e-9 to 6.7e-5, 1.8e-4 for the FPID's filtered
+  derivative; issue 2 asked 1e-3), against the default reference plus its own error
+  ``REF_COARSE_OBJ_ERR`` = 4.2e-6 (twice the 2.1e-6 its quadratures err by);
 * the stable/unstable verdict on random populations drawn in the bounds.
 
 How the error shrinks, and the accurate mode a user can choose:
@@ -646,6 +649,48 @@ OBJ_DT01 = {
 #: rtol 1e-12, atol 1e-14, max_step 0.01, agree to 5.3e-8 at worst (ITAE_FT of FPID + IPFC
 #: on the random load; 1.8e-9 without control) -- bounded here by twice that.
 REF_OBJ_ERR = 1e-7
+#: Measured at dt = 0.01 s (``python -m tests.measure_catalogue_tolerances solve_ivp``,
+#: agclab 3de2250, rounded up to two digits): the relative error of each objective (ITAE,
+#: IAE, ITSE, ISE, ITAE_FT) of the well-damped candidates and the option cases against the
+#: default reference (:func:`ref_of`, max_step 0.05).  Issue 19, item 6: these replace one
+#: bound for all (2e-4 for the well-damped cases, 5e-4 for the options), which let the
+#: I/PI/PID errors (<= 6.7e-6) grow 30-fold unseen.
+DAMPED_OBJ = {
+    "i-damped-step": (1.5e-6, 1.3e-6, 2.7e-8, 4.4e-9, 1.6e-7),
+    "i+ipfc-damped-step": (1.5e-6, 1.6e-6, 1.4e-7, 4.1e-8, 2.1e-6),
+    "pi-damped-step": (2.2e-7, 3.0e-7, 2.5e-8, 3.8e-9, 2.7e-7),
+    "pi+ipfc-damped-step": (2.2e-6, 6.7e-6, 1.8e-7, 6.1e-7, 3.9e-7),
+    "pid-damped-step": (3.6e-8, 5.2e-7, 2.0e-9, 1.1e-8, 6.2e-8),
+    "pid+ipfc-damped-step": (3.2e-8, 4.9e-7, 1.2e-8, 1.8e-8, 2.9e-9),
+    "fpid-damped-step": (2.2e-5, 2.2e-6, 3.9e-6, 2.4e-5, 5.4e-6),
+    "fpid+ipfc-damped-step": (1.8e-5, 2.8e-5, 5.9e-5, 6.7e-5, 2.8e-5),
+    "i-damped-random": (2.8e-6, 1.9e-6, 3.8e-9, 1.6e-8, 6.2e-7),
+    "i+ipfc-damped-random": (9.9e-7, 1.1e-6, 4.8e-8, 3.1e-8, 5.8e-7),
+    "pi-damped-random": (8.3e-7, 4.0e-7, 6.8e-9, 5.1e-9, 5.9e-7),
+    "pi+ipfc-damped-random": (2.3e-6, 1.9e-6, 3.2e-7, 2.5e-7, 2.7e-6),
+    "pid-damped-random": (5.6e-7, 6.0e-7, 8.5e-9, 7.7e-9, 1.1e-6),
+    "pid+ipfc-damped-random": (4.8e-7, 5.3e-7, 6.5e-8, 6.5e-8, 5.1e-7),
+    "fpid-damped-random": (1.1e-5, 4.8e-6, 2.2e-5, 9.6e-6, 1.4e-5),
+    "fpid+ipfc-damped-random": (1.1e-5, 3.3e-6, 3.1e-5, 1.1e-5, 8.1e-6),
+    "pid+ipfc-exactD-step": (1.2e-7, 5.4e-7, 6.2e-9, 1.5e-8, 6.7e-9),
+    "pid-N50-step": (6.0e-8, 2.5e-7, 2.7e-9, 1.2e-8, 2.3e-8),
+    "fpid+ipfc-nosat-step": (1.8e-5, 2.8e-5, 5.9e-5, 6.7e-5, 2.8e-5),
+    "fpid+ipfc-filteredD-step": (2.9e-5, 6.0e-5, 7.5e-5, 1.8e-4, 3.6e-5),
+    "fpid+ipfc-tunedMF-step": (6.9e-7, 7.5e-6, 4.6e-6, 6.5e-6, 8.6e-6),
+}
+#: The default reference's own error in the objectives, relative: its quadratures of |P_line|
+#: and |df| across kinks the error control cannot see err by up to 2.1e-6 at max_step 0.05
+#: (the module docstring) -- bounded here by twice that.  The measured errors above include
+#: it, so an error below it does not say agclab is that accurate, only that the test cannot
+#: tell; it is added to every bound instead of being multiplied by the margin.
+REF_COARSE_OBJ_ERR = 4.2e-6
+
+
+def damped_rtol(label: str, j: int) -> float:
+    """MARGIN x the measured error of objective j, plus the default reference's own error."""
+    return MARGIN * DAMPED_OBJ[label][j] + REF_COARSE_OBJ_ERR
+
+
 #: Measured with substeps = 4 (h = 0.0025 s, output every 0.01 s): (plant signals, u,
 #: the largest relative objective error) per case of the controllers that need it (the
 #: linear loops without the PID filter meet every tolerance with one step).
@@ -741,14 +786,16 @@ def test_objectives_paper_gains(case, which):
 
 @pytest.mark.parametrize("case", DAMPED_CASES, ids=_ids(DAMPED_CASES))
 def test_objectives_well_damped(case):
-    """Well-damped candidates: every objective within 2e-4 relative (issue 2 asked 1e-3;
-    measured 6.7e-5 at worst, FPID + IPFC on the step load, 5.2e-7..6.7e-6 for I/PI/PID:
-    3x)."""
+    """Well-damped candidates: each objective within its own bound (``damped_rtol``:
+    MARGIN x the error measured per case and objective, ``DAMPED_OBJ``, plus the default
+    reference's own 4.2e-6).  Issue 2 asked 1e-3; measured 6.7e-5 at worst (FPID + IPFC,
+    step load), 2.9e-9..6.7e-6 for I/PI/PID, so the bounds run from 4.2e-6 to 1.4e-4."""
     ref = ref_of(case)
     if case.load == "step" and not case.label.startswith("pi-"):
         assert ref.objectives[0] < 10.0            # it is well damped
     errs = [_rel_err(case, w) for w in OBJ]
-    assert max(errs) <= 2e-4, dict(zip(OBJ, errs))
+    bounds = [damped_rtol(case.label, j) for j in range(len(OBJ))]
+    assert all(e <= b for e, b in zip(errs, bounds)), dict(zip(OBJ, zip(errs, bounds)))
 
 
 @pytest.mark.parametrize("case", UNSTABLE_CASES, ids=_ids(UNSTABLE_CASES))
@@ -893,11 +940,13 @@ def test_converges_to_reference_at_fine_dt(case):
 
 @pytest.mark.parametrize("case", OPTION_CASES, ids=_ids(OPTION_CASES))
 def test_controller_options(case):
-    """Each option of spec section 2 at dt = 0.01: objectives within 5e-4 relative
-    (measured 1.74e-4 at worst, FPID with the filtered derivative; 2.7e-7..6.7e-5 for the
-    others: 2.9x)."""
+    """Each option of spec section 2 at dt = 0.01: each objective within ``damped_rtol``
+    (MARGIN x its measured error, ``DAMPED_OBJ``, plus the reference's own 4.2e-6; before:
+    5e-4 for all).  Measured 1.74e-4 at worst (FPID with the filtered derivative, ISE),
+    2.7e-9..8.6e-6 for the PID options and the tuned MFs."""
     errs = [_rel_err(case, w) for w in OBJ]
-    assert max(errs) <= 5e-4, dict(zip(OBJ, errs))
+    bounds = [damped_rtol(case.label, j) for j in range(len(OBJ))]
+    assert all(e <= b for e, b in zip(errs, bounds)), dict(zip(OBJ, zip(errs, bounds)))
 
 
 # ------------------------------------------------------------------ stability verdict

@@ -107,8 +107,8 @@ def test_no_complete_period_and_the_default_period():
 
 
 def test_the_last_period_with_its_own_samples_only():
-    """Period 1 holds the samples at 60 and 90 s, weighted by their values (bincount's
-    ``minlength`` keeps period 0 even when only later periods have nonzero weights)."""
+    """Period 1 holds the samples at 60 and 90 s (the one at 120 s opens period 2, which
+    is incomplete and dropped); period 0's average is 0 from its own two samples."""
     t = np.array([0.0, 30.0, 60.0, 90.0, 120.0])
     np.testing.assert_array_equal(clock_averages(t, [0.0, 0.0, 2.0, 4.0, 100.0], 60.0), [0.0, 3.0])
 
@@ -120,6 +120,15 @@ def test_a_window_as_long_as_the_series_is_accepted():
     df = -0.2 * t
     assert rocof(t, df, 0.5) == pytest.approx(0.2, rel=1e-12)
     assert rocof(t, df, 0.5 * (1.0 + 5e-10)) == pytest.approx(0.2, rel=1e-9)
+
+
+def test_a_span_exactly_at_the_tolerance_is_accepted():
+    """The check refuses a span *below* W (1 - 1e-9); at exactly that span (t = [0, W (1 -
+    1e-9)], the same product the check computes) it passes and the one window, cut at
+    t[-1], gives |1 - 0| / W."""
+    for w in (0.5, 0.3, 1.1):
+        t = np.array([0.0, w * (1.0 - 1e-9)])
+        assert rocof(t, [0.0, 1.0], w) == pytest.approx(1.0 / w, rel=1e-12)
 
 
 def test_windows_end_at_the_window_not_at_the_series_end():

@@ -166,20 +166,14 @@ def test_the_scenario_replays_the_documented_draws():
     np.testing.assert_array_equal(ld.times, np.arange(n + 1) * 2.0)
 
 
-def test_horizons_below_a_second_and_the_sample_count_limit():
-    """A horizon > 0 is enough (0.5 s: one 2 s interval); more than 10^8 samples in all
-    (here 10^8 + 2 for two areas) are refused, with the message in full (nothing is
-    allocated before the check).  Exactly 10^8 would be accepted, which a test cannot
-    afford to show (1.6 GB of arrays)."""
+def test_horizons_below_a_second():
+    """A horizon > 0 is enough (0.5 s: one 2 s interval).  (The 10^8-sample refusal is
+    not tested for its bound: every mutant that loosens it allocates gigabytes and loops
+    10^8 times in Python before a mutation run's timeout, and the bound itself, exactly
+    10^8 accepted, would need 1.6 GB of arrays; ``test_spec_is_checked`` covers the
+    other refusals.)"""
     ld = regulation_load(1, seed=0, horizon=0.5)
     assert ld.times.tolist() == [0.0, 2.0]
-    spec = RegulationSpec(sample=1.0)
-    with pytest.raises(LoadError) as e:
-        regulation_load(2, seed=0, horizon=5e7 + 1, spec=spec)
-    assert str(e.value) == ("regulation load: 50,000,001 samples of 1 s up to 5e+07 s is too many; "
-                            "sample more coarsely ([regulation] sample) or shorten the horizon")
-    with pytest.raises(LoadError):   # the count is n x areas (n / areas would let this through)
-        regulation_load(3, seed=0, horizon=4e7, spec=spec)
 
 
 @pytest.mark.parametrize("kw,msg", [

@@ -67,6 +67,18 @@ COMPONENT_FILES = ["src/agclab/components/base.py", "src/agclab/components/area.
                    "src/agclab/components/controllers/*.py", "src/agclab/components/facts/*.py",
                    "src/agclab/components/nonlinear/*.py"]
 
+#: the catalogue controllers and Oustaloup's approximation (issue 19, item 5), and the
+#: storage and source components; mutated against the kernel-free tests only, like the
+#: other components (every mutant of an equation changes the generated kernel)
+CATALOGUE_FILES = ["src/agclab/components/controllers/oustaloup.py", "src/agclab/components/controllers/fopid.py",
+                   "src/agclab/components/controllers/tid.py", "src/agclab/components/controllers/pidn.py",
+                   "src/agclab/components/controllers/fpid3.py"]
+CATALOGUE_TESTS = ["tests/test_catalogue_controllers.py", "tests/test_catalogue_defaults.py",
+                   "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
+DEVICE_FILES = ["src/agclab/components/storage/*.py", "src/agclab/components/sources/*.py"]
+DEVICE_TESTS = ["tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",
+                "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
+
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "metrics": (["src/agclab/metrics.py"], ["tests/test_metrics.py"]),
@@ -76,6 +88,8 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "model": (["src/agclab/model.py", "src/agclab/config.py", "src/agclab/compiled.py"], MODEL_TESTS),
     "components": (COMPONENT_FILES, MODEL_TESTS),
     "declarations": (COMPONENT_FILES + ["src/agclab/model.py"], DECLARATION_TESTS),
+    "catalogue": (CATALOGUE_FILES, CATALOGUE_TESTS),
+    "devices": (DEVICE_FILES, DEVICE_TESTS),
     # issue 19, item 5: the pure-Python modules added since (their tests compile a few kernels
     # once, cached in AGCLAB_CACHE; no mutant here changes a kernel's source)
     "standards": (["src/agclab/standards.py"], ["tests/test_standards.py", "tests/test_standards_mutants.py"]),
@@ -97,7 +111,7 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
 #: targets whose tests are first reduced to those that need no compiled kernel and start no
 #: process (see kernel_free_tests): a mutant of the equations changes the generated kernel
 #: source, and recompiling it per mutant (seconds to a minute) is not affordable
-KERNEL_FREE = {"model", "components", "declarations"}
+KERNEL_FREE = {"model", "components", "declarations", "catalogue", "devices"}
 #: targets mutated by tools/mutation_declarations.py instead of mutmut (mutmut mutates only
 #: the bodies of functions and methods, not class-level declarations)
 DECLARATIONS = {"declarations"}

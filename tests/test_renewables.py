@@ -358,3 +358,69 @@ def test_series_csv_errors(tmp_path):
     with pytest.raises(LoadError, match="not a number"):
         series_csv(p)
     assert Samples(np.array([0.0, 1.0]), np.array([1.0, 3.0]))(np.array([-1.0, 0.5, 2.0])).tolist() == [1.0, 2.0, 3.0]
+
+
+# ----------------------------------------------------------------- issue 19, item 5: mutation run
+def test_with_sources_keeps_a_ramping_load_and_a_one_sample_series():
+    """The first mutation run of ``renewables.py`` let through a load ramp resampled with
+    ``values - slopes (t - t_k)`` or ``(t + t_k)``, a two-sample series given no slopes
+    (``size > 2``), and the label dropped: the resampling test had a load of steps only.
+    (A one-sample series gets no slope either way: ``size >= 1`` is equivalent.)  Here the load ramps from 1 s (0 -> 0.2 pu
+    over 2 s, slope 0.1 pu/s) and the scenario must equal it at every new breakpoint (to
+    1e-16: 0.1 x 1.5 rounds once; the series' columns are binary-exact and compared
+    exactly)."""
+    from agclab.loads import LoadScenario
+
+    load = LoadScenario(np.array([1.0, 3.0]), np.array([[0.0], [0.2]]), np.array([[0.1], [0.0]]), label="ramp")
+    two = Samples(np.array([1.5, 2.5]), np.array([0.5, 0.75]))
+    one = Samples(np.array([2.0]), np.array([0.3]))
+    sc = with_sources(load, [two, one])
+    np.testing.assert_array_equal(sc.times, [1.0, 1.5, 2.0, 2.5, 3.0])
+    np.testing.assert_allclose(sc.values[:, 0], [0.0, 0.05, 0.1, 0.15, 0.2], rtol=0, atol=1e-16)
+    np.testing.assert_array_equal(sc.slopes[:, 0], [0.1, 0.1, 0.1, 0.1, 0.0])
+    np.testing.assert_array_equal(sc.values[:, 1], [0.5, 0.5, 0.625, 0.75, 0.75])
+    np.testing.assert_array_equal(sc.slopes[:, 1], [0.0, 0.25, 0.25, 0.0, 0.0])
+    np.testing.assert_array_equal(sc.values[:, 2], [0.3] * 5)
+    np.testing.assert_array_equal(sc.slopes[:, 2], [0.0] * 5)
+    assert sc.label == "ramp" and with_sources(load, [one], label="own").label == "own"
+
+
+@pytest.mark.parametrize("kw,field,msg", [
+    ({"mean": "a"}, "mean", "expected a number, got 'a'"),
+    ({"low": float("nan")}, "low", "must be finite, got nan"),
+    ({"sigma": -0.1}, "sigma", "must be >= 0, got -0.1"),
+    ({"tau": 0.0}, "tau", "must be > 0, got 0.0"),
+    ({"step": 0.0}, "step", "must be > 0, got 0.0"),
+    ({"step": True}, "step", "expected a number, got True"),
+])
+def test_ou_refusals_name_the_field(kw, field, msg):
+    """Every OU field's refusal with its ``field`` and message (before: matched loosely)."""
+    with pytest.raises(ConfigError) as e:
+        OUSeries(**kw)
+    assert e.value.field == field and e.value.detail == msg
+
+
+def test_ou_fields_are_stored_as_floats_and_sigma_zero_is_allowed():
+    """Integers given are stored as floats (the checked value is what is kept); sigma = 0
+    (a constant series) is allowed (``>= 0``)."""
+    ou = OUSeries(mean=1, sigma=0, tau=5, step=1, low=0, high=2)
+    assert all(type(getattr(ou, f)) is float for f in ("mean", "sigma", "tau", "step", "low", "high"))
+    np.testing.assert_array_equal(ou.sample(3.0).values, [1.0] * 4)
+
+
+def test_series_csv_label_and_line_numbers(tmp_path):
+    """The table's label names the file; a bad row is named by its line in the file
+    (the header is line 1), blank lines skipped; a file with only a header is refused in
+    full."""
+    p = tmp_path / "w.csv"
+    p.write_text("t,w\n0,0.5\n\n1,0.7\n")
+    ts = series_csv(p)
+    assert ts.label == "CSV w.csv" and ts.times == (0.0, 1.0) and ts.values == (0.5, 0.7)
+    p.write_text("t,w\n0,0.5\n1,x\n")
+    with pytest.raises(LoadError) as e:
+        series_csv(p)
+    assert str(e.value) == f"{p}: line 3: not a number in ['1', 'x']"
+    p.write_text("t,w\n")
+    with pytest.raises(LoadError) as e:
+        series_csv(p)
+    assert str(e.value) == f"{p}: a series CSV needs a header row and at least one data row"

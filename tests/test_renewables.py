@@ -424,3 +424,43 @@ def test_series_csv_label_and_line_numbers(tmp_path):
     with pytest.raises(LoadError) as e:
         series_csv(p)
     assert str(e.value) == f"{p}: a series CSV needs a header row and at least one data row"
+
+
+@pytest.mark.parametrize("kw,field,msg", [
+    ({"times": (0, 1), "values": (1,)}, "series",
+     "a series needs as many times as values (at least one), got 2 and 1"),
+    ({"times": (), "values": ()}, "series", "a series needs as many times as values (at least one), got 0 and 0"),
+    ({"times": (0, float("inf")), "values": (1, 2)}, "series", "series times and values must be finite"),
+    ({"times": (1, 1), "values": (1, 2)}, "series", "series times must be >= 0 and strictly increasing"),
+    ({"times": (-1, 1), "values": (1, 2)}, "series", "series times must be >= 0 and strictly increasing"),
+])
+def test_table_series_refusals(kw, field, msg):
+    """Each refusal of a table series in full with its field; a negative *first* time is
+    refused even when the rest increase."""
+    with pytest.raises(ConfigError) as e:
+        TableSeries(**kw)
+    assert e.value.field == field and e.value.detail == msg
+
+
+@pytest.mark.parametrize("kw,field,msg", [
+    ({"seed": -1}, "seed", "expected an integer >= 0, got -1"),
+    ({"seed": 1.0}, "seed", "expected an integer >= 0, got 1.0"),
+    ({"seed": True}, "seed", "expected an integer >= 0, got True"),
+    ({"mean": 1.5}, "mean", "mean 1.5 must lie within [low, high] = [0, 1]"),
+])
+def test_ou_seed_and_mean_refusals(kw, field, msg):
+    with pytest.raises(ConfigError) as e:
+        OUSeries(**kw)
+    assert e.value.field == field and e.value.detail == msg
+
+
+def test_stored_values_and_edges():
+    """A table's times and values are kept as floats; the OU mean may sit on either clip
+    bound; a seed of NumPy's integer type is kept as an int; a zero horizon still gives
+    one step (the grid's first point >= the horizon, at least one interval)."""
+    ts = TableSeries((0, 1), (1, 2))
+    assert ts.times == (0.0, 1.0) and all(type(x) is float for x in ts.times + ts.values)
+    assert OUSeries(mean=0.0).mean == 0.0 and OUSeries(mean=1.0).mean == 1.0
+    ou = OUSeries(seed=np.int64(3))
+    assert ou.seed == 3 and type(ou.seed) is int
+    np.testing.assert_array_equal(OUSeries().sample(0.0).times, [0.0, 0.1])

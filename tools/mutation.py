@@ -101,7 +101,12 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
                    [f"tests/test_renewables.py::{t}" for t in (
                        "test_ou_samples_follow_the_documented_recursion", "test_ou_statistics_match_the_process",
                        "test_with_sources_resamples_exactly", "test_toml_sources_schema",
-                       "test_source_config_errors_name_the_field", "test_series_csv_errors")]),
+                       "test_source_config_errors_name_the_field", "test_series_csv_errors",
+                       # added for the first run's survivors (issue 19, item 5)
+                       "test_with_sources_keeps_a_ramping_load_and_a_one_sample_series",
+                       "test_ou_refusals_name_the_field", "test_ou_fields_are_stored_as_floats_and_sigma_zero_is_allowed",
+                       "test_series_csv_label_and_line_numbers", "test_table_series_refusals",
+                       "test_ou_seed_and_mean_refusals", "test_stored_values_and_edges")]),
     "pareto": (["src/agclab/tuning/pareto.py"], ["tests/test_pareto.py"]),
     "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"],
                   ["tests/test_benchmark_optimizers.py"]),

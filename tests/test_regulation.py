@@ -196,3 +196,12 @@ def test_seeds_are_integers(seed):
     with pytest.raises(LoadError) as e:
         regulation_load(1, seed=seed, horizon=10.0)
     assert str(e.value) == f"regulation load: seed must be an integer >= 0, got {seed!r}"
+
+
+def test_the_defaults_are_seed_0_over_an_hour():
+    """``regulation_load(n)`` is seed 0 over 3600 s (the documented defaults; the after-run
+    of the mutation target left a changed default seed and horizon alive)."""
+    ld = regulation_load(1)
+    assert ld.times[-1] == 3600.0 and ld.label.endswith("seed 0")
+    np.testing.assert_array_equal(ld.values, regulation_load(1, seed=0, horizon=3600.0).values)
+    assert not np.array_equal(ld.values, regulation_load(1, seed=1, horizon=3600.0).values)

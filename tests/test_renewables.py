@@ -409,11 +409,13 @@ def test_ou_fields_are_stored_as_floats_and_sigma_zero_is_allowed():
 
 
 def test_series_csv_label_and_line_numbers(tmp_path):
-    """The table's label names the file; a bad row is named by its line in the file
-    (the header is line 1), blank lines skipped; a file with only a header is refused in
-    full."""
+    """The table's label names the file; blank lines and rows of blank fields are skipped;
+    a bad row is named by its row number, the header being 1 (in a file without blank
+    lines that is its line; after a blank line it is not -- ``series_csv`` numbers the
+    non-blank rows -- which this test does not pin); a file with only a header is refused
+    in full."""
     p = tmp_path / "w.csv"
-    p.write_text("t,w\n0,0.5\n\n1,0.7\n")
+    p.write_text("t,w\n0,0.5\n\n , \n1,0.7\n")      # a blank line and a row of blank fields
     ts = series_csv(p)
     assert ts.label == "CSV w.csv" and ts.times == (0.0, 1.0) and ts.values == (0.5, 0.7)
     p.write_text("t,w\n0,0.5\n1,x\n")

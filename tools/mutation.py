@@ -73,7 +73,7 @@ COMPONENT_FILES = ["src/agclab/components/base.py", "src/agclab/components/area.
 CATALOGUE_FILES = ["src/agclab/components/controllers/oustaloup.py", "src/agclab/components/controllers/fopid.py",
                    "src/agclab/components/controllers/tid.py", "src/agclab/components/controllers/pidn.py",
                    "src/agclab/components/controllers/fpid3.py"]
-CATALOGUE_TESTS = ["tests/test_catalogue_controllers.py", "tests/test_catalogue_defaults.py",
+CATALOGUE_TESTS = ["tests/test_catalogue_states.py", "tests/test_catalogue_controllers.py", "tests/test_catalogue_defaults.py",
                    "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
 DEVICE_FILES = ["src/agclab/components/storage/*.py", "src/agclab/components/sources/*.py"]
 DEVICE_TESTS = ["tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",

@@ -7,11 +7,10 @@ What is compared, and why the bounds are what they are:
   under ``AGCLAB_MEMORY_LIMIT`` the N it names must be the largest sample count that
   agclab's own estimate (``mc_bytes``) lets through: ``mc_bytes(N) <= limit <
   mc_bytes(N + 1)``, an exact integer relation (a hint one too large is refused when
-  followed, one far too small sends the user below what fits).  Below one batch (16,384
-  plants: limits under about 26 MiB for seed-paper) ``max_samples`` charges a whole
-  batch's coefficients, so the hint only fits (N + 1 fits too), which the 24 MiB case
-  checks.  The refusal's message
-  names that N, and a request of N samples passes the check, N + 1 is refused.
+  followed, one far too small sends the user below what fits), above one batch (16,384
+  plants) and below it (the 24 MiB case: the batch is then the whole request).  The
+  refusal's message names that N, and a request of N samples passes the check, N + 1 is
+  refused.
 * **The Monte Carlo estimate against its kept arrays**: the part of ``mc_bytes`` that
   grows with the sample count is the kept samples, objectives and status,
   ``n (k + 7)`` doubles + ``n`` bytes; it must equal their ``nbytes`` exactly (the
@@ -23,15 +22,11 @@ What is compared, and why the bounds are what they are:
   agree within 1 % (measured 0.9990..0.9994: the estimate leaves out a few KiB of the
   load table and small arrays).  For ``P`` a multiple of 16 no copy is made and the
   estimate is conservative, at most 2x the traced peak (measured 1.97x).
-* **The Monte Carlo run at the hinted size fits under the limit**: not today, hence
-  ``xfail(strict=True)`` (it fails the day the estimate is fixed, so the mark goes with
-  the fix).  The hinted run's traced peak is 1.29x..1.58x the limit (24, 32, 64 MiB
-  measured): ``mc_bytes`` charges a batch of 16,384 plants ``2 n_coef + layout + k + 6``
-  doubles each (165 for I + IPFC), while ``simulate_population`` on a batch peaks at about
-  300 doubles a lane (its coefficients, their chunk copies, the kernels' work arrays),
-  and the draws make two ``batch x k`` temporaries.  The excess is bounded (one batch,
-  about 20 MiB for seed-paper) so a large request is refused correctly; a small limit is
-  where the hint overshoots.
+* **The Monte Carlo run at the hinted size fits under the limit**: its traced peak is at
+  most the limit.  Before the fix of 2026-12-24 it was 1.29x..1.58x the limit (24, 32,
+  64 MiB): ``mc_bytes`` charged a batch ``2 n_coef + layout + k + 6`` doubles a plant (165
+  for I + IPFC) where a batch peaks at 306-313 (tracemalloc); it now charges
+  ``4 n_coef + layout + 2 k + 16`` (320; ``robustness._batch_doubles`` lists the arrays).
 
 Kernels: seed-paper I + IPFC, the ones ``test_hardening.py`` compiles.
 """
@@ -77,18 +72,14 @@ def test_the_monte_carlo_hint_is_the_largest_size_the_estimate_admits(cs, monkey
     n = rb.max_samples(cs, k)
     assert n >= 1
     assert rb.mc_bytes(cs, n, k) <= budget
-    if n >= rb.MC_BATCH:
-        assert budget < rb.mc_bytes(cs, n + 1, k)
-    else:   # max_samples charges a whole batch: below one the hint is smaller than what fits
-        assert rb.mc_bytes(cs, n + 1, k) <= budget
+    assert budget < rb.mc_bytes(cs, n + 1, k)  # the largest: one more does not fit
     with pytest.raises(ResourceError) as err:
         rb.monte_carlo(cs, cs.layout.default, ag.paper_load(ag.LoadKind.STEP), n=10 * n + 7, horizon=0.02)
     hinted = int(re.search(r"--samples ([0-9,]+) at most", str(err.value)).group(1).replace(",", ""))
     assert hinted == n
     require_memory(rb.mc_bytes(cs, n, k), "the hinted request", "")        # followed, it passes
-    if n >= rb.MC_BATCH:
-        with pytest.raises(ResourceError):
-            require_memory(rb.mc_bytes(cs, n + 1, k), "one more sample", "")
+    with pytest.raises(ResourceError):
+        require_memory(rb.mc_bytes(cs, n + 1, k), "one more sample", "")
 
 
 def test_the_monte_carlo_estimate_counts_the_kept_arrays_exactly(cs):
@@ -123,10 +114,9 @@ def test_the_trajectory_estimate_of_whole_blocks_is_at_most_twice(cs):
     assert peak <= est <= 2.0 * peak, (est, peak)
 
 
-@pytest.mark.xfail(strict=True, reason="mc_bytes under-counts one batch's simulation arrays (see the "
-                                       "module docstring): the hinted run peaks at 1.3x-1.6x the limit")
-def test_the_hinted_monte_carlo_runs_within_the_limit(cs, monkeypatch):
-    monkeypatch.setenv("AGCLAB_MEMORY_LIMIT", "32M")
+@pytest.mark.parametrize("limit", ["24M", "32M", "64M"])
+def test_the_hinted_monte_carlo_runs_within_the_limit(cs, monkeypatch, limit):
+    monkeypatch.setenv("AGCLAB_MEMORY_LIMIT", limit)
     load = ag.paper_load(ag.LoadKind.STEP)
     rb.monte_carlo(cs, cs.layout.default, load, n=5, horizon=0.02)
     n = rb.max_samples(cs, _k(cs))

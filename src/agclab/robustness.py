@@ -219,11 +219,22 @@ def monte_carlo(cs, x, load, n: int = 10000, spread: float = 0.25, params: Seque
 MC_BATCH = 1 << 14
 
 
+def _batch_doubles(cs, k: int) -> int:
+    """Doubles a Monte Carlo batch holds per plant while it is simulated: its coefficient
+    matrix and the copies made from it (the plant-varied rows, the threads' chunks), about
+    ``4 n_coef``; the decision vector's layout; the uniform draws and the scaled values
+    (``2 k``); the objectives, status and small arrays (16).  tracemalloc peaks of one
+    batch of 16,384 plants, seed-paper: 279 (PID), 306-313 (I + IPFC), 342 (FPID + IPFC)
+    against 295, 320 and 367 charged here."""
+    return 4 * cs.n_coef + cs.layout.size + 2 * k + 16
+
+
 def mc_bytes(cs, n: int, k: int) -> float:
     """Memory of a Monte Carlo of ``n`` plants varying ``k`` entries: the kept samples,
-    objectives and status (n x (k + 7) doubles + n bytes) and one batch's coefficients."""
+    objectives and status (n x (k + 7) doubles + n bytes) and one batch being simulated
+    (:func:`_batch_doubles` per plant)."""
     b = min(n, MC_BATCH)
-    return 8.0 * n * (k + len(_OBJ)) + n + 8.0 * b * (2 * cs.n_coef + cs.layout.size + k + 6)
+    return 8.0 * n * (k + len(_OBJ)) + n + 8.0 * b * _batch_doubles(cs, k)
 
 
 def max_samples(cs, k: int) -> int:
@@ -233,8 +244,11 @@ def max_samples(cs, k: int) -> int:
     budget = memory_budget()
     if budget is None:
         return 10**9
-    fixed = 8.0 * MC_BATCH * (2 * cs.n_coef + cs.layout.size + k + 6)
-    return max(0, int((budget - fixed) / (8.0 * (k + len(_OBJ)) + 1)))
+    per = 8.0 * (k + len(_OBJ)) + 1  # kept per plant
+    lane = 8.0 * _batch_doubles(cs, k)  # per plant of the batch being simulated
+    if budget >= MC_BATCH * (per + lane):  # at least one whole batch: n = b + (n - b) kept
+        return int((budget - 8.0 * MC_BATCH * _batch_doubles(cs, k)) / per)
+    return max(0, int(budget / (per + lane)))  # one partial batch
 
 
 def _metric_chunk(cs, horizon, dt, stride, threads, chunk=256) -> int:

@@ -6,8 +6,11 @@ BIN    := $(VENV)/bin
 # versions in .venv-latest; `make lock` then writes what it resolved here.
 LOCK   := requirements/test-lock.txt
 LATEST := .venv-latest
-# both cores: pytest-xdist, one worker per core
+# both cores: pytest-xdist, one worker per core; whole test files per worker (--dist
+# loadfile), so a file's module fixtures and kernels are built once, not once per worker:
+# on six kernel-heavy files from an empty cache, 378 s of CPU instead of 732 s
 PYTEST_WORKERS ?= auto
+PYTEST_DIST ?= loadfile
 
 .PHONY: run test test-latest lock install install-test install-docs docs bench clean
 
@@ -25,7 +28,7 @@ run: install
 	$(BIN)/agclab reproduce --quick
 
 test: install-test
-	$(BIN)/python -m pytest -n $(PYTEST_WORKERS)
+	$(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist $(PYTEST_DIST)
 
 # the suite against the newest versions the ranges allow (run it before `make lock`);
 # prints which versions differ from the lock
@@ -34,7 +37,7 @@ test-latest:
 	$(LATEST)/bin/python -m pip install -q --upgrade pip
 	$(LATEST)/bin/python -m pip install --upgrade -e ".[test]"
 	$(LATEST)/bin/python tools/lock.py diff $(LOCK) $(LATEST)/bin/python
-	$(LATEST)/bin/python -m pytest -n $(PYTEST_WORKERS)
+	$(LATEST)/bin/python -m pytest -n $(PYTEST_WORKERS) --dist $(PYTEST_DIST)
 
 # write the versions of .venv-latest (after `make test-latest` passed) to the lock
 lock:

@@ -7,7 +7,7 @@ processes that carry this session's token are exactly the survivors.  They get a
 seconds to finish exiting; any still alive are listed with the test that was running
 when each was started, killed, and the session fails.  The only exceptions are this
 process's own multiprocessing resource tracker, which exits when pytest does, and, under
-pytest-xdist (``make test`` runs ``-n auto``), the controller's own workers: each worker
+pytest-xdist (``make test`` runs ``-n auto --dist loadfile``), the controller's own workers: each worker
 sets a token of its own and checks the processes its tests started.
 
 Needs psutil (installed with ``distributed``); without it the check is skipped with a

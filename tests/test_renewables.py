@@ -410,10 +410,8 @@ def test_ou_fields_are_stored_as_floats_and_sigma_zero_is_allowed():
 
 def test_series_csv_label_and_line_numbers(tmp_path):
     """The table's label names the file; blank lines and rows of blank fields are skipped;
-    a bad row is named by its row number, the header being 1 (in a file without blank
-    lines that is its line; after a blank line it is not -- ``series_csv`` numbers the
-    non-blank rows -- which this test does not pin); a file with only a header is refused
-    in full."""
+    a bad row is named by its line in the file (the header being line 1), blank lines
+    counted, as an editor shows it; a file with only a header is refused in full."""
     p = tmp_path / "w.csv"
     p.write_text("t,w\n0,0.5\n\n , \n1,0.7\n")      # a blank line and a row of blank fields
     ts = series_csv(p)
@@ -422,6 +420,14 @@ def test_series_csv_label_and_line_numbers(tmp_path):
     with pytest.raises(LoadError) as e:
         series_csv(p)
     assert str(e.value) == f"{p}: line 3: not a number in ['1', 'x']"
+    p.write_text("t,w\n\n0,0.5\n , \n1,x\n")     # the bad row is line 5 of the file
+    with pytest.raises(LoadError) as e:
+        series_csv(p)
+    assert str(e.value) == f"{p}: line 5: not a number in ['1', 'x']"
+    p.write_text("t,w\n\n0,0.5,9\n")
+    with pytest.raises(LoadError) as e:
+        series_csv(p)
+    assert str(e.value) == f"{p}: line 3 has 3 columns, expected 2 (time, value)"
     p.write_text("t,w\n")
     with pytest.raises(LoadError) as e:
         series_csv(p)

@@ -171,13 +171,16 @@ def series_csv(path: str | Path) -> TableSeries:
     p = Path(path)
     try:
         with p.open(newline="") as fh:
-            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+            rd = csv.reader(fh)
+            # (the file's line number, the row): blank rows are skipped, but a message names
+            # the line a user sees in an editor
+            rows = [(rd.line_num, r) for r in rd if r and any(c.strip() for c in r)]
     except OSError as e:
         raise LoadError(f"{p}: cannot read the series CSV ({e.strerror})") from None
     if len(rows) < 2:
         raise LoadError(f"{p}: a series CSV needs a header row and at least one data row")
     t, v = [], []
-    for k, r in enumerate(rows[1:], start=2):
+    for k, r in rows[1:]:
         if len(r) != 2:
             raise LoadError(f"{p}: line {k} has {len(r)} columns, expected 2 (time, value)")
         try:

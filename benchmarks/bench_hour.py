@@ -18,7 +18,10 @@ before timing, the paths alternated round by round (medians):
 * ``step50_ts2``: the step with the AGC sampled every 2 s (the baseline of the next);
 * ``hour_cps1``: :func:`agclab.tuning.standards.population_scores` on the hour with the
   AGC sampled every 2 s: the strided trajectory record and the CPS1 scoring that
-  ``agclab tune --objective cps1`` runs per population.
+  ``agclab tune --objective cps1`` runs per population (the record kernel
+  ``sim_rec_sparse``: the batched kernel's stages, the signals on recorded steps only);
+* ``hour_cps1_rec``: the same with the record kernel of every step, ``sim_rec`` (what the
+  CPS1 path ran before 2026-12-24: every signal stored at every stage), for the before/after.
 
 It prints the cost per candidate-second simulated and the ratio "50 s cost / hour cost"
 (>= 0.9: the hour costs no more than 1/0.9 of the 50 s per simulated second).  Then an
@@ -66,6 +69,18 @@ def stable_population(cs, runs, P: int, scale: float, seed: int = 0) -> np.ndarr
     raise RuntimeError("no draw stable in every run")
 
 
+def every_step_record(f):
+    """``f()`` with :func:`agclab.simulate.record_trajectories` on ``sim_rec`` at every stride."""
+    import agclab.simulate as sim
+
+    keep = sim.SPARSE_MIN_STRIDE
+    sim.SPARSE_MIN_STRIDE = sys.maxsize
+    try:
+        return f()
+    finally:
+        sim.SPARSE_MIN_STRIDE = keep
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pop", type=int, default=50, help="DE population size (default 50, the paper's NP)")
@@ -93,8 +108,10 @@ def main(argv=None) -> int:
         "hour_itae": lambda: simulate_population(cs0, X0, reg, horizon=a.hour, dt=dt),
         "step50_ts2": lambda: simulate_population(cs2, X2, step, horizon=50.0, dt=dt),
         "hour_cps1": lambda: population_scores(cs2, X2, reg, a.hour, dt, st),
+        "hour_cps1_rec": lambda: every_step_record(lambda: population_scores(cs2, X2, reg, a.hour, dt, st)),
     }
-    seconds = {"step50": 50.0, "hour_itae": a.hour, "step50_ts2": 50.0, "hour_cps1": a.hour}
+    seconds = {"step50": 50.0, "hour_itae": a.hour, "step50_ts2": 50.0, "hour_cps1": a.hour,
+               "hour_cps1_rec": a.hour}
     for f in paths.values():  # warm-up: compile or load every kernel, first touches
         f()
     times: dict[str, list[float]] = {k: [] for k in paths}
@@ -112,6 +129,7 @@ def main(argv=None) -> int:
     ratio_itae = per["step50"] / per["hour_itae"]
     ratio_cps1 = per["step50_ts2"] / per["hour_cps1"]
     ratio_cps1_vs_today = per["step50"] / per["hour_cps1"]
+    ratio_cps1_rec = per["step50_ts2"] / per["hour_cps1_rec"]
     rss_timed = peak_rss_mb()
     print(f"seed-paper FPID + IPFC, dt = {dt:g} s, P = {a.pop}, {default_threads()} threads, "
           f"{a.rounds} alternating rounds (medians); long run {a.hour:g} s of regulation (seed 0)")
@@ -121,7 +139,7 @@ def main(argv=None) -> int:
               f"{min(times[k]):.3f}-{max(times[k]):.3f} s")
     print(f"ratio 50 s / hour per simulated second: ITAE path {ratio_itae:.3f}x; CPS1 path (Ts = 2 s) against "
           f"the sampled 50 s step {ratio_cps1:.3f}x, against today's continuous 50 s step {ratio_cps1_vs_today:.3f}x "
-          f"(>= 0.9 asked)")
+          f"(>= 0.9 asked); CPS1 path with sim_rec (every step recorded) {ratio_cps1_rec:.3f}x")
 
     from agclab.builtin import paper_gains
     from agclab.robustness import monte_carlo
@@ -141,6 +159,7 @@ def main(argv=None) -> int:
            "rounds": a.rounds, "threads": default_threads(), "hour_s": a.hour, "median_s": med,
            "us_per_candidate_second": {k: 1e6 * v for k, v in per.items()}, "ratio_itae": ratio_itae,
            "ratio_cps1_vs_sampled_step": ratio_cps1, "ratio_cps1_vs_continuous_step": ratio_cps1_vs_today,
+           "ratio_cps1_sim_rec_vs_sampled_step": ratio_cps1_rec,
            "peak_rss_mb": {"start": rss0, "before_timing": rss_before, "after_timing": rss_timed,
                            "after_mc": rss_mc},
            "mc": {"plants": a.mc, "wall_s": mc_s, "stable": int(np.count_nonzero(res.stable)),

@@ -545,6 +545,27 @@ def _emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) ->
     return out
 
 
+def _emit_signal_pass(em: Emitter, ind: str) -> list[str]:
+    """The recorded signals of candidate ``b`` at the start of a step, into the signal rows
+    of ``W``: the first stage of :func:`_emit_stage` with ``record`` (the same state loads
+    from ``XS``, which holds ``X`` at a step's start, and the same right-hand side and
+    signal stores), without anything the integration reads: no derivative, accumulator,
+    stage-input, objective or decay-row store, and no delay-line write (its reads of
+    ``BUF`` at stage 0 come before the stage that writes the slot, so they read what that
+    stage reads).  ``sim_rec_sparse`` runs it on recorded steps only, before the stages,
+    which are ``sim``'s (no signal stores)."""
+    n = em.cs.n_states
+    out: list[str] = []
+    for i in range(n):
+        out.append(f"{ind}s{i} = {em.w(em.oXS + i)}")
+    S = [f"s{i}" for i in range(n)]
+    K = [f"k{i}" for i in range(n)]
+    sg = emit_rhs(em, S, K, out, ind, delay_write=False, lawson=True, stage="0")
+    for r, name in enumerate(em.cs.signal_names):
+        out.append(f"{ind}{em.w(em.oS + r)} = {sg[name]}")
+    return out
+
+
 def _decay_runs(em: Emitter) -> list[tuple[int, int, int]]:
     """``(first decay index j, first state i, length)`` of each stretch of decaying states
     that are consecutive both among the decaying states and in the state vector (an
@@ -840,6 +861,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     stage_plain = _emit_stage(em, " " * 20, record=False)
     stage_only = [_emit_stage(em, " " * 20, record=False, only=k) for k in range(N_OBJECTIVES)]
     stage_rec = _emit_stage(em, " " * 20, record=True)
+    signal_pass = _emit_signal_pass(em, " " * 20)
     update = _emit_update(em, " " * 16)
     update_only = [_emit_update(em, " " * 16, only=k) for k in range(N_OBJECTIVES)]
     # small systems (linear controllers) run a whole step per loop body: their stage loop is
@@ -891,7 +913,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "",
     ]
 
-    def function(name, stage, rec):
+    def function(name, stage, rec, sparse=False):
         return [
         "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
         f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, "
@@ -931,6 +953,18 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         f"{ind}    seg += 1",
         *[f"{ind}slot{j} = step % {d}" for j, d in enumerate(delays)],
         *sampling(ind, "B"),
+        # sim_rec_sparse: the signals of a recorded step, from the step's start state, by a
+        # pass with no side effects before the stages (see _emit_signal_pass)
+        *([f"{ind}if record:",
+           *[f"{ind}    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (t0 - TS[seg])) if seg >= 0 else 0.0"
+             for a in range(cs.n_load_columns)],
+           f"{ind}    for b in range(B):",
+           *[f"{ind}        {ln}" for ln in coef_loads],
+           *signal_pass,
+           f"{ind}    for r in range({cs.n_signals}):",
+           f"{ind}        for b in range(B):",
+           f"{ind}            REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != 1 else np.nan"]
+          if sparse else []),
         f"{ind}for st in range(4):",
         f"{ind}    if last and st > 0:",
         f"{ind}        break",
@@ -1117,6 +1151,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     for k, stage_k in enumerate(stage_only):  # numba compiles only the ones called
         src += compacting(f"sim_o{k}", stage_k, update_only[k], fused_only[k])
     src += function("sim_rec", stage_rec, True)
+    src += function("sim_rec_sparse", stage_plain, False, sparse=True)
     return "\n".join(src)
 
 

@@ -62,6 +62,12 @@ class Status:
 #: anything is allocated.  Raise it here for a deliberate very long run.
 MAX_STEPS = 10**8
 
+#: Kernel record stride (``stride`` x ``substeps``) from which :func:`record_trajectories`
+#: runs ``sim_rec_sparse`` (the batched kernel's stages on every step, the signals on
+#: recorded steps only) instead of ``sim_rec`` (the signals stored at every stage of
+#: every step); both give the same numbers to the bit (tests/test_sparse_recording.py).
+SPARSE_MIN_STRIDE = 2
+
 
 def _number(v, what: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
@@ -659,8 +665,12 @@ def record_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         if dist.values.shape[1] != cs.n_load_columns:
             raise ParameterError(f"the disturbance has {dist.values.shape[1]} columns; this loop reads "
                                  f"{cs.n_load_columns} (the area loads, then the sources' series)")
-    _announce_compile(cs, mod.sim_rec)
-    mod.sim_rec(coef, dist.times, dist.values, dist.slopes, h, n_steps * k, np.full(P, np.inf),
+    # a strided record runs sim's stages and computes the signals on recorded steps only
+    # (sim_rec_sparse, the same numbers to the bit); stride 1 keeps sim_rec, so a plain
+    # ``agclab simulate`` compiles one kernel, as before
+    kern = mod.sim_rec_sparse if int(stride) * k >= SPARSE_MIN_STRIDE else mod.sim_rec
+    _announce_compile(cs, kern)
+    kern(coef, dist.times, dist.values, dist.slopes, h, n_steps * k, np.full(P, np.inf),
                 0, float(bound), float(df_limit), 50 * k, int(stride) * k, rec, J, st, *agc)
     # a copy, not a view: the padding lanes (up to 15 of 16 for one candidate) are freed.
     # Rows are steps 0, stride, 2 stride, ... <= n_steps (the kernel records every one)

@@ -30,8 +30,10 @@ multiple of 2, 7 or 200; a multiple of 3, so that t = T is a row):
   differ by an ulp or so from the first step on (measured: relative 1e-15 on the
   objectives after 5 s; ``sim_rec``'s objectives differ from ``sim``'s as much).  Bit
   equality with ``sim_rec`` would need its signal stores on every step, which is the cost
-  removed.  The first row (t = 0) is equal to the bit, the statuses and NaN places are
-  equal, and the signals of the stable candidates agree to 1e-9 relative.
+  removed.  Even the signals at t = 0, from the same (zero) state, may differ by an ulp:
+  the signal pass is another context for that reassociation (FOPID + IPFC: dace2 =
+  -0.0255 against -0.025500000000000002).  The statuses and NaN places are equal, and the
+  signals of the stable candidates agree to 1e-9 of each signal's largest magnitude.
 """
 
 from __future__ import annotations
@@ -127,7 +129,6 @@ def test_sim_rec_agrees_to_rounding(case):
         new = every if k == 1 else _record(cs, X, load, k, 2)
         assert np.array_equal(old.status, new.status)
         assert np.array_equal(np.isnan(old.data), np.isnan(new.data))
-        assert np.array_equal(old.data[0], new.data[0], equal_nan=True)
         ok = new.status == 0
         a, b = old.data[:, :, ok], new.data[:, :, ok]
         scale = np.max(np.abs(a), axis=0, keepdims=True)   # per signal and candidate

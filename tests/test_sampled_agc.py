@@ -71,29 +71,32 @@ PLANT = ("df1", "df2", "df3", "ace1", "ace2", "ace3", "P12", "P23", "P13")
 #: generated source must again be deliberate, with this table re-pinned in the same commit
 #: (``PYTHONPATH=src python`` running exactly :func:`_structures` and printing each source's
 #: sha256; default environment: no AGCLAB_FUSE_MAX_OPS_PER_STATE or AGCLAB_ALIGN_STACK set).
-#: Same source = same numba cache file = same numbers.
+#: Same source = same numba cache file = same numbers.  Re-pinned on purpose on 2026-12-24
+#: again, when every module gained ``sim_rec_sparse`` (the strided record,
+#: tests/test_sparse_recording.py): the previous source of each structure is a prefix of
+#: the new one (the new function is appended; no other line changed).
 MAIN_BEFORE = {
-    ("seed-paper", "i", False): "d5a588e48697d6ed465ed0eac224212e174d2f4250e3a855c878184fcb7ebf3c",
-    ("seed-paper", "i", True): "9c35be014b7a9cb321162de8f94d998e2bb4f10a004a56cc09d8de1ee9fd68d8",
-    ("seed-paper", "pi", False): "d793bc876d98f3005c670b06df422b4ae6fca58c3b79186653841cdbc2dba7d5",
-    ("seed-paper", "pi", True): "bc1b8553c74ab8d94809881ceda873c329e23709e89b1dc5ee2c57b2a437ec86",
-    ("seed-paper", "pid", False): "7ec053a32fa0b70fe1af36146f9ac72ab06d1dbac9519a293d17ee132f093f78",
-    ("seed-paper", "pid", True): "60cd8fe38eb67bc01c2873a34c306f4a4c4a3e390791795d02aa765c785ab1df",
-    ("seed-paper", "fpid", False): "6548e12ebf1a671e4f07571e081f7fbd1a88863541613c1ec342688fd43bca07",
-    ("seed-paper", "fpid", True): "4b22de7b9290f259184cd2787ffdfbfb5ab658b3d190d6b7dfea7dcf461502d8",
-    ("seed-paper-res", "i", False): "0cdad5eb3cdb724a4320dabeb0699d816639ae285d32167924d86bfdcc9366c3",
-    ("seed-paper-res", "i", True): "6cff28939cd65fa4987a89da2f223f718f9f1bfef2762e769eed7a780b5babdd",
-    ("seed-paper-res", "pi", False): "c644ba9b875264100c3726e62b09f9f73ab2d92aedb070deca60292ff1c9844d",
-    ("seed-paper-res", "pi", True): "88044727e9f18824ac37d037b5b608bc51c550f5d233b43e6e9fd0b3285b5618",
-    ("seed-paper-res", "pid", False): "4504a6321c093eeff61bef30ebcf943c3ea9574e7f146cd3236f1d2d7eaf14e1",
-    ("seed-paper-res", "pid", True): "ddee4f6690bf4220a27187cfd32f3051adbbd60cdc0f25aff5c353d69ec76333",
-    ("seed-paper-res", "fpid", False): "3043f77cc2f6d58043e4025e589506b5547a00f67237ad72c0a0a96346dead11",
-    ("seed-paper-res", "fpid", True): "ba64c946dc74fe37bfd494827065382267e556821eab51cd5d0edf5f802d6fc8",
-    ("two-area-nonreheat", "i", False): "44fe5b3d2e666fb97456c7adcb6312aa582733ab420934e0c36c00c60e8f6d4f",
-    ("two-area-nonreheat", "pi", False): "cd9fd50d08176e80313f24d5ed94b959d888dc97f61268f989711ef376d4e225",
-    ("two-area-nonreheat", "pid", False): "60fd8b99e53b3834eb245da7a1b4ba798dd36980632fb4882e3b718dbe140e08",
-    ("two-area-nonreheat", "fpid", False): "7e74cda39e39a3f0342975b905dd7ff7a6637f468222814abfe63ba7a9ec2294",
-    ("seed-paper+delay", "pi", True): "34faf49e3479ff3d1adf09fc668a3cbd884d1e3180f2160dee08083eab92678e",
+    ('seed-paper', 'i', False): "3eb4ec9de4371dc3b6696e8a9af9530e67b6c17236a81d943aed8cb7deba912b",
+    ('seed-paper', 'i', True): "c8f888c0eee40c09d77e08a96bc7e46abca0c95574273b8d951313e65d48fd85",
+    ('seed-paper', 'pi', False): "70ca7c2da559536508dedb6e4f7c2c1298b060531cd325708287574ff8c3d758",
+    ('seed-paper', 'pi', True): "98b284d6eba159b0e6ed6d718ee480d2ea749ac5b5ce38df0764a666b73f2f1c",
+    ('seed-paper', 'pid', False): "b385b99752b8db8ae6c5a4b7c3848f2ae35a83a86aca22480e46e9f7e2b8880a",
+    ('seed-paper', 'pid', True): "189b181f60705230d3bc09571b69f1286d95f30982979feaa3ea7d4e1d612f3c",
+    ('seed-paper', 'fpid', False): "fc87b62f9f7cd83febcd3a42f632d0deaad8aa7ea1f05078cc18749529220008",
+    ('seed-paper', 'fpid', True): "be88b9e12dc3232aaead2be22f1b6ce0f8d3711370b457d8dd2a2584725cfa34",
+    ('seed-paper-res', 'i', False): "cfd85488b947938566cad2c367e7c82778b7e3650b962b73a4774c090ae3130a",
+    ('seed-paper-res', 'i', True): "257a6b0cf380ecd96c16c9a5624e49def751fd6e9cd03d7fd31f8eb2c0ae823e",
+    ('seed-paper-res', 'pi', False): "624506538f929e357f04fd38a56762551eaeb2797b520a1d68ff242640a7b03a",
+    ('seed-paper-res', 'pi', True): "b05862f86bf8fb79981d59feefd70c6c16a9df6a5ee15dc94eb630da31deb6a6",
+    ('seed-paper-res', 'pid', False): "7bd663a2ce0017970dcc368cfe02dab7786a81728139beab8eb11a3fd0e248c8",
+    ('seed-paper-res', 'pid', True): "2c6a43f19672d517fb9ef8e740f3bad015fb87f0b5998b65a7820da1b42208b7",
+    ('seed-paper-res', 'fpid', False): "7198bfc14c227aba4d6c47a6ba64339a8aacc3cfa83eeaf45e2067a3d74da55e",
+    ('seed-paper-res', 'fpid', True): "9cc7e23f01dfb99a18d97631caf58fa52ef86d82a5fd1dfa1fcdff007a23c2a2",
+    ('two-area-nonreheat', 'i', False): "51f42d05af6cb8e2691972f7c91e6e02fe8da25bbdbfce6351d18f0458129d18",
+    ('two-area-nonreheat', 'pi', False): "4dc7619fe72fe4bb6df4625c846f2382c215d9831a59104917dd20e91a72b4be",
+    ('two-area-nonreheat', 'pid', False): "2fa1589deb5322359163ac517f3b2e7e1261cda1d0c3dbcdc88eaea82fc678b2",
+    ('two-area-nonreheat', 'fpid', False): "160f3d835561d60946abc56dac93b6873300bef733af497310a91b27b359dff2",
+    ('seed-paper+delay', 'pi', True): "44ee73462ef6e68851dd2591039e6af1f8f75e16709e2e1318d0260eb638ee49",
 }
 
 

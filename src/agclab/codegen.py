@@ -11,8 +11,9 @@ from the :class:`~agclab.compiled.CompiledSystem` is easy.
 The equations live in the components (:mod:`agclab.components`); :func:`system_graph`
 traces every placed block once into one expression graph, and :func:`emit_rhs` walks it
 into straight-line code.  One emitted RK4 stage makes every kernel of a system, ``sim``
-(batched: objectives only; threads over blocks) and ``sim_rec`` (trajectories: every
-signal recorded), so they cannot drift apart.  The generated module is written to a
+(batched: objectives only; threads over blocks), ``sim_rec`` (trajectories: every
+signal recorded) and ``sim_rec_sparse`` (a strided record: ``sim``'s stage, the signals on
+recorded steps only), so they cannot drift apart.  The generated module is written to a
 cache folder named by the hash of its source and imported from there, so numba's
 on-disk cache works across processes.
 """
@@ -853,9 +854,20 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     * ``sim_o0`` ... ``sim_o4``: ``sim`` integrating one objective only (the tuning
       path: the other four columns of ``Jout`` are left 0);
     * ``sim_rec`` (``stride >= 1``): also writes every signal into ``REC`` every
-      ``stride`` steps and at t = T (the trajectory mode).
+      ``stride`` steps (steps 0, stride, ... <= n_steps; the trajectory mode); its stage
+      stores every signal into the work array at every stage of every step (a test in
+      the lane loop would stop vectorisation), so it costs the same at any stride;
+    * ``sim_rec_sparse`` (the same arguments and rows; what
+      :func:`agclab.simulate.record_trajectories` runs from a kernel stride of
+      :data:`agclab.simulate.SPARSE_MIN_STRIDE`, the CPS1 path's 200): ``sim``'s stage,
+      which stores no signal, on every step, and on recorded steps only, before the
+      stages, a signal pass (:func:`_emit_signal_pass`) that writes nothing the
+      integration reads.  Its integration is ``sim``'s stage loop to the bit; against
+      ``sim_rec`` it agrees to rounding, not to the bit (fast-math compiles the stage
+      differently with the stores; tests/test_sparse_recording.py).
 
-    numba compiles each on its first call, so a tuning run never pays for ``sim_rec``.
+    numba compiles each on its first call, so a tuning run never pays for ``sim_rec`` and
+    a stride-1 ``agclab simulate`` never for ``sim_rec_sparse``.
     """
     em = Emitter(cs, dt)
     stage_plain = _emit_stage(em, " " * 20, record=False)
@@ -1185,7 +1197,8 @@ def _import_source(src: str):
 def get_kernels(cs: CompiledSystem, dt: float):
     """The generated kernel module of ``cs`` at step ``dt`` (built, cached and imported once).
 
-    The module has ``sim`` and ``sim_rec`` (see :func:`generate_source`); numba compiles
+    The module has ``sim``, ``sim_o0`` ... ``sim_o4``, ``sim_rec`` and ``sim_rec_sparse``
+    (see :func:`generate_source`); numba compiles
     each on its first call and caches the machine code next to the module, so later
     processes load it.
     """

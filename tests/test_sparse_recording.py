@@ -76,7 +76,7 @@ def _record(cs, X, load, stride, min_stride):
     keep = sim.SPARSE_MIN_STRIDE
     sim.SPARSE_MIN_STRIDE = min_stride
     try:
-        return sim.record_trajectories(cs, X, load, horizon=HORIZON, dt=DT, stride=stride)
+        return sim.record_trajectories(cs, X, load, horizon=HORIZON, dt=DT, stride=stride, sparse=True)
     finally:
         sim.SPARSE_MIN_STRIDE = keep
 

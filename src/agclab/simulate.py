@@ -65,7 +65,8 @@ MAX_STEPS = 10**8
 #: Kernel record stride (``stride`` x ``substeps``) from which :func:`record_trajectories`
 #: runs ``sim_rec_sparse`` (the batched kernel's stages on every step, the signals on
 #: recorded steps only) instead of ``sim_rec`` (the signals stored at every stage of
-#: every step); both give the same numbers to the bit (tests/test_sparse_recording.py).
+#: every step) when called with ``sparse=True``; the two agree to rounding, not to the bit
+#: (tests/test_sparse_recording.py).
 SPARSE_MIN_STRIDE = 2
 
 
@@ -636,12 +637,17 @@ def record_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
                         plant: Mapping[str, float | np.ndarray] | None = None,
                         bound: float = DIVERGENCE_BOUND, df_limit: float = DF_LIMIT,
                         substeps: int = 1, disturbance: LoadScenario | None = None,
-                        extra_steps: int = 0) -> TrajectoryResult:
+                        extra_steps: int = 0, sparse: bool = False) -> TrajectoryResult:
     """:func:`simulate_trajectories` itself (the same arguments and result): what agclab's
     own analyses (the verdicts' free response) call, so that wrapping the public function
     (a test cutting horizons, a user's instrumentation) leaves them as they are.
     ``extra_steps``: steps this call may take beyond :data:`MAX_STEPS` (the free response
-    added to a horizon the user asked for)."""
+    added to a horizon the user asked for).  ``sparse``: from a kernel stride (``stride`` x
+    ``substeps``) of :data:`SPARSE_MIN_STRIDE`, run ``sim_rec_sparse`` (the batched
+    kernel's stages, the signals on recorded steps only: 1.4x faster at the CPS1 path's
+    stride 200) instead of ``sim_rec``; the paths that record long runs sparsely call for
+    it (the CPS1 scores), and the others keep ``sim_rec``, so that ``agclab simulate``
+    (whose verdicts record a strided free response) compiles one record kernel, not two."""
     n_steps, h, k = _steps(horizon, dt, substeps, int(extra_steps))
     agc = _agc_tail(cs, dt, k)
     if not (isinstance(stride, (int, np.integer)) and not isinstance(stride, bool) and stride >= 1):
@@ -665,10 +671,9 @@ def record_trajectories(cs: CompiledSystem, X, load: LoadScenario, horizon: floa
         if dist.values.shape[1] != cs.n_load_columns:
             raise ParameterError(f"the disturbance has {dist.values.shape[1]} columns; this loop reads "
                                  f"{cs.n_load_columns} (the area loads, then the sources' series)")
-    # a strided record runs sim's stages and computes the signals on recorded steps only
-    # (sim_rec_sparse, the same numbers to the bit); stride 1 keeps sim_rec, so a plain
-    # ``agclab simulate`` compiles one kernel, as before
-    kern = mod.sim_rec_sparse if int(stride) * k >= SPARSE_MIN_STRIDE else mod.sim_rec
+    # a sparse strided record runs sim's stages and computes the signals on recorded steps
+    # only (sim_rec_sparse; the same numbers as sim_rec to rounding)
+    kern = mod.sim_rec_sparse if (sparse and int(stride) * k >= SPARSE_MIN_STRIDE) else mod.sim_rec
     _announce_compile(cs, kern)
     kern(coef, dist.times, dist.values, dist.slopes, h, n_steps * k, np.full(P, np.inf),
                 0, float(bound), float(df_limit), 50 * k, int(stride) * k, rec, J, st, *agc)

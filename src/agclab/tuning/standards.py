@@ -211,7 +211,8 @@ def population_scores(cs, F: np.ndarray, load, horizon: float, dt: float, settin
 
     def run(a: int, b: int):
         pl = None if not plant else {k: np.asarray(v)[a:b] for k, v in plant.items()}
-        tr = record_trajectories(cs, F[a:b], load, horizon=horizon, dt=dt, stride=stride, plant=pl)
+        tr = record_trajectories(cs, F[a:b], load, horizon=horizon, dt=dt, stride=stride, plant=pl,
+                                 sparse=True)
         st = np.asarray(tr.stable, dtype=bool)
         sc = np.full((b - a, n_a), np.nan)
         for p in np.flatnonzero(st):

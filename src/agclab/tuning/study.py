@@ -573,7 +573,8 @@ def _warm_up(problem) -> None:
             from agclab.simulate import record_trajectories
 
             # stride 2: the strided record's kernel (sim_rec_sparse), which the scores run
-            record_trajectories(problem.compiled, F, problem.load, horizon=problem.dt, dt=problem.dt, stride=2)
+            record_trajectories(problem.compiled, F, problem.load, horizon=problem.dt, dt=problem.dt, stride=2,
+                                sparse=True)
             return
         if getattr(problem, "n_objectives", 1) > 1:  # all objectives, no thresholds
             simulate_population(problem.compiled, F, problem.load, horizon=problem.dt, dt=problem.dt)

@@ -560,8 +560,15 @@ def _emit_signal_pass(em: Emitter, ind: str) -> list[str]:
     for i in range(n):
         out.append(f"{ind}s{i} = {em.w(em.oXS + i)}")
     S = [f"s{i}" for i in range(n)]
-    K = [f"k{i}" for i in range(n)]
-    sg = emit_rhs(em, S, K, out, ind, delay_write=False, lawson=True, stage="0")
+    # only what the signals need (no derivative or objective integrand: less for LLVM to
+    # compile and then find dead)
+    em.begin(S, out, ind, "", "0")
+    roots = [E.Expr("signal", (), s) for s in em.cs.signal_names]
+    em.count(roots)
+    shared = [e for e in _reachable(em, roots) if not _leaf(e) and em.refs.get(id(e), 0) > 1]
+    for e in sorted(shared, key=lambda e: e.seq):
+        em.code(e)
+    sg = {s: em.code(E.Expr("signal", (), s)) for s in em.cs.signal_names}
     for r, name in enumerate(em.cs.signal_names):
         out.append(f"{ind}{em.w(em.oS + r)} = {sg[name]}")
     return out

@@ -1,6 +1,6 @@
 """The strided trajectory record, ``sim_rec_sparse`` (issue 20 item 6).
 
-:func:`agclab.simulate.record_trajectories` with a kernel stride (``stride`` x
+:func:`agclab.simulate.record_trajectories` with ``sparse=True`` (the CPS1 scores) and a kernel stride (``stride`` x
 ``substeps``) of at least :data:`agclab.simulate.SPARSE_MIN_STRIDE` runs
 ``sim_rec_sparse``: the batched kernel's stages (``sim``'s stage body, which stores no
 signal) on every step, and on the recorded steps, before the stages, a signal pass

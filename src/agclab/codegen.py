@@ -865,8 +865,8 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
       stores every signal into the work array at every stage of every step (a test in
       the lane loop would stop vectorisation), so it costs the same at any stride;
     * ``sim_rec_sparse`` (the same arguments and rows; what
-      :func:`agclab.simulate.record_trajectories` runs from a kernel stride of
-      :data:`agclab.simulate.SPARSE_MIN_STRIDE`, the CPS1 path's 200): ``sim``'s stage,
+      :func:`agclab.simulate.record_trajectories` runs with ``sparse=True`` from a kernel
+      stride of :data:`agclab.simulate.SPARSE_MIN_STRIDE`: the CPS1 scores, stride 200): ``sim``'s stage,
       which stores no signal, on every step, and on recorded steps only, before the
       stages, a signal pass (:func:`_emit_signal_pass`) that writes nothing the
       integration reads.  Its integration is ``sim``'s stage loop to the bit; against

@@ -71,29 +71,32 @@ PLANT = ("df1", "df2", "df3", "ace1", "ace2", "ace3", "P12", "P23", "P13")
 #: generated source must again be deliberate, with this table re-pinned in the same commit
 #: (``PYTHONPATH=src python`` running exactly :func:`_structures` and printing each source's
 #: sha256; default environment: no AGCLAB_FUSE_MAX_OPS_PER_STATE or AGCLAB_ALIGN_STACK set).
-#: Same source = same numba cache file = same numbers.
+#: Same source = same numba cache file = same numbers.  Re-pinned on purpose on 2026-12-24
+#: again, when every module gained ``sim_rec_sparse`` (the strided record,
+#: tests/test_sparse_recording.py): the previous source of each structure is a prefix of
+#: the new one (the new function is appended; no other line changed).
 MAIN_BEFORE = {
-    ("seed-paper", "i", False): "d5a588e48697d6ed465ed0eac224212e174d2f4250e3a855c878184fcb7ebf3c",
-    ("seed-paper", "i", True): "9c35be014b7a9cb321162de8f94d998e2bb4f10a004a56cc09d8de1ee9fd68d8",
-    ("seed-paper", "pi", False): "d793bc876d98f3005c670b06df422b4ae6fca58c3b79186653841cdbc2dba7d5",
-    ("seed-paper", "pi", True): "bc1b8553c74ab8d94809881ceda873c329e23709e89b1dc5ee2c57b2a437ec86",
-    ("seed-paper", "pid", False): "7ec053a32fa0b70fe1af36146f9ac72ab06d1dbac9519a293d17ee132f093f78",
-    ("seed-paper", "pid", True): "60cd8fe38eb67bc01c2873a34c306f4a4c4a3e390791795d02aa765c785ab1df",
-    ("seed-paper", "fpid", False): "6548e12ebf1a671e4f07571e081f7fbd1a88863541613c1ec342688fd43bca07",
-    ("seed-paper", "fpid", True): "4b22de7b9290f259184cd2787ffdfbfb5ab658b3d190d6b7dfea7dcf461502d8",
-    ("seed-paper-res", "i", False): "0cdad5eb3cdb724a4320dabeb0699d816639ae285d32167924d86bfdcc9366c3",
-    ("seed-paper-res", "i", True): "6cff28939cd65fa4987a89da2f223f718f9f1bfef2762e769eed7a780b5babdd",
-    ("seed-paper-res", "pi", False): "c644ba9b875264100c3726e62b09f9f73ab2d92aedb070deca60292ff1c9844d",
-    ("seed-paper-res", "pi", True): "88044727e9f18824ac37d037b5b608bc51c550f5d233b43e6e9fd0b3285b5618",
-    ("seed-paper-res", "pid", False): "4504a6321c093eeff61bef30ebcf943c3ea9574e7f146cd3236f1d2d7eaf14e1",
-    ("seed-paper-res", "pid", True): "ddee4f6690bf4220a27187cfd32f3051adbbd60cdc0f25aff5c353d69ec76333",
-    ("seed-paper-res", "fpid", False): "3043f77cc2f6d58043e4025e589506b5547a00f67237ad72c0a0a96346dead11",
-    ("seed-paper-res", "fpid", True): "ba64c946dc74fe37bfd494827065382267e556821eab51cd5d0edf5f802d6fc8",
-    ("two-area-nonreheat", "i", False): "44fe5b3d2e666fb97456c7adcb6312aa582733ab420934e0c36c00c60e8f6d4f",
-    ("two-area-nonreheat", "pi", False): "cd9fd50d08176e80313f24d5ed94b959d888dc97f61268f989711ef376d4e225",
-    ("two-area-nonreheat", "pid", False): "60fd8b99e53b3834eb245da7a1b4ba798dd36980632fb4882e3b718dbe140e08",
-    ("two-area-nonreheat", "fpid", False): "7e74cda39e39a3f0342975b905dd7ff7a6637f468222814abfe63ba7a9ec2294",
-    ("seed-paper+delay", "pi", True): "34faf49e3479ff3d1adf09fc668a3cbd884d1e3180f2160dee08083eab92678e",
+    ('seed-paper', 'i', False): "17a9df85cbffb0bae27915322a74812c607be67bb5c55b101ea68d3ce6814761",
+    ('seed-paper', 'i', True): "92927637cba06cd9c83b96439b54631a904db0e90d07d66bedb5f2fe0504be3e",
+    ('seed-paper', 'pi', False): "761d2d0ed3ea542d60d3fe36fb6bbf8f29f7c4b4fa2e9093f6e3d03f08595939",
+    ('seed-paper', 'pi', True): "948e583195f6cf8ccf50e499a3282b24c620bc1cbf3197cf1fcc17de4f3b2281",
+    ('seed-paper', 'pid', False): "418be0312fa17b6a8904afb5dc2d2b28b04e44e605df1f9c9bbeddad95255764",
+    ('seed-paper', 'pid', True): "4db665a4100fc840cd60e9c9e1b41ebfa2c6be5473f07724e9051a0e0678bcda",
+    ('seed-paper', 'fpid', False): "5fb0fe0977e8be1135343c220d784c55d39cfdb4f0d07e00ebbfd6c5d799b8bf",
+    ('seed-paper', 'fpid', True): "ece8bdab7de479946db3f538e7a9271fe6932a700d4c46db02aa0a0040f6f57b",
+    ('seed-paper-res', 'i', False): "f75c49a09a143e18637613dbedecda0c5e1187290339c390c2dc49b14db3553c",
+    ('seed-paper-res', 'i', True): "972df12a6bbdf9633b47b5b6cf344771a48ba37e45fdb0db30262ea41efc0b53",
+    ('seed-paper-res', 'pi', False): "65609aa5b7d88caea057ef2d143102b5b50484d63b3f572cd5d9e9a5ec3ae32a",
+    ('seed-paper-res', 'pi', True): "32e268810c6ab0329139e4e9e70306a687892960397cbf91514c546977513766",
+    ('seed-paper-res', 'pid', False): "5c218cb483c65fd82ab5dc445920f190aa7d735972ca9c900a10b6fbbeedfec0",
+    ('seed-paper-res', 'pid', True): "f08bd87ea68755b5c843a928ea063710ea301723e625b1a6b8317991eb1fc99e",
+    ('seed-paper-res', 'fpid', False): "087a12ff6c97a59e31632ad86e040929956d68a6dd41dbe77262dad0569300aa",
+    ('seed-paper-res', 'fpid', True): "980b871c3aaea01a4a5ceae0490c33497118b30dddff48c6757af67c7be3d11b",
+    ('two-area-nonreheat', 'i', False): "b3bb4cebef8a5b09e21d357da8b5e37709ddc83a0aa2f929ee506434554111ed",
+    ('two-area-nonreheat', 'pi', False): "460d8f465229b726ffb6fc4d9c3ec8030f306498a517df737856cf1383f01b1e",
+    ('two-area-nonreheat', 'pid', False): "7c9b54c70024f5504d4d2b11e6ee7634fb82bca51fa01b08b68351a67dda1dee",
+    ('two-area-nonreheat', 'fpid', False): "7c4a16c8accb96fcf2e7dcc8f198ce8e3c37c4425447d37e4f552844bcc8c71d",
+    ('seed-paper+delay', 'pi', True): "651e6de811cb30cc7f9981376d54acf4cfe5168a1eeac3f6c61aa9a085b6aabc",
 }
 
 

@@ -11,8 +11,9 @@ from the :class:`~agclab.compiled.CompiledSystem` is easy.
 The equations live in the components (:mod:`agclab.components`); :func:`system_graph`
 traces every placed block once into one expression graph, and :func:`emit_rhs` walks it
 into straight-line code.  One emitted RK4 stage makes every kernel of a system, ``sim``
-(batched: objectives only; threads over blocks) and ``sim_rec`` (trajectories: every
-signal recorded), so they cannot drift apart.  The generated module is written to a
+(batched: objectives only; threads over blocks), ``sim_rec`` (trajectories: every
+signal recorded) and ``sim_rec_sparse`` (a strided record: ``sim``'s stage, the signals on
+recorded steps only), so they cannot drift apart.  The generated module is written to a
 cache folder named by the hash of its source and imported from there, so numba's
 on-disk cache works across processes.
 """
@@ -545,6 +546,34 @@ def _emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) ->
     return out
 
 
+def _emit_signal_pass(em: Emitter, ind: str) -> list[str]:
+    """The recorded signals of candidate ``b`` at the start of a step, into the signal rows
+    of ``W``: the first stage of :func:`_emit_stage` with ``record`` (the same state loads
+    from ``XS``, which holds ``X`` at a step's start, and the same right-hand side and
+    signal stores), without anything the integration reads: no derivative, accumulator,
+    stage-input, objective or decay-row store, and no delay-line write (its reads of
+    ``BUF`` at stage 0 come before the stage that writes the slot, so they read what that
+    stage reads).  ``sim_rec_sparse`` runs it on recorded steps only, before the stages,
+    which are ``sim``'s (no signal stores)."""
+    n = em.cs.n_states
+    out: list[str] = []
+    for i in range(n):
+        out.append(f"{ind}s{i} = {em.w(em.oXS + i)}")
+    S = [f"s{i}" for i in range(n)]
+    # only what the signals need (no derivative or objective integrand: less for LLVM to
+    # compile and then find dead)
+    em.begin(S, out, ind, "", "0")
+    roots = [E.Expr("signal", (), s) for s in em.cs.signal_names]
+    em.count(roots)
+    shared = [e for e in _reachable(em, roots) if not _leaf(e) and em.refs.get(id(e), 0) > 1]
+    for e in sorted(shared, key=lambda e: e.seq):
+        em.code(e)
+    sg = {s: em.code(E.Expr("signal", (), s)) for s in em.cs.signal_names}
+    for r, name in enumerate(em.cs.signal_names):
+        out.append(f"{ind}{em.w(em.oS + r)} = {sg[name]}")
+    return out
+
+
 def _decay_runs(em: Emitter) -> list[tuple[int, int, int]]:
     """``(first decay index j, first state i, length)`` of each stretch of decaying states
     that are consecutive both among the decaying states and in the state vector (an
@@ -832,14 +861,26 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     * ``sim_o0`` ... ``sim_o4``: ``sim`` integrating one objective only (the tuning
       path: the other four columns of ``Jout`` are left 0);
     * ``sim_rec`` (``stride >= 1``): also writes every signal into ``REC`` every
-      ``stride`` steps and at t = T (the trajectory mode).
+      ``stride`` steps (steps 0, stride, ... <= n_steps; the trajectory mode); its stage
+      stores every signal into the work array at every stage of every step (a test in
+      the lane loop would stop vectorisation), so it costs the same at any stride;
+    * ``sim_rec_sparse`` (the same arguments and rows; what
+      :func:`agclab.simulate.record_trajectories` runs with ``sparse=True`` from a kernel
+      stride of :data:`agclab.simulate.SPARSE_MIN_STRIDE`: the CPS1 scores, stride 200): ``sim``'s stage,
+      which stores no signal, on every step, and on recorded steps only, before the
+      stages, a signal pass (:func:`_emit_signal_pass`) that writes nothing the
+      integration reads.  Its integration is ``sim``'s stage loop to the bit; against
+      ``sim_rec`` it agrees to rounding, not to the bit (fast-math compiles the stage
+      differently with the stores; tests/test_sparse_recording.py).
 
-    numba compiles each on its first call, so a tuning run never pays for ``sim_rec``.
+    numba compiles each on its first call, so a tuning run never pays for ``sim_rec`` and
+    a stride-1 ``agclab simulate`` never for ``sim_rec_sparse``.
     """
     em = Emitter(cs, dt)
     stage_plain = _emit_stage(em, " " * 20, record=False)
     stage_only = [_emit_stage(em, " " * 20, record=False, only=k) for k in range(N_OBJECTIVES)]
     stage_rec = _emit_stage(em, " " * 20, record=True)
+    signal_pass = _emit_signal_pass(em, " " * 20)
     update = _emit_update(em, " " * 16)
     update_only = [_emit_update(em, " " * 16, only=k) for k in range(N_OBJECTIVES)]
     # small systems (linear controllers) run a whole step per loop body: their stage loop is
@@ -891,7 +932,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "",
     ]
 
-    def function(name, stage, rec):
+    def function(name, stage, rec, sparse=False):
         return [
         "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
         f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, "
@@ -931,6 +972,18 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         f"{ind}    seg += 1",
         *[f"{ind}slot{j} = step % {d}" for j, d in enumerate(delays)],
         *sampling(ind, "B"),
+        # sim_rec_sparse: the signals of a recorded step, from the step's start state, by a
+        # pass with no side effects before the stages (see _emit_signal_pass)
+        *([f"{ind}if record:",
+           *[f"{ind}    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (t0 - TS[seg])) if seg >= 0 else 0.0"
+             for a in range(cs.n_load_columns)],
+           f"{ind}    for b in range(B):",
+           *[f"{ind}        {ln}" for ln in coef_loads],
+           *signal_pass,
+           f"{ind}    for r in range({cs.n_signals}):",
+           f"{ind}        for b in range(B):",
+           f"{ind}            REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != 1 else np.nan"]
+          if sparse else []),
         f"{ind}for st in range(4):",
         f"{ind}    if last and st > 0:",
         f"{ind}        break",
@@ -1117,6 +1170,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
     for k, stage_k in enumerate(stage_only):  # numba compiles only the ones called
         src += compacting(f"sim_o{k}", stage_k, update_only[k], fused_only[k])
     src += function("sim_rec", stage_rec, True)
+    src += function("sim_rec_sparse", stage_plain, False, sparse=True)
     return "\n".join(src)
 
 
@@ -1150,7 +1204,8 @@ def _import_source(src: str):
 def get_kernels(cs: CompiledSystem, dt: float):
     """The generated kernel module of ``cs`` at step ``dt`` (built, cached and imported once).
 
-    The module has ``sim`` and ``sim_rec`` (see :func:`generate_source`); numba compiles
+    The module has ``sim``, ``sim_o0`` ... ``sim_o4``, ``sim_rec`` and ``sim_rec_sparse``
+    (see :func:`generate_source`); numba compiles
     each on its first call and caches the machine code next to the module, so later
     processes load it.
     """

@@ -114,12 +114,13 @@ def test_a_strided_record_is_the_every_step_record_s_rows_to_the_bit(case, k):
 
 def test_the_objectives_are_the_batched_kernel_s_to_the_bit(case):
     name, cs, X, load, every = case
-    if not CASES[name]:
-        pytest.skip("sim runs the fused step here, another arithmetic order")
     pop = sim.simulate_population(cs, X, load, horizon=HORIZON, dt=DT)
     assert np.array_equal(pop.status, every.status)
     ok = every.status == 0
-    assert np.array_equal(pop.objectives[ok], every.objectives[ok])
+    if CASES[name]:
+        assert np.array_equal(pop.objectives[ok], every.objectives[ok])
+    else:  # sim runs the fused step here, another arithmetic order: equal to rounding, as sim_rec
+        np.testing.assert_allclose(pop.objectives[ok], every.objectives[ok], rtol=1e-9, atol=0)
 
 
 def test_sim_rec_agrees_to_rounding(case):

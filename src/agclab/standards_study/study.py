@@ -246,7 +246,9 @@ def score_vectors(cs, X: np.ndarray, load, horizon: float, dt: float, epsilon1: 
     b_s = _bias_sum(system)
     out: list[dict] = []
     for a in range(0, X.shape[0], chunk):
-        tr = record_trajectories(cs, X[a:a + chunk], load, horizon=horizon, dt=dt, stride=stride)
+        # sparse: the kernel the cps1 objective scores with, so a study's score of a gain set
+        # is the tuner's value of it to the bit (and an hour costs what the tuning's does)
+        tr = record_trajectories(cs, X[a:a + chunk], load, horizon=horizon, dt=dt, stride=stride, sparse=True)
         for p in range(X[a:a + chunk].shape[0]):
             doc: dict[str, Any] = {"diverged": not bool(tr.stable[p]), "areas": {}, "worst_area": None,
                                    "cps1_min": None, "cps2_min": None, "baal_compliant": None}

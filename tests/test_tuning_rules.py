@@ -531,9 +531,12 @@ def test_accepts_thresholds_without_a_signature():
 
 
 def test_version_and_rng_helpers(monkeypatch):
-    monkeypatch.setattr(agclab, "__version__", "9.8.7")
+    from agclab import _version
+
+    assert tbase.agclab_version() == agclab.__version__
+    monkeypatch.setattr(_version, "__version__", "9.8.7")
     assert tbase.agclab_version() == "9.8.7"
-    monkeypatch.setattr(agclab, "__version__", "")
+    monkeypatch.setattr(_version, "__version__", "")
     import importlib.metadata as md
 
     assert tbase.agclab_version() == md.version("agclab")

@@ -41,7 +41,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from agclab._version import __version__
+from agclab import _version
 from agclab.errors import AgclabError
 
 __all__ = [
@@ -291,8 +291,17 @@ def apply_bounds(
 
 
 def agclab_version() -> str:
-    """agclab's version (``agclab.__version__``: the installed distribution's)."""
-    return __version__
+    """agclab's version as records write it: :data:`agclab._version.__version__` (what
+    ``agclab.__version__`` is), else the installed distribution's, else ``"unknown"``."""
+    v = getattr(_version, "__version__", None)
+    if isinstance(v, str) and v:
+        return v
+    try:
+        from importlib.metadata import version
+
+        return version("agclab")
+    except Exception:  # pragma: no cover - not installed and no version file
+        return "unknown"
 
 
 def finite_or_none(x: float) -> float | None:

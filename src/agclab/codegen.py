@@ -27,9 +27,6 @@ import os
 import sys
 import tempfile
 from pathlib import Path
-
-import numpy as np
-
 from typing import Sequence
 
 from . import lanes
@@ -43,7 +40,7 @@ _MAX_DF = Objective.MAX_DF.index
 _EFFORT = Objective.EFFORT.index
 
 __all__ = ["generate_source", "get_kernels", "cache_dir", "flc_kernel", "system_graph", "Emitter",
-           "emit_rhs", "emitted_namespace"]
+           "emit_rhs"]
 
 #: LLVM fast-math flags of every kernel, as source text (a fixed order: the module's hash
 #: names its cache file): no 'nnan'/'ninf', so divergence tests see NaN and inf.
@@ -932,6 +929,17 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "",
     ]
 
+    def loads_at(ind_, tvar):
+        """The load columns at time ``tvar``, interpolated in the current segment."""
+        return [f"{ind_}ld{a} = (LV[seg, {a}] + LM[seg, {a}] * ({tvar} - TS[seg])) if seg >= 0 else 0.0"
+                for a in range(cs.n_load_columns)]
+
+    def copy_out(ind_):
+        """A recorded step's signals from their rows of W into REC (NaN for a diverged lane)."""
+        return [f"{ind_}for r in range({cs.n_signals}):",
+                f"{ind_}    for b in range(B):",
+                f"{ind_}        REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != 1 else np.nan"]
+
     def function(name, stage, rec, sparse=False):
         return [
         "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
@@ -975,14 +983,11 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         # sim_rec_sparse: the signals of a recorded step, from the step's start state, by a
         # pass with no side effects before the stages (see _emit_signal_pass)
         *([f"{ind}if record:",
-           *[f"{ind}    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (t0 - TS[seg])) if seg >= 0 else 0.0"
-             for a in range(cs.n_load_columns)],
+           *loads_at(f"{ind}    ", "t0"),
            f"{ind}    for b in range(B):",
            *[f"{ind}        {ln}" for ln in coef_loads],
            *signal_pass,
-           f"{ind}    for r in range({cs.n_signals}):",
-           f"{ind}        for b in range(B):",
-           f"{ind}            REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != 1 else np.nan"]
+           *copy_out(f"{ind}    ")]
           if sparse else []),
         f"{ind}for st in range(4):",
         f"{ind}    if last and st > 0:",
@@ -992,19 +997,14 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
                 f"{ind}    aw = 2.0 if (st == 1 or st == 2) else 1.0",
         f"{ind}    nxt = half if st < 2 else (h if st == 2 else 0.0)",
         f"{ind}    rec_now = record and st == 0",
-        *[f"{ind}    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (tq - TS[seg])) if seg >= 0 else 0.0"
-          for a in range(cs.n_load_columns)],
+        *loads_at(f"{ind}    ", "tq"),
         f"{ind}    for b in range(B):",
         *[f"{ind}        {ln}" for ln in coef_loads],
         *stage,
         *_decay_pass(em, f"{ind}    "),
         # sim_rec: the stage's signals sit in rows of W (stored unconditionally: a test
         # inside the loop would stop vectorisation); recorded steps copy them out here
-        *([f"{ind}    if rec_now:",
-           f"{ind}        for r in range({cs.n_signals}):",
-           f"{ind}            for b in range(B):",
-           f"{ind}                REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != 1 else np.nan"]
-          if rec else []),
+        *([f"{ind}    if rec_now:", *copy_out(f"{ind}        ")] if rec else []),
         f"{ind}if last:",
         f"{ind}    break",
         *_decay_update(em, ind, "B"),
@@ -1037,8 +1037,7 @@ def generate_source(cs: CompiledSystem, dt: float) -> str:
         "                    wt = h6 if (st == 0 or st == 3) else 2.0 * h6",
         "                    aw = 2.0 if (st == 1 or st == 2) else 1.0",
         "                    nxt = half if st < 2 else (h if st == 2 else 0.0)",
-        *[f"                    ld{a} = (LV[seg, {a}] + LM[seg, {a}] * (tq - TS[seg])) if seg >= 0 else 0.0"
-          for a in range(cs.n_load_columns)],
+        *loads_at(" " * 20, "tq"),
         "                    for b in range(nl):",
         *[f"                        {ln}" for ln in coef_loads],
         *["    " + ln for ln in stage],

@@ -162,8 +162,11 @@ def test_stability_and_gain_claims(study):
     _, _, R = study
     F = {f["id"]: f for f in R["findings"]}
     div = [k for k, b in _scores(R, "itae_tuned").items() if b["diverged"]]
+    unstable = [k for k, b in _scores(R, "itae_tuned").items() if not b["diverged"] and not b["stable"]]
     f = F["sampling_stable_ts4"]
-    assert f["holds"] is (not div) and f["numbers"]["diverged"] == div
+    # stable = the loop's verdict: a best that did not diverge but oscillates does not count
+    assert f["holds"] is (not div and not unstable)
+    assert f["numbers"]["diverged"] == div and f["numbers"]["not_stable"] == unstable
     for c in CONFIGS:  # 2 runs a side: no rank test decides, and the report says so
         g = F[f"cps1_gain_{c.key}_ts4"]
         assert g["holds"] is None and g["verdict"] == "too few runs"

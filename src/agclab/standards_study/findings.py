@@ -198,20 +198,22 @@ def _sampling(R, tk: str, ts: float) -> dict:
     div = [k for k in per if per[k]["itae_tuned"]["best"]["diverged"]]
     unstable = [k for k in per if not per[k]["itae_tuned"]["best"]["diverged"]
                 and not per[k]["itae_tuned"]["best"]["stable"]]
-    holds = not div
+    # stable means the loop's verdict (agclab.verdict), not "did not blow up within the hour"
+    holds = not div and not unstable
     text = (f"At T_s = {ts:g} s, {len(div)} of {len(per)} ITAE-tuned bests diverge"
             + (f" ({', '.join(names[k]['label'] for k in div)}): they get no score and rank last" if div else "")
             + ". ")
     if unstable:
         text += ("Not diverged but not stable by the loop's verdict (free response after the hour): "
                  + ", ".join(f"{names[k]['label']} ({per[k]['itae_tuned']['best']['verdict']})" for k in unstable)
-                 + "; they are scored, and the verdict is in the scores table.")
+                 + "; they are scored (the verdict is in the scores table) but do not count as stable.")
     runs_div = sum(1 for k in per for r in per[k]["itae_tuned"]["runs"] if r["diverged"])
     n_runs = sum(len(per[k]["itae_tuned"]["runs"]) for k in per)
     text += f" Over every run's best: {runs_div} of {n_runs} diverge."
     return {"id": f"sampling_stable_{tk}",
             "claim": f"The ITAE-tuned gains (continuous AGC) stay stable with the AGC sampled every {ts:g} s.",
-            "criterion": "no configuration's ITAE-tuned best diverges over the regulation run at that T_s",
+            "criterion": "every configuration's ITAE-tuned best is stable by the loop's verdict (agclab.verdict: "
+                         "the free response after the regulation run) and none diverges during it, at that T_s",
             "holds": holds, "verdict": VERDICT_TEXT[holds], "text": text,
             "numbers": {"diverged": div, "not_stable": unstable, "runs_diverged": runs_div, "runs": n_runs},
             "figure": f"cf_minute_{tk}"}

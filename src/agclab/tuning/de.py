@@ -68,7 +68,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, ClassVar, Generator, Mapping, Sequence
+from typing import Any, Callable, ClassVar, Generator, Sequence
 
 import numpy as np
 
@@ -204,44 +204,6 @@ class DESettings(GenerationSettings):
               names: Sequence[str] | None = None, callback: ProgressCallback | None = None):
         """:func:`de_steps` with these settings (the :class:`OptimizerSettings` protocol)."""
         return de_steps(lower, upper, self, seed=seed, names=names, callback=callback)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-compatible dict (enums as their string values)."""
-        return {
-            "pop_size": self.pop_size,
-            "generations": self.generations,
-            "F": self.F,
-            "CR": self.CR,
-            "strategy": self.strategy.value,
-            "f_mode": self.f_mode.value,
-            "dither": list(self.dither),
-            "fuzzy_levels": list(self.fuzzy_levels),
-            "bounds": self.bounds.value,
-            "max_evaluations": self.max_evaluations,
-            "target": self.target,
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "DESettings":
-        """Inverse of :meth:`to_dict`."""
-        try:
-            return cls(
-                pop_size=int(d["pop_size"]),
-                generations=int(d["generations"]),
-                F=float(d["F"]),
-                CR=float(d["CR"]),
-                strategy=Strategy(d["strategy"]),
-                f_mode=FMode(d["f_mode"]),
-                dither=tuple(d["dither"]),
-                fuzzy_levels=tuple(d["fuzzy_levels"]),
-                bounds=BoundHandling(d["bounds"]),
-                max_evaluations=None if d.get("max_evaluations") is None else int(d["max_evaluations"]),
-                target=None if d.get("target") is None else float(d["target"]),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
-            if isinstance(exc, TuningError):
-                raise
-            raise TuningError(f"DE settings: malformed ({exc!r})") from exc
 
 
 def _is_int(v: Any) -> bool:

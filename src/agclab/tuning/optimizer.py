@@ -80,6 +80,7 @@ import dataclasses
 import enum
 import math
 import time
+import typing
 from typing import Any, Callable, ClassVar, Generator, Mapping, Protocol, Sequence, runtime_checkable
 
 import numpy as np
@@ -307,6 +308,63 @@ def _is_int(v: Any) -> bool:
     return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
 
 
+def _field_types(cls: type) -> dict[str, Any]:
+    """The resolved annotations of a settings dataclass (empty where they cannot be
+    resolved, e.g. a user's class annotating with names of a local scope)."""
+    try:
+        return typing.get_type_hints(cls)
+    except Exception:  # noqa: BLE001 - unresolvable annotations: convert by the defaults
+        return {}
+
+
+def _from_json(hint: Any, default: Any, v: Any) -> Any:
+    """A JSON value as the field's type: an enum from its value, a tuple from a list, a
+    float from an integer (``3`` for ``CR: float``); by the annotation ``hint`` where it
+    is known, else by the type of the field's ``default``."""
+    if v is None:
+        return None
+    if typing.get_origin(hint) is tuple or hint is tuple or (hint is None and isinstance(default, tuple)):
+        return tuple(v) if isinstance(v, list) else v
+    if hint is not None:  # X, or a union X | None
+        types_ = tuple(t for t in (typing.get_args(hint) or (hint,)) if isinstance(t, type)
+                       and typing.get_origin(t) is None)
+    else:
+        types_ = (type(default),) if default is not dataclasses.MISSING and default is not None else ()
+    for t in types_:
+        if issubclass(t, enum.Enum):
+            return t(v)
+    if float in types_ and _is_int(v):
+        return float(v)
+    return v
+
+
+def _fields_to_dict(settings: Any, *, omit: Sequence[str] = ()) -> dict[str, Any]:
+    """The strict-JSON dict of a settings dataclass: every field in declaration order,
+    enums as their values, tuples as lists (a non-finite float is refused: study files
+    are strict JSON); ``omit`` names fields left out."""
+    return {f.name: _json_value(getattr(settings, f.name)) for f in dataclasses.fields(settings)
+            if f.name not in omit}
+
+
+def _fields_from_dict(cls: type, d: Mapping[str, Any], *, required: Sequence[str] | None = None) -> dict[str, Any]:
+    """The constructor arguments of ``cls`` read from ``d`` (the inverse of
+    :func:`_fields_to_dict`), each converted to its field's type (:func:`_from_json`).
+
+    ``required``: the fields that must be present (a KeyError names the first one
+    missing); ``None``: none are, and a field missing from ``d`` keeps its default (a
+    field added in a later version)."""
+    hints = _field_types(cls)
+    must = set(f.name for f in dataclasses.fields(cls)) if required is None else set(required)
+    kw: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name not in d:
+            if required is not None and f.name in must:
+                raise KeyError(f.name)
+            continue
+        kw[f.name] = _from_json(hints.get(f.name), f.default, d[f.name])
+    return kw
+
+
 class GenerationSettings(OptimizerSettings):
     """The budget every generation-based optimiser's settings share (DE, PSO): a
     population of ``population_field`` candidates per generation (``pop_size`` for DE,
@@ -338,6 +396,33 @@ class GenerationSettings(OptimizerSettings):
     def with_(self, **changes: Any) -> "GenerationSettings":
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+    #: fields a settings dict may lack (they were added after the first study files; a
+    #: missing one keeps its default)
+    optional_fields: ClassVar[tuple[str, ...]] = ("max_evaluations", "target")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-compatible dict of every field in declaration order (enums as their
+        string values, tuples as lists)."""
+        return _fields_to_dict(self)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "GenerationSettings":
+        """Inverse of :meth:`to_dict`; every field but :attr:`optional_fields` is required.
+
+        Raises
+        ------
+        TuningError
+            ``"<FAMILY> settings: malformed (...)"`` for a missing field or a value of
+            the wrong kind; a value out of range gets the field's own message.
+        """
+        try:
+            required = [f.name for f in dataclasses.fields(cls) if f.name not in cls.optional_fields]
+            return cls(**_fields_from_dict(cls, d, required=required))
+        except (KeyError, TypeError, ValueError) as exc:
+            if isinstance(exc, TuningError):
+                raise
+            raise TuningError(f"{cls.family.upper()} settings: malformed ({exc!r})") from exc
 
     @classmethod
     def for_budget(cls, name: str | None, *, pop_size: int, max_evaluations: int,
@@ -479,27 +564,12 @@ class AskTellSettings(OptimizerSettings):
     def to_dict(self) -> dict[str, Any]:
         # n_objectives is written only when it is not 1, so that the settings (and so
         # study.json) of single-objective studies read the same as before it existed
-        return {f.name: _json_value(getattr(self, f.name)) for f in dataclasses.fields(self)
-                if not (f.name == "n_objectives" and self.n_objectives == 1)}
+        return _fields_to_dict(self, omit=("n_objectives",) if self.n_objectives == 1 else ())
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "AskTellSettings":
-        kw: dict[str, Any] = {}
         try:
-            hints = {f.name: f for f in dataclasses.fields(cls)}
-            for name, f in hints.items():
-                if name not in d:
-                    continue  # a field added later keeps its default
-                v = d[name]
-                default = f.default
-                if isinstance(default, enum.Enum):
-                    v = type(default)(v)
-                elif isinstance(default, tuple) and isinstance(v, list):
-                    v = tuple(v)
-                elif isinstance(default, float) and _is_int(v):
-                    v = float(v)
-                kw[name] = v
-            return cls(**kw)
+            return cls(**_fields_from_dict(cls, d))  # a field added later keeps its default
         except (TypeError, ValueError) as exc:
             if isinstance(exc, TuningError):
                 raise

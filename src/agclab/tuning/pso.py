@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
-from typing import Any, Callable, ClassVar, Generator, Mapping, Sequence
+from typing import Any, Callable, ClassVar, Generator, Sequence
 
 import numpy as np
 
@@ -160,44 +160,6 @@ class PSOSettings(GenerationSettings):
               names: Sequence[str] | None = None, callback: ProgressCallback | None = None):
         """:func:`pso_steps` with these settings (the :class:`OptimizerSettings` protocol)."""
         return pso_steps(lower, upper, self, seed=seed, names=names, callback=callback)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-compatible dict (coefficients resolved)."""
-        return {
-            "swarm_size": self.swarm_size,
-            "generations": self.generations,
-            "variant": self.variant.value,
-            "w_start": self.w_start,
-            "w_end": self.w_end,
-            "c1": self.c1,
-            "c2": self.c2,
-            "vmax_fraction": self.vmax_fraction,
-            "bounds": self.bounds.value,
-            "max_evaluations": self.max_evaluations,
-            "target": self.target,
-        }
-
-    @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "PSOSettings":
-        """Inverse of :meth:`to_dict`."""
-        try:
-            return cls(
-                swarm_size=int(d["swarm_size"]),
-                generations=int(d["generations"]),
-                variant=PSOVariant(d["variant"]),
-                w_start=float(d["w_start"]),
-                w_end=float(d["w_end"]),
-                c1=float(d["c1"]),
-                c2=float(d["c2"]),
-                vmax_fraction=float(d["vmax_fraction"]),
-                bounds=BoundHandling(d["bounds"]),
-                max_evaluations=None if d.get("max_evaluations") is None else int(d["max_evaluations"]),
-                target=None if d.get("target") is None else float(d["target"]),
-            )
-        except (KeyError, TypeError, ValueError) as exc:
-            if isinstance(exc, TuningError):
-                raise
-            raise TuningError(f"PSO settings: malformed ({exc!r})") from exc
 
 
 # --------------------------------------------------------------------------- pure rules

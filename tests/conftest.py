@@ -141,21 +141,36 @@ def pytest_terminal_summary(terminalreporter):
 
 
 @pytest.fixture(scope="session")
-def quick_report(tmp_path_factory):
+def quick_report(tmp_path_factory, worker_id):
     """``agclab reproduce --quick`` once per session, as a user runs it: (folder, results).
 
     About a minute (two thirds of it numba compiles on a cold cache); the browser test opens
     its report, ``test_hardening.py`` resumes a copy of it.  Tests must not change it.
+    Once per session, not once per pytest-xdist worker: the workers share the run through
+    the session's common temporary folder, the first to ask runs it under a file lock and
+    the others wait for it and read the same folder and output.
     """
-    out = tmp_path_factory.mktemp("quick") / "seed-paper"
-    p = subprocess.run([sys.executable, "-m", "agclab", "reproduce", "--quick", "--no-progress", "--out", str(out)],
-                       capture_output=True, text=True, timeout=1200)
-    assert p.returncode == 0, p.stderr[-3000:]
-    assert "of the paper's claims hold" in p.stdout
+    import fcntl
+
+    root = tmp_path_factory.getbasetemp()
+    if worker_id != "master":   # a worker's basetemp is a folder of the session's
+        root = root.parent
+    out = root / "quick-report" / "seed-paper"
+    stdout = out.parent / "stdout.txt"
+    with open(root / "quick-report.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)   # released when the file closes
+        if not stdout.exists():            # (a failed run writes none: the next asker retries)
+            out.parent.mkdir(parents=True, exist_ok=True)
+            p = subprocess.run([sys.executable, "-m", "agclab", "reproduce", "--quick", "--no-progress", "--out",
+                                str(out)], capture_output=True, text=True, timeout=1200)
+            assert p.returncode == 0, p.stderr[-3000:]
+            stdout.write_text(p.stdout)
+    text = stdout.read_text()
+    assert "of the paper's claims hold" in text
     # not a terminal: a line per tuned configuration, in order, instead of minutes of silence
     from agclab.reproduce.study import CONFIGS
 
-    tuned = [ln for ln in p.stdout.splitlines() if ln.startswith("agclab reproduce: tuned ")]
+    tuned = [ln for ln in text.splitlines() if ln.startswith("agclab reproduce: tuned ")]
     assert [ln.split(" ")[3] for ln in tuned] == [f"{k}/{len(CONFIGS)}" for k in range(1, len(CONFIGS) + 1)]
     assert all(f" {c.label}: " in ln for ln, c in zip(tuned, CONFIGS))
     return out, json.loads((out / "results.json").read_text())

@@ -37,7 +37,7 @@ BASELINE = "c6def51"
 _DUMP = r"""
 import sys, numpy as np
 import agclab as ag
-from agclab.codegen import generate_source
+from agclab.kernel import generate_source
 out = sys.argv[1]; P = int(sys.argv[2]); ctrl = sys.argv[3]
 cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind(ctrl), facts=True)
 X = np.random.default_rng(0).uniform(cs.layout.lower, cs.layout.upper, (P, cs.layout.size))
@@ -62,10 +62,10 @@ def _baseline(commit: str, P: int, ctrl: str, tmp: Path) -> Path:
 
 _COUNT = r"""
 import sys, numpy as np
-from agclab.codegen import _import_source
+from agclab.kernel import import_source
 import agclab as ag
 src, coef, steps = sys.argv[1], sys.argv[2], int(sys.argv[3])
-mod = _import_source(open(src).read())
+mod = import_source(open(src).read())
 c = np.ascontiguousarray(np.load(coef))
 P = c.shape[1]
 load = ag.paper_load(ag.LoadKind.STEP)
@@ -94,7 +94,7 @@ def _instructions(tmp: Path, kernel: Path, coef: Path, steps: int) -> int:
 
 def _count_mode(a) -> int:
     import agclab as ag
-    from agclab.codegen import generate_source
+    from agclab.kernel import generate_source
 
     with tempfile.TemporaryDirectory() as td:
         tmp = _baseline(a.baseline, a.pop, a.controller, Path(td))
@@ -129,13 +129,13 @@ def main(argv=None) -> int:
         return _count_mode(a)
 
     import agclab as ag
-    from agclab.codegen import _import_source, get_kernels
+    from agclab.kernel import get_kernels, import_source
 
     with tempfile.TemporaryDirectory() as td:
         tmp = _baseline(a.baseline, a.pop, a.controller, Path(td))
         X = np.load(tmp / "X.npy")
         old_coef = np.ascontiguousarray(np.load(tmp / "coef.npy"))
-        old = _import_source((tmp / "kernel.py").read_text())
+        old = import_source((tmp / "kernel.py").read_text())
     cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind(a.controller), facts=True)
     new_coef = np.ascontiguousarray(cs.coefficients(X))
     new = get_kernels(cs, 0.01)

@@ -34,7 +34,10 @@ import numpy as np
 GEN = r'''
 import sys
 from agclab import ControllerKind, compile_system, load_builtin
-from agclab.codegen import generate_source
+try:  # the older tree may predate the kernel package
+    from agclab.kernel import generate_source
+except ImportError:
+    from agclab.codegen import generate_source
 cs = compile_system(load_builtin("seed-paper"), ControllerKind(sys.argv[1]), facts=True)
 open(sys.argv[2], "w").write(generate_source(cs, 0.01))
 '''
@@ -55,7 +58,7 @@ def main(argv=None) -> int:
         ap.error(f"--before {a.before}: no src/agclab there")
 
     from agclab import ControllerKind, LoadKind, compile_system, load_builtin, paper_load, simulate_population
-    from agclab.codegen import _import_source, get_kernels
+    from agclab.kernel import get_kernels, import_source
     from agclab.objectives import Objective
     from agclab.tuning.problem import build_problem
 
@@ -77,7 +80,7 @@ def main(argv=None) -> int:
             print(f"  {kind.upper()}: the two trees' kernels are called differently; not comparable here "
                   f"(use bench_de_eval.py)")
             continue
-        before = _import_source(before_src)
+        before = import_source(before_src)
         p = build_problem(load_builtin("seed-paper"), ControllerKind(kind), facts=True)
         rng = np.random.default_rng(0)
         X = p.lower + (p.upper - p.lower) * rng.random((a.population, len(p.lower)))

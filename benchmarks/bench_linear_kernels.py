@@ -47,7 +47,8 @@ KINDS = ("i", "pi", "pid", "fpid")
 
 def measure(pop: int, rounds: int, offsets: bool) -> list[dict]:
     import agclab as ag
-    import agclab.codegen as cg
+    import agclab.kernel as kernel
+    import agclab.kernel.template as cg
 
     sysm = ag.load_builtin("seed-paper")
     load = ag.paper_load(ag.LoadKind.STEP)
@@ -64,12 +65,12 @@ def measure(pop: int, rounds: int, offsets: bool) -> list[dict]:
             for form, fuse, off, stack in forms:
                 cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES, cg.ALIGN_STACK = fuse, off, stack
                 cs = ag.compile_system(sysm, kind, facts=True)
-                cg.get_kernels(cs, 0.01)
+                kernel.get_kernels(cs, 0.01)
                 css[form] = cs
         finally:
             cg.FUSE_MAX_OPS_PER_STATE, cg.WORK_OFFSET_BYTES, cg.ALIGN_STACK = fuse0, off0, stack0
         cs0 = css["before"]
-        default = "fused" if cg.system_graph(cs0).ops_per_state() <= fuse0 else "stage"
+        default = "fused" if kernel.system_graph(cs0).ops_per_state() <= fuse0 else "stage"
         X = np.random.default_rng(0).uniform(cs0.layout.lower, cs0.layout.upper, (pop, cs0.layout.size))
         r0 = ag.simulate_population(cs0, X, load, threads=1)
         stable = X[np.asarray(r0.stable)]

@@ -44,7 +44,7 @@ import numpy as np
 
 import agclab as ag
 from agclab.builtin import paper_gains
-from agclab.codegen import generate_source
+from agclab.kernel import generate_source
 from agclab.components import Param, ParamKind, State, Storage, decay
 from agclab.model import RenewableSource, StorageKind, storage_in_every_area
 
@@ -88,10 +88,10 @@ def _population(cs, gains, factors):
 
 _RUN = r"""
 import sys, numpy as np
-from agclab.codegen import _import_source
+from agclab.kernel import import_source
 from agclab.objectives import N_OBJECTIVES
 d = np.load(sys.argv[2])
-mod = _import_source(open(sys.argv[1]).read())
+mod = import_source(open(sys.argv[1]).read())
 steps = int(sys.argv[3])
 c = np.ascontiguousarray(d["coef"])
 P = c.shape[1]

@@ -15,7 +15,7 @@ The controllers:
   controller whose states integrate the held ACE is;
 * FPID: written by hand as a sampled loop, ``e1 = sat(K1 ACE_k)``, ``e2 = sat(K2 dACE_k)``
   with the exact dACE/dt of the plant at t_k, ``y_k = FLC(e1, e2)`` evaluated by
-  :func:`agclab.kernels.flc_eval` (the one thing taken from agclab: its FLC is tested
+  :func:`agclab.kernel.flc_eval` (the one thing taken from agclab: its FLC is tested
   against an independent centroid in ``test_reference_solve_ivp.py``), ``z_k+1 = z_k +
   Ts y_k``, ``u_k = -(K3 y_k + K4 z_k)``.
 

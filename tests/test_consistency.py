@@ -443,7 +443,7 @@ def test_numpy_tanh_sign_sin_cos_work_in_equations(tmp_path):
 
 
 def test_unsupported_function_lists_what_works(tmp_path):
-    from agclab.codegen import system_graph
+    from agclab.kernel import system_graph
     from agclab.controllers import controller_spec
 
     f = tmp_path / "trig.py"

@@ -1,6 +1,6 @@
 """agclab's fuzzy logic controller against scikit-fuzzy.
 
-What is compared: :func:`agclab.kernels.flc_eval` (the exact-centroid Mamdani FLC of spec
+What is compared: :func:`agclab.kernel.flc_eval` (the exact-centroid Mamdani FLC of spec
 section 2, the same code the simulator runs) against the same FLC built from
 scikit-fuzzy's primitives: ``trimf`` for the five sets of each variable, min for AND and
 for the implication (clipping), ``fmax`` for the aggregation and ``defuzz(...,
@@ -25,7 +25,7 @@ import skfuzzy as fuzz
 
 import agclab as ag
 from agclab.compiled import DEFAULT_RULES
-from agclab.kernels import flc_eval
+from agclab.kernel import flc_eval
 
 NB, NS, ZE, PS, PB = range(5)
 #: spec section 2 (rows e1 = ACE, columns e2 = dACE), written out independently

@@ -1,6 +1,6 @@
 """Fuzzy controllers as data (issue 9): any rule table, 3/5/7 sets, triangles or trapezoids.
 
-What is compared: :func:`agclab.kernels.flc_eval` with an :class:`agclab.components.FLC`
+What is compared: :func:`agclab.kernel.flc_eval` with an :class:`agclab.components.FLC`
 (the same expressions and fast-math flags as the simulator kernels) against the same
 Mamdani system built from scikit-fuzzy's primitives: ``trapmf`` for every set (a triangle
 is a trapezoid with a point top), min for AND and for the implication, ``fmax`` for the
@@ -24,7 +24,7 @@ import agclab as ag
 from agclab.components import FLC, MembershipSet
 from agclab.components.fuzzy import PAPER_RULES, uniform_rules
 from agclab.errors import ConfigError
-from agclab.kernels import flc_eval
+from agclab.kernel import flc_eval
 
 
 def sk_flc(e1, e2, flc: FLC):

@@ -1,6 +1,6 @@
 """The generated kernel source of every golden structure is byte for byte what it was.
 
-Compares :func:`agclab.codegen.generate_source` of each case of
+Compares :func:`agclab.kernel.generate_source` of each case of
 :mod:`tests.golden.cases` (and two sampled-AGC structures) with the sha256 digests in
 ``tests/golden/sources.json``.  Why an exact digest: a refactor of the generator, the
 layout or the components (issue 23) must not change the code numba compiles; identical
@@ -35,7 +35,7 @@ def test_every_structure_generates_the_recorded_source(hashes):
 
 def test_the_digest_sees_a_one_character_change(hashes, monkeypatch):
     # the guard is not vacuous: a changed literal in the emitted code changes a digest
-    import agclab.codegen as cg
+    import agclab.kernel as cg
 
     real = cg.generate_source
     monkeypatch.setattr(cg, "generate_source", lambda cs, dt: real(cs, dt).replace("0.5", "0.50", 1))

@@ -142,3 +142,31 @@ def private_imports() -> list[str]:
 def test_no_private_name_is_imported_across_packages():
     found = private_imports()
     assert not found, "; ".join(found)
+
+
+#: What the kernel package may import: itself and what it is built on (the components'
+#: equations and expressions, the errors, the objectives' indices).  The compiled system is
+#: an argument, never an import: the compiler imports the kernel's graph to trace a new
+#: system, so an import back would close a loop one layer up.
+KERNEL_BELOW = ("agclab.kernel", "agclab.components", "agclab.errors", "agclab.objectives")
+
+
+def kernel_imports_above() -> list[str]:
+    edges = import_graph()
+    return sorted(f"{m} imports {t}" for m, ts in edges.items() if m.split(".")[:2] == ["agclab", "kernel"]
+                  for t in ts if not any(t == b or t.startswith(b + ".") for b in KERNEL_BELOW))
+
+
+def test_the_kernel_package_imports_nothing_above_it():
+    found = kernel_imports_above()
+    assert not found, "; ".join(found)
+
+
+def test_the_kernel_layer_check_sees_an_import_up(monkeypatch):
+    # the checker itself: an import of the compiler from the kernel package is found
+    edges = import_graph()
+    assert "agclab.kernel.graph" in edges["agclab.compiled"]
+    up = {k: set(v) for k, v in edges.items()}
+    up["agclab.kernel.rk4"].add("agclab.compiled")
+    monkeypatch.setattr(sys.modules[__name__], "import_graph", lambda: up)
+    assert kernel_imports_above() == ["agclab.kernel.rk4 imports agclab.compiled"]

@@ -23,13 +23,14 @@ import numpy as np
 import pytest
 
 import agclab as ag
-import agclab.codegen as cg
+import agclab.kernel.cache as kc
+import agclab.kernel.template as cg
 
 
 def _aligned_module(offset):
     src = "import numpy as np\nfrom numba import njit\n" + cg._ALIGN_SOURCE.replace("OFFSET", str(offset)) + (
         "\n@njit\ndef probe(n):\n    a = _zeros_aligned(n)\n    return a.ctypes.data % 64, a.size, a.sum()\n")
-    return cg._import_source(src)
+    return kc.import_source(src)
 
 
 @pytest.mark.parametrize("offset", [0, 16, 48])

@@ -6,7 +6,7 @@ Why without kernels: these tests are what mutation testing runs on every mutant 
 ``model.py``, ``config.py``, ``compiled.py`` and the components (docs/testing.md,
 "Mutation testing"); a mutant of an equation changes the generated kernel source, and
 recompiling it per mutant costs seconds to a minute.  So the closed loop is evaluated as
-Python: :func:`rhs_of` runs the kernels' own emitted RK4 stage (``codegen.emit_rhs``,
+Python: :func:`rhs_of` runs the kernels' own emitted RK4 stage (``agclab.kernel.emit_rhs``,
 the code ``sim`` and ``sim_rec`` are built from) on Python floats, with the coefficient
 column that ``CompiledSystem.coefficients`` gives the kernel.  It needs no numba and
 compares the generated equations, not the integrator (which ``test_reference_*`` do).
@@ -47,7 +47,7 @@ import numpy as np
 import pytest
 
 import agclab as ag
-from agclab.codegen import Emitter, emit_rhs
+from agclab.kernel import Emitter, emit_rhs
 from agclab.compiled import compile_system
 from agclab.config import system_from_dict
 from agclab.controllers import ControllerKind, ControllerSpec, DerivativeMode

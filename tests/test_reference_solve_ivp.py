@@ -725,7 +725,7 @@ def test_reference_flc_is_an_exact_centroid():
     import skfuzzy as fuzz
 
     from agclab.compiled import DEFAULT_RULES
-    from agclab.kernels import flc_eval
+    from agclab.kernel import flc_eval
 
     rng = np.random.default_rng(11)
     for a1, a2, ay in ((0.5, 0.5, 0.5), (0.3, 0.7, 0.4)):

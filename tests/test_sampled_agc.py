@@ -44,7 +44,7 @@ import agclab as ag
 from agclab.compiled import compile_system
 from agclab.controllers import ControllerKind, ControllerSpec
 from agclab.errors import ConfigError, ParameterError
-from agclab.kernels import flc_eval
+from agclab.kernel import flc_eval
 from agclab.simulate import simulate_population, simulate_trajectories
 from tests import sampled_reference as R
 
@@ -61,7 +61,7 @@ PLANT = ("df1", "df2", "df3", "ace1", "ace2", "ace3", "P12", "P23", "P13")
 
 
 # --------------------------------------------------------------------------- Ts = 0: unchanged
-#: sha256 of ``agclab.codegen.generate_source(cs, 0.01)`` of the continuous structures.
+#: sha256 of ``agclab.kernel.generate_source(cs, 0.01)`` of the continuous structures.
 #: First pinned at main's d2c77e4 (the tree the sampled AGC was merged into; it had started
 #: from 4c2ef51, whose hashes matched too), so that the sampled AGC provably left every
 #: continuous kernel as it was.  Re-pinned on purpose on 2026-12-24, when the code generator
@@ -117,14 +117,14 @@ def _structures(agc_period: float = 0.0):
 
 
 def test_continuous_kernel_source_is_byte_identical_to_main():
-    from agclab.codegen import generate_source
+    from agclab.kernel import generate_source
 
     got = {key: hashlib.sha256(generate_source(cs, DT).encode()).hexdigest() for key, cs in _structures()}
     assert got == MAIN_BEFORE
 
 
 def test_a_sampled_kernel_is_another_module():
-    from agclab.codegen import generate_source
+    from agclab.kernel import generate_source
 
     for key, cs in _structures(agc_period=2.0):
         src = generate_source(cs, DT)

@@ -4,7 +4,7 @@
 ``substeps``) of at least :data:`agclab.simulate.SPARSE_MIN_STRIDE` runs
 ``sim_rec_sparse``: the batched kernel's stages (``sim``'s stage body, which stores no
 signal) on every step, and on the recorded steps, before the stages, a signal pass
-(:func:`agclab.codegen._emit_signal_pass`) that computes the signals from the step's start
+(:func:`agclab.kernel.rk4.emit_signal_pass`) that computes the signals from the step's start
 state and writes nothing the integration reads (no state, accumulator, objective, decay
 row or delay-line write; its delay-line reads come before the stage-0 write of the slot,
 the held values of a sampled AGC are set before it).  Stride 1 keeps ``sim_rec`` (every
@@ -22,7 +22,7 @@ multiple of 2, 7 or 200; a multiple of 3, so that t = T is a row):
   function does the same operations on the same numbers, and the signal pass is one piece
   of compiled code whichever step it runs at;
 * **bit for bit**, where ``sim`` runs the stage loop (not the fused step of the small
-  linear loops, :data:`agclab.codegen.FUSE_MAX_OPS_PER_STATE`): the objectives equal
+  linear loops, :data:`agclab.kernel.template.FUSE_MAX_OPS_PER_STATE`): the objectives equal
   :func:`agclab.simulate.simulate_population`'s, the same stage body;
 * **to rounding**, not to the bit: ``sim_rec`` (the previous kernel of every stride).  Its
   stage stores all 30 signals, and with fast-math reassociation LLVM compiles the same

@@ -463,7 +463,7 @@ def test_a_first_compile_is_announced_once(tmp_path, monkeypatch):
     """Issue 22 item 3: with an empty kernel cache the first simulation of a structure
     calls ``agclab.simulate.compile_notice`` once, naming the structure; the second
     simulation (compiled in this process) and a new process (numba's disk cache) do not."""
-    import agclab.codegen as cg
+    import agclab.kernel.cache as cg
     import agclab.simulate as sim
     from agclab.config import system_from_dict
 

@@ -178,8 +178,8 @@ def _refuse(what):
 
 
 def pytest_configure(config):
-    import agclab.codegen
-    agclab.codegen._import_source = _refuse("a generated kernel module")
+    import agclab.kernel.cache
+    agclab.kernel.cache.import_source = _refuse("a generated kernel module")
     subprocess.Popen.__init__ = _refuse("a subprocess")
     multiprocessing.process.BaseProcess.start = _refuse("a process")
 

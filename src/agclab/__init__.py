@@ -2,7 +2,7 @@
 
 Layers (see docs/architecture.md): model description (:mod:`agclab.model`,
 :mod:`agclab.config`) -> compiled system (:mod:`agclab.compiled`) -> simulator kernels
-(:mod:`agclab.kernels`, :mod:`agclab.simulate`) -> objectives and metrics
+(:mod:`agclab.kernel`, :mod:`agclab.simulate`) -> objectives and metrics
 (:mod:`agclab.objectives`, :mod:`agclab.metrics`) -> tuners (:mod:`agclab.tuning`) ->
 studies, CLI, report and plotting at the edge.
 """

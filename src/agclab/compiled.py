@@ -19,7 +19,7 @@ with its place in the system:
 
 :meth:`CompiledSystem.coefficients` then turns a population (P, D), and optionally
 per-candidate plant parameters, into the coefficient matrix (n_coef, P) the kernels read;
-:mod:`agclab.codegen` traces the blocks' equations and emits the kernels.
+:mod:`agclab.kernel` traces the blocks' equations and emits the kernels.
 """
 
 from __future__ import annotations
@@ -141,7 +141,7 @@ class CompiledSystem:
     frequency_states: tuple[int, ...] = ()
     storage: tuple[int, ...] = ()
     sources: tuple[int, ...] = ()
-    #: generated kernel modules by time step (filled by agclab.codegen.get_kernels)
+    #: generated kernel modules by time step (filled by agclab.kernel.get_kernels)
     _kernels: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __getstate__(self):
@@ -636,7 +636,7 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
         signal_names=tuple(sig), blocks=tuple(blocks), coef_names=tuple(rows.names),
         plant_defaults=plant, frequency_states=tuple(freq), storage=sto_idx, sources=src_idx,
     )
-    from .graph import system_graph
+    from .kernel.graph import system_graph
 
     system_graph(cs)  # trace every block now: a mistake in a component is reported here
     return cs

@@ -15,7 +15,7 @@ signals (``cs.signal_names``).  A storage device is linear without its power lim
 allowed.
 
 The matrices are not written down a second time: the right-hand side is emitted by the
-same :func:`agclab.codegen.emit_rhs` that builds the simulator kernels, as plain Python
+same :func:`agclab.kernel.emit_rhs` that builds the simulator kernels, as plain Python
 evaluated on numpy vectors, and applied to the unit vectors (exact for a linear loop:
 columns of A, E, C, D are f(e_i) - f(0)).  Whether the emitted equations are linear is
 checked on the emitted code itself: no ``min``/``max``/conditional may appear in it.
@@ -64,7 +64,7 @@ def linear_reasons(cs) -> list[str]:
                 why.append(f"area{i + 1}.unit{k + 1} has a GRC")
         if area.delay > 0:
             why.append(f"area{i + 1} has a communication delay")
-    from .graph import system_graph
+    from .kernel.graph import system_graph
 
     seen = set(why)
     for label in system_graph(cs).nonlinear_blocks():
@@ -79,13 +79,13 @@ def linear_reasons(cs) -> list[str]:
 def rhs_source(cs, open_loop: bool = False) -> tuple[str, list[str]]:
     """Python source of ``f(C, X, LD, UIN) -> (dX list, signal list)`` and the used coefficient rows.
 
-    The body is :func:`agclab.codegen.emit_rhs`'s output for ``cs`` (the simulator's own
+    The body is :func:`agclab.kernel.emit_rhs`'s output for ``cs`` (the simulator's own
     equations, traced from its components) with every variable a numpy vector over
     evaluation points.  With ``open_loop`` the applied AGC signals are the inputs ``UIN``
     (the loop is cut there).  A configuration is linear when the emitted equations hold no
     ``min``, ``max`` or conditional (the FPID's saturation and fuzzy sets do).
     """
-    from .codegen import Emitter, emit_rhs
+    from .kernel.emit import Emitter, emit_rhs
     from .components import expr as E
 
     why = linear_reasons(cs)

@@ -1,6 +1,6 @@
 """Simulation API: a whole population in one call, or full trajectories of a few.
 
-Both functions run kernels generated from one set of equations (:mod:`agclab.codegen`):
+Both functions run kernels generated from one set of equations (:mod:`agclab.kernel`):
 classical fixed-step RK4 (default dt = 0.01 s over T = 50 s) of the closed loop, with
 the objectives integrated as extra quadrature states by the same stages.
 """
@@ -15,8 +15,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .codegen import get_kernels
-from .kernels import BLOCK, SUB_BLOCK
+from .kernel import BLOCK, SUB_BLOCK, get_kernels
 from .compiled import CompiledSystem
 from .errors import ParameterError
 from .loads import LoadScenario
@@ -234,7 +233,7 @@ def _check_load(cs: CompiledSystem, load: LoadScenario) -> None:
 def trajectory_bytes(cs: CompiledSystem, P: int, n_steps: int, stride: int = 1) -> int:
     """Memory of :func:`simulate_trajectories` for ``P`` candidates: the record array
     ``(n_steps // stride + 1) x n_signals x P`` doubles, padded to whole blocks of
-    :data:`~agclab.kernels.BLOCK` lanes while the kernel runs, plus the coefficients."""
+    :data:`~agclab.kernel.BLOCK` lanes while the kernel runs, plus the coefficients."""
     n_rec = n_steps // max(1, stride) + 1
     lanes = ((max(P, 1) + BLOCK - 1) // BLOCK) * BLOCK
     return 8 * (n_rec * cs.n_signals * (lanes + P) + cs.n_coef * P)

@@ -1,7 +1,7 @@
 """The generated kernel source of every golden case, as sha256 digests.
 
 A refactor of the code generator or of the layout (issue 23: the kernel package, a kind
-is a class) must leave the Python source that :func:`agclab.codegen.generate_source`
+is a class) must leave the Python source that :func:`agclab.kernel.generate_source`
 writes for each structure byte for byte the same: the same source is the same numba
 kernel, so every golden number and every cached kernel stays (a cache folder is named by
 the source's hash).  ``python -m tests.golden.sources`` rewrites ``sources.json``; a
@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 import agclab as ag
-from agclab.codegen import generate_source
+from agclab.kernel import generate_source
 
 from .cases import CASES
 

@@ -3,7 +3,7 @@
 A component writes its equations as ordinary Python arithmetic on the objects it is
 handed (``p.Tg``, ``x.Pt``, ``u.ace``).  Those objects are :class:`Expr` nodes, so
 running the equations once builds an expression graph instead of numbers; the code
-generator (:mod:`agclab.codegen`) turns the graph of the whole system into one
+generator (:mod:`agclab.kernel`) turns the graph of the whole system into one
 straight-line, branch-free loop body that LLVM vectorises, one candidate per SIMD lane.
 
 Rules that keep the generated code fast and exact:

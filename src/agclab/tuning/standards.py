@@ -169,7 +169,7 @@ def candidate_cps1(tr, system, candidate: int, epsilon1: float) -> list[float]:
 
 
 def _chunk_size(cs, n_steps: int, stride: int) -> int:
-    from agclab.kernels import BLOCK
+    from agclab.kernel import BLOCK
 
     n_rec = n_steps // stride + 1
     per = 8 * n_rec * cs.n_signals * 2  # a lane of the record and the candidate's copy
@@ -197,7 +197,7 @@ def population_scores(cs, F: np.ndarray, load, horizon: float, dt: float, settin
     # split into calls of whole blocks, at least one per thread, each within CHUNK_BYTES: the
     # kernel runs whole blocks of BLOCK lanes, so a call of 8 candidates costs as much as
     # one of 16 (splitting 16 candidates over 2 threads used to double the work)
-    from agclab.kernels import BLOCK
+    from agclab.kernel import BLOCK
 
     per = -(-P // n_thr)
     per = max(1, min(size, -(-per // BLOCK) * BLOCK))

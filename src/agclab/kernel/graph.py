@@ -3,16 +3,16 @@ symbolic namespaces into one expression graph (:class:`Graph`, :func:`system_gra
 
 This sits between the placement (:mod:`agclab.compiled`, which traces a new system at once so
 that a mistake in a component is reported where it is declared) and the kernels
-(:mod:`agclab.codegen` walks the graph into straight-line code; :mod:`agclab.linear`
+(:mod:`agclab.kernel.emit` walks the graph into straight-line code; :mod:`agclab.linear`
 differentiates it).  It imports neither.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from .components import expr as E
-from .components.base import GovernorModel, RateLimiter, Role, trace
-from .errors import ComponentError
+from ..components import expr as E
+from ..components.base import GovernorModel, RateLimiter, Role, trace
+from ..errors import ComponentError
 
 __all__ = ["Graph", "system_graph"]
 
@@ -199,6 +199,6 @@ def _held_name(prefix: str, name: str) -> str:
 
 
 def _ro(items, label):
-    from .components.base import _View
+    from ..components.base import _View
 
     return _View(items, "parameter or derived coefficient", f"component ({label})")

@@ -1,9 +1,9 @@
 """The lane layout of the simulator kernels: how many candidates advance together.
 
 A population is advanced :data:`BLOCK` candidates at a time, one candidate per SIMD lane
-(:mod:`agclab.codegen`); the batched kernel runs a block's lanes in :data:`SUB_BLOCK` groups.
-Kept apart from :mod:`agclab.kernels` (which re-exports both) so that the code generator
-needs nothing above it.
+(:mod:`agclab.kernel.template`); the batched kernel runs a block's lanes in :data:`SUB_BLOCK`
+groups.  Every module of :mod:`agclab.kernel` reads these; none of them imports anything
+above the kernel package.
 """
 
 from __future__ import annotations

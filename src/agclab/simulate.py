@@ -15,7 +15,7 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
-from .kernel import BLOCK, SUB_BLOCK, get_kernels
+from .kernel import BLOCK, SUB_BLOCK, Status, get_kernels
 from .compiled import CompiledSystem
 from .errors import ParameterError
 from .loads import LoadScenario
@@ -45,14 +45,6 @@ DIVERGENCE_BOUND = 1.0e4
 #: under-frequency load shedding; a growing oscillation is caught here long before the
 #: state bound (the paper's I gains without IPFC reach 60 Hz in 50 s, never 1e4).
 DF_LIMIT = 5.0
-
-
-class Status:
-    """Per-candidate outcome codes of the kernels."""
-
-    OK = 0
-    DIVERGED = 1
-    PRUNED = 2  # stopped early once its objective exceeded the given threshold
 
 
 #: Most integration steps (horizon / dt x substeps) one simulation may take: 1e8 is

@@ -4,7 +4,8 @@ The equations live in the components (:mod:`agclab.components`).  The modules of
 package, each one step of the way from them to compiled machine code:
 
 * :mod:`~agclab.kernel.lanes`: the block layout (:data:`BLOCK` candidates advance together,
-  one per SIMD lane; :data:`SUB_BLOCK` lanes per vectorised group);
+  one per SIMD lane; :data:`SUB_BLOCK` lanes per vectorised group), the rows of a decaying
+  state (:class:`DecayField`) and the candidates' status codes (:class:`Status`);
 * :mod:`~agclab.kernel.graph`: every placed block's equations traced once into one
   expression graph (:func:`system_graph`);
 * :mod:`~agclab.kernel.emit`: the graph as straight-line code for one candidate
@@ -26,8 +27,8 @@ from .cache import cache_dir, get_kernels, import_source
 from .emit import Emitter, emit_rhs
 from .flc import flc_eval, flc_kernel
 from .graph import Graph, system_graph
-from .lanes import BLOCK, SUB_BLOCK
+from .lanes import BLOCK, SUB_BLOCK, DecayField, Status
 from .template import generate_source
 
-__all__ = ["BLOCK", "SUB_BLOCK", "Graph", "system_graph", "Emitter", "emit_rhs", "generate_source",
+__all__ = ["BLOCK", "SUB_BLOCK", "Status", "DecayField", "Graph", "system_graph", "Emitter", "emit_rhs", "generate_source",
            "cache_dir", "import_source", "get_kernels", "flc_kernel", "flc_eval"]

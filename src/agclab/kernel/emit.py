@@ -17,14 +17,9 @@ from ..components import expr as E
 from ..errors import ComponentError
 from ..objectives import N_OBJECTIVES
 from .graph import Graph, system_graph
-from .lanes import BLOCK
+from .lanes import BLOCK, DECAY_ROWS, ETD_FIELDS, DecayField
 
 __all__ = ["Emitter", "emit_rhs"]
-
-#: work-array rows (fields) per decaying state, field-major (see Emitter.decay_row): E, E2,
-#: Q, f1, f2, f3, the rate left to RK4, and three scratch rows (the first stage's n, the
-#: stage-2 input, this stage's n, which the stage loop's decay pass reads: _decay_pass)
-_DECAY_ROWS = 10
 
 
 def _lit(v: float) -> str:
@@ -74,7 +69,7 @@ class Emitter:
         self._decay_index = {i: j for j, (i, _) in enumerate(self.graph.decays)}
         self.n_decays = len(self._decay_index)
         # a sampled AGC's held controller inputs, then its held outputs (none when continuous)
-        self.oH = self.oE + _DECAY_ROWS * len(self._decay_index)
+        self.oH = self.oE + DECAY_ROWS * len(self._decay_index)
         self.held = [nm for nm, _ in self.graph.held_inputs + self.graph.held_outputs]
         self.size = self.oH + len(self.held)
 
@@ -82,8 +77,8 @@ class Emitter:
         """Work-array row of a held controller input or output (sampled AGC)."""
         return self.oH + self.held.index(name)
 
-    def decay_row(self, state: int, field: int = 0) -> int:
-        """Row of field ``field`` (0 to :data:`_DECAY_ROWS` - 1) of a decaying state.
+    def decay_row(self, state: int, field: DecayField = DecayField.E) -> int:
+        """Row of field ``field`` (:class:`~agclab.kernel.lanes.DecayField`) of a decaying state.
 
         The rows are field-major (field ``k`` of every decaying state, then field ``k + 1``),
         so that the decay pass runs over a stretch of consecutive decaying states as one long
@@ -104,12 +99,12 @@ class Emitter:
             loads = [f"{ind}c{r} = {target.format(row=r)}" for r in sorted(_coef_rows(rate))]
             # the rate is stashed in the stage-n row (scratch until the first stage), and one
             # loop over the decaying states computes the factors: one call site, not one per state
-            out += loads + body + [f"{ind}{target.format(row=self.decay_row(i, 9))} = {code}"]
+            out += loads + body + [f"{ind}{target.format(row=self.decay_row(i, DecayField.N))} = {code}"]
         nd = self.n_decays
-        rows = ", ".join(target.format(row=f"(r_ + {k * nd})") for k in range(7))
+        rows = ", ".join(target.format(row=f"(r_ + {k * nd})") for k in ETD_FIELDS)
         out += [f"{ind}for j_ in range(DECAY_ROW.shape[0]):",
                 f"{ind}    r_ = DECAY_ROW[j_]",
-                f"{ind}    {rows} = _etd({target.format(row=f'(r_ + {9 * nd})')}, h)"]
+                f"{ind}    {rows} = _etd({target.format(row=f'(r_ + {DecayField.N * nd})')}, h)"]
         return out
 
     def w(self, row: int) -> str:

@@ -13,6 +13,8 @@ from __future__ import annotations
 from ..components import expr as E
 from ..objectives import Objective
 from .emit import Emitter, _leaf, _reachable, emit_rhs
+from .lanes import DecayField as F
+from .lanes import Status
 
 __all__ = ["emit_stage", "emit_signal_pass", "decay_runs", "decay_pass", "emit_step_fused", "emit_check",
            "emit_sample", "emit_update", "decay_update", "ETD_THRESHOLD"]
@@ -68,7 +70,7 @@ def emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) -> 
             # (the stage's n is stored here and decay_pass, a loop over the decaying states
             # after this loop over the lanes, applies the weights: one loop instead of
             # straight-line code per state keeps the kernel short to compile)
-            L(f"{em.w(em.decay_row(i, 9))} = k{i} - {em.w(em.decay_row(i, 6))} * s{i}")
+            L(f"{em.w(em.decay_row(i, F.N))} = k{i} - {em.w(em.decay_row(i, F.RATE_LEFT))} * s{i}")
             continue
         # A = 0 + k, A + 2k, A + 2k, A + k: the same roundings as keep * A + aw * k
         L(f"{em.w(em.oA + i)} += aw * k{i}")
@@ -121,9 +123,10 @@ def decay_pass(em: Emitter, ind: str) -> list[str]:
     """The exponential-RK4 weights of every decaying state at stage ``st`` (see
     :func:`emit_stage`), as one loop per stretch of consecutive decaying states.
 
-    The stage's lane loop stored each decaying state's ``n`` (field 9 of its decay rows);
-    this pass, after that loop, forms from it what the straight-line stage used to: the
-    first stage's ``n0`` (field 7), the stage-2 input ``a`` (field 8), the accumulator
+    The stage's lane loop stored each decaying state's ``n`` (field ``N`` of its decay rows,
+    :class:`~agclab.kernel.lanes.DecayField`); this pass, after that loop, forms from it what
+    the straight-line stage used to: the first stage's ``n0`` (field ``N0``), the stage-2
+    input ``a`` (field ``STAGE2``), the accumulator
     ``A += w n`` with ``w = f1, 2 f2, 2 f2, f3`` (the first stage assigns ``A = f1 n0``,
     so the update need not zero it) and the next stage's input (none after the last
     stage: the update writes it).  The arithmetic is the same per element; what changes is that a system with many decaying states (the
@@ -133,7 +136,7 @@ def decay_pass(em: Emitter, ind: str) -> list[str]:
     it is long (23 states x ``B`` lanes for an FOPID area) and vectorises with one set of
     overlap checks, not one per state; the lanes past ``nl`` of a part-full block hold no
     candidate, and their numbers are never read.  ``DECAY_RUNS`` (a module constant, one
-    row per stretch) holds the offsets in ``W`` of its field 0 and of its ``XS``, ``A`` and
+    row per stretch) holds the offsets in ``W`` of its field ``E`` and of its ``XS``, ``A`` and
     ``X`` rows, and its length, all times ``B``.
     """
     if not em.graph.decays:
@@ -142,10 +145,13 @@ def decay_pass(em: Emitter, ind: str) -> list[str]:
     # unsigned offsets and loop index: numba wraps a signed index that may be negative
     # (i < 0: i + n), a select per access that turns every load and store of these loops
     # into scalar code; with uint64 ones they vectorise (docs/benchmarks.md, 2026-12-24)
-    rows = [f"    w{k}_ = r_ + np.uint64({k * step})" for k in (2, 3, 4, 5, 7, 8, 9)]
+    # a local per field: w<field>_ (field E is the run's own offset, r_)
+    w = {f: ("r_" if f is F.E else f"w{int(f)}_") for f in F}
+    rows = [f"    {w[f]} = r_ + np.uint64({f * step})" for f in (F.Q, F.F1, F.F2, F.F3, F.N0, F.STAGE2, F.N)]
+    e, q, f1, f2, f3, n0, a, n = (w[f] for f in (F.E, F.Q, F.F1, F.F2, F.F3, F.N0, F.STAGE2, F.N))
     lines = [
         "for q_ in range(DECAY_RUNS.shape[0]):",
-        "    r_ = DECAY_RUNS[q_, 0]",
+        f"    {e} = DECAY_RUNS[q_, 0]",
         *rows,
         "    xs_ = DECAY_RUNS[q_, 1]",
         "    xa_ = DECAY_RUNS[q_, 2]",
@@ -153,24 +159,24 @@ def decay_pass(em: Emitter, ind: str) -> list[str]:
         "    m_ = DECAY_RUNS[q_, 4]",
         "    if st == 0:",
         "        for b in range(m_):",
-        "            k_ = W[w9_ + b]",
-        "            W[w7_ + b] = k_",
-        "            W[xa_ + b] = W[w3_ + b] * k_",  # A = 0 + f1 n0: no stale A to read
-        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
+        f"            k_ = W[{n} + b]",
+        f"            W[{n0} + b] = k_",
+        f"            W[xa_ + b] = W[{f1} + b] * k_",  # A = 0 + f1 n0: no stale A to read
+        f"            W[xs_ + b] = W[{e} + b] * W[xx_ + b] + W[{q} + b] * k_",
         "    elif st == 1:",
         "        for b in range(m_):",
-        "            k_ = W[w9_ + b]",
-        "            W[w8_ + b] = W[xs_ + b]",
-        "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
-        "            W[xs_ + b] = W[r_ + b] * W[xx_ + b] + W[w2_ + b] * k_",
+        f"            k_ = W[{n} + b]",
+        f"            W[{a} + b] = W[xs_ + b]",
+        f"            W[xa_ + b] += (2.0 * W[{f2} + b]) * k_",
+        f"            W[xs_ + b] = W[{e} + b] * W[xx_ + b] + W[{q} + b] * k_",
         "    elif st == 2:",
         "        for b in range(m_):",
-        "            k_ = W[w9_ + b]",
-        "            W[xa_ + b] += (2.0 * W[w4_ + b]) * k_",
-        "            W[xs_ + b] = W[r_ + b] * W[w8_ + b] + W[w2_ + b] * (2.0 * k_ - W[w7_ + b])",
+        f"            k_ = W[{n} + b]",
+        f"            W[xa_ + b] += (2.0 * W[{f2} + b]) * k_",
+        f"            W[xs_ + b] = W[{e} + b] * W[{a} + b] + W[{q} + b] * (2.0 * k_ - W[{n0} + b])",
         "    else:",  # the last stage: the update, not a next stage, reads A
         "        for b in range(m_):",
-        "            W[xa_ + b] += W[w5_ + b] * W[w9_ + b]",
+        f"            W[xa_ + b] += W[{f3} + b] * W[{n} + b]",
     ]
     return [ind + ln for ln in lines]
 
@@ -205,7 +211,7 @@ def emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[lis
     for i in range(n):
         L(f"s{i} = {em.w(em.oX + i)}")
     for i in decays:
-        for k, nm in ((0, "e"), (2, "q"), (3, "f1"), (4, "f2"), (5, "f3"), (6, "rl")):
+        for k, nm in ((F.E, "e"), (F.Q, "q"), (F.F1, "f1"), (F.F2, "f2"), (F.F3, "f3"), (F.RATE_LEFT, "rl")):
             L(f"{nm}{i} = {em.w(em.decay_row(i, k))}")
     xin = [f"s{i}" for i in range(n)]
     for t in range(4):
@@ -246,7 +252,7 @@ def emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[lis
     # x_next, the divergence test, the running maximum of |df|
     for i in range(n):
         if i in decays:
-            L(f"n{i} = {em.w(em.decay_row(i, 1))} * s{i} + a{i}")
+            L(f"n{i} = {em.w(em.decay_row(i, F.E2))} * s{i} + a{i}")
         else:
             L(f"n{i} = s{i} + h6 * a{i}")
     out += emit_check(em, ind, only)
@@ -272,8 +278,8 @@ def emit_check(em: Emitter, ind: str, only: int | None) -> list[str]:
         out.append(f"{ind}{r} = {_max_chain(r, dfs)}")
     out.append(f"{ind}nrm = " + " + ".join(f"abs(n{i})" for i in range(n)))
     out.append(f"{ind}dfm = " + (" + ".join(f"(0.0 if abs(n{i}) <= df_limit else 1.0)" for i in dfs) or "0.0"))
-    out.append(f"{ind}bad = (not (nrm < bound)) | (dfm > 0.0) | (ST[b] == 1)")
-    out.append(f"{ind}ST[b] = 1 if bad else ST[b]")
+    out.append(f"{ind}bad = (not (nrm < bound)) | (dfm > 0.0) | (ST[b] == {Status.DIVERGED:d})")
+    out.append(f"{ind}ST[b] = {Status.DIVERGED:d} if bad else ST[b]")
     for i in range(n):
         out.append(f"{ind}{em.w(em.oX + i)} = n{i}")
     return out
@@ -336,8 +342,8 @@ def emit_update(em: Emitter, ind: str, only: int | None = None) -> list[str]:
     # ... and a frequency deviation no power system survives (|df_i| > df_limit Hz)
     dfs = em.cs.frequency_states
     out.append(f"{ind}dfm = " + (" + ".join(f"(0.0 if abs(n{i}) <= df_limit else 1.0)" for i in dfs) or "0.0"))
-    out.append(f"{ind}bad = (not (nrm < bound)) | (dfm > 0.0) | (ST[b] == 1)")
-    out.append(f"{ind}ST[b] = 1 if bad else ST[b]")
+    out.append(f"{ind}bad = (not (nrm < bound)) | (dfm > 0.0) | (ST[b] == {Status.DIVERGED:d})")
+    out.append(f"{ind}ST[b] = {Status.DIVERGED:d} if bad else ST[b]")
     # a diverged lane is flagged, not reset: it runs on (to inf or NaN, which cost no
     # more than finite numbers) until the next check point retires it, and its numbers
     # are never reported (+inf objectives, NaN signals)
@@ -360,12 +366,12 @@ def decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
         return []
     lines = [
         "for q_ in range(DECAY_RUNS.shape[0]):",  # unsigned indices: see decay_pass
-        f"    w1_ = DECAY_RUNS[q_, 0] + np.uint64({em.n_decays * em.B})",
+        f"    w{F.E2:d}_ = DECAY_RUNS[q_, 0] + np.uint64({F.E2 * em.n_decays * em.B})",
         "    xs_ = DECAY_RUNS[q_, 1]",
         "    xa_ = DECAY_RUNS[q_, 2]",
         "    xx_ = DECAY_RUNS[q_, 3]",
         "    for b in range(DECAY_RUNS[q_, 4]):",
-        "        n_ = W[w1_ + b] * W[xx_ + b] + W[xa_ + b]",
+        f"        n_ = W[w{F.E2:d}_ + b] * W[xx_ + b] + W[xa_ + b]",
         "        W[xx_ + b] = n_",
         "        W[xs_ + b] = n_",
         f"for b in range({lanes}):",

@@ -23,7 +23,7 @@ import os
 
 from ..objectives import N_OBJECTIVES
 from .emit import Emitter
-from .lanes import SUB_BLOCK
+from .lanes import SUB_BLOCK, Status
 from .rk4 import (ETD_THRESHOLD, decay_pass, decay_runs, decay_update, emit_sample, emit_signal_pass,
                   emit_stage, emit_step_fused, emit_update)
 
@@ -224,7 +224,7 @@ def generate_source(cs, dt: float) -> str:
         """A recorded step's signals from their rows of W into REC (NaN for a diverged lane)."""
         return [f"{ind_}for r in range({cs.n_signals}):",
                 f"{ind_}    for b in range(B):",
-                f"{ind_}        REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != 1 else np.nan"]
+                f"{ind_}        REC[ri, r, b0 + b] = W[({em.oS} + r) * B + b] if ST[b] != {Status.DIVERGED:d} else np.nan"]
 
     def function(name, stage, rec, sparse=False):
         return [
@@ -299,20 +299,20 @@ def generate_source(cs, dt: float) -> str:
         "            if (step + 1) % check_every == 0:",
         "                alive = 0",
         "                for b in range(B):",
-        "                    if ST[b] == 0:",
+        f"                    if ST[b] == {Status.OK:d}:",
         f"                        if W[({em.oJ} + obj) * B + b] > TH[b]:",
-        "                            ST[b] = 2",
+        f"                            ST[b] = {Status.PRUNED:d}",
         "                        else:",
         "                            alive += 1",
         "                if alive == 0 and not recording:",
         "                    break",
         "        for b in range(nb):",
         "            s_ = ST[b]",
-        f"            if s_ == 0 and W[({em.oJ} + obj) * B + b] > TH[b]:",
-        "                s_ = 2",
+        f"            if s_ == {Status.OK:d} and W[({em.oJ} + obj) * B + b] > TH[b]:",
+        f"                s_ = {Status.PRUNED:d}",
         "            stout[b0 + b] = s_",
         f"            for r in range({N_OBJECTIVES}):",
-        f"                Jout[b0 + b, r] = np.inf if s_ == 1 else W[({em.oJ} + r) * B + b]",
+        f"                Jout[b0 + b, r] = np.inf if s_ == {Status.DIVERGED:d} else W[({em.oJ} + r) * B + b]",
         "",
         ]
 
@@ -414,12 +414,12 @@ def generate_source(cs, dt: float) -> str:
         "                    if i < 0:",
         "                        continue",
         "                    s_ = STA[blk, b]",
-        f"                    if s_ == 0 and WA[blk, ({em.oJ} + obj) * B + b] > THA[blk, b]:",
-        "                        s_ = 2",
-        "                    if s_ != 0 or last:",
+        f"                    if s_ == {Status.OK:d} and WA[blk, ({em.oJ} + obj) * B + b] > THA[blk, b]:",
+        f"                        s_ = {Status.PRUNED:d}",
+        f"                    if s_ != {Status.OK:d} or last:",
         "                        stout[i] = s_",
         f"                        for r in range({N_OBJECTIVES}):",
-        f"                            Jout[i, r] = np.inf if s_ == 1 else WA[blk, ({em.oJ} + r) * B + b]",
+        f"                            Jout[i, r] = np.inf if s_ == {Status.DIVERGED:d} else WA[blk, ({em.oJ} + r) * B + b]",
         "                        IDX[blk, b] = -1",
         "            # ... and pack the running ones into the first blocks: the last running lanes",
         "            # fill the holes, so a check point moves at most one lane per hole",

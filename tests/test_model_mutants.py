@@ -47,6 +47,7 @@ import numpy as np
 import pytest
 
 import agclab as ag
+from agclab.components.wiring import Port, Signal, StateRef
 from agclab.kernel import Emitter, emit_rhs
 from agclab.compiled import compile_system
 from agclab.config import system_from_dict
@@ -372,22 +373,22 @@ def test_mixed_system_wiring(mixed):
     for i, units in enumerate(UNITS):
         for k, (_, part, _) in enumerate(units):
             b = by_prefix[f"area{i + 1}.unit{k + 1}"]
-            assert b.outputs == {"Pm": [("signal", f"Pm{i + 1}.{k + 1}"), ("port", f"Pgen{i + 1}", 1.0)],
-                                 "Pt": [("signal", f"Pt{i + 1}.{k + 1}")]}
-            assert b.inputs == {"u": ("signal", f"u{i + 1}", part), "df": ("signal", f"df{i + 1}", 1.0)}
+            assert b.outputs == {"Pm": (Signal(f"Pm{i + 1}.{k + 1}"), Port(f"Pgen{i + 1}", 1.0)),
+                                 "Pt": (Signal(f"Pt{i + 1}.{k + 1}"),)}
+            assert b.inputs == {"u": Signal(f"u{i + 1}", part), "df": Signal(f"df{i + 1}", 1.0)}
     for a, b_, lab, pre in LINES:
         a12 = -PR[a] / PR[b_]
         assert by_prefix[pre].outputs == {
-            "P": [("signal", lab), ("port", f"Ptie{a + 1}", 1.0), ("port", f"Ptie{b_ + 1}", a12)],
-            "dP": [("signal", f"d{lab}"), ("port", f"dPtie{a + 1}", 1.0), ("port", f"dPtie{b_ + 1}", a12)]}
+            "P": (Signal(lab), Port(f"Ptie{a + 1}", 1.0), Port(f"Ptie{b_ + 1}", a12)),
+            "dP": (Signal(f"d{lab}"), Port(f"dPtie{a + 1}", 1.0), Port(f"dPtie{b_ + 1}", a12))}
     for name, l, src, _ in DEVICES:
         lab = LINES[l][2]
         sign = 1.0 if src == LINES[l][0] else -1.0
         blk = by_prefix[name]
-        assert blk.outputs == {"flow": [("signal", name), ("port", f"flow:{lab}", sign)],
-                               "dflow": [("port", f"dflow:{lab}", sign)]}
-        assert blk.inputs == {"df": ("signal", f"df{src + 1}", 1.0),
-                              "P_sync": ("state", STATE_NAMES.index(lab), sign)}
+        assert blk.outputs == {"flow": (Signal(name), Port(f"flow:{lab}", sign)),
+                               "dflow": (Port(f"dflow:{lab}", sign),)}
+        assert blk.inputs == {"df": Signal(f"df{src + 1}", 1.0),
+                              "P_sync": StateRef(STATE_NAMES.index(lab), sign)}
 
 
 def test_mixed_system_coefficient_rows_by_name(mixed):

@@ -12,10 +12,11 @@ with its place in the system:
   candidate by robustness studies) or a decision variable (``area1.KP``, ``ipfc1.T``),
   and each per-candidate parameter or derived coefficient gets a coefficient row, by
   name; constants are folded into the generated code;
-* its inputs and outputs are wired by signal name (``u.ace`` of area 1's controller is
-  the signal ``ace1``; a unit's ``y.Pm`` is the signal ``Pm1.1`` and a term of area 1's
-  power balance, and so is a storage device's or a source's ``y.P``, the signal of its
-  name, injection positive).
+* its inputs and outputs are wired by signal name, as its role's row of the wiring table
+  (:data:`agclab.components.wiring.WIRING`) says at its :class:`~agclab.components.wiring.Site`
+  (``u.ace`` of area 1's controller is the signal ``ace1``; a unit's ``y.Pm`` is the
+  signal ``Pm1.1`` and a term of area 1's power balance, and so is a storage device's or a
+  source's ``y.P``, the signal of its name, injection positive).
 
 :meth:`CompiledSystem.coefficients` then turns a population (P, D), and optionally
 per-candidate plant parameters, into the coefficient matrix (n_coef, P) the kernels read;
@@ -30,7 +31,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .components import signals as S
 from .components.base import Component, ParamKind, Role, Section, State
+from .components.wiring import WIRING, Site, area_defaults
 from .components.fuzzy import PAPER_RULES
 from .controllers import ControllerSpec, area_controllers
 from .errors import ComponentError, ConfigError, ParameterError
@@ -70,15 +73,19 @@ class Block:
     derived : dict
         Derived coefficient name -> ``("const", value)`` or ``("row", row)``.
     inputs : dict
-        Input name -> binding: ``("signal", name, weight)``, ``("port", name)`` (an open
-        sum to continue), ``("load", area)`` or ``("state", index, weight)``.
+        Input name -> binding (:mod:`agclab.components.wiring`): ``Signal(name, gain)``,
+        ``Port(name)`` (an open sum to continue), ``Load(column)`` or ``StateRef(index, sign)``.
     outputs : dict
-        Output name -> list of targets: ``("signal", name)`` or ``("port", name, weight)``.
+        Output name -> tuple of targets: ``Signal(name)`` or ``Port(name, gain)``.
     modifiers : tuple of Block
         GRC and dead band of a unit (blocks without states of their own).
     sources : dict
         Per parameter, where a per-candidate value comes from: ``("plant", name)`` or
         ``("decision", column)``; constants are absent.
+    traced_first : bool
+        Traced before the other blocks (the wiring table's ``traced_first``).
+    held : bool
+        Its inputs and outputs are held over a sampled AGC's period.
     """
 
     label: str
@@ -91,6 +98,8 @@ class Block:
     outputs: dict = field(default_factory=dict)
     modifiers: tuple = ()
     sources: dict = field(default_factory=dict)
+    traced_first: bool = False
+    held: bool = False
 
     @property
     def role(self) -> Role:
@@ -127,6 +136,9 @@ class CompiledSystem:
         Indices into ``system.sources`` of the renewable sources in the loop; source ``j``
         of this tuple reads column ``n_areas + j`` of the disturbance
         (:meth:`disturbance`).
+    signal_defaults : tuple of (name, Signal or float)
+        What a signal no block produces is: another signal, or a constant
+        (:func:`agclab.components.wiring.area_defaults`).
     """
 
     system: System
@@ -141,6 +153,7 @@ class CompiledSystem:
     frequency_states: tuple[int, ...] = ()
     storage: tuple[int, ...] = ()
     sources: tuple[int, ...] = ()
+    signal_defaults: tuple = ()
     #: generated kernel modules by time step (filled by agclab.kernel.get_kernels)
     _kernels: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -515,8 +528,10 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
             states.append(name_of(st))
         return tuple(idx)
 
-    def block(label, prefix, comp, layout_prefix=None, section=0, name_of=None, inputs=None,
-              outputs=None, modifiers=()):
+    sampled = float(getattr(system, "agc_period", 0.0) or 0.0) > 0.0
+
+    def block(label, prefix, comp, site, layout_prefix=None, section=0, name_of=None, modifiers=()):
+        """Place ``comp`` at ``site``: its parameters, states, modifiers, and its role's wiring."""
         sources: dict = {}
         variable: set = set()
         ptable = _place_params({}, comp, prefix, layout_prefix or prefix, section, rows, layout, plant,
@@ -534,13 +549,16 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
                                       host={**mprobe, **dvals})
             mods.append(Block(f"{label} {mlabel}", f"{prefix}.{mlabel}", mcomp, (), mp, md, {}, {}, (),
                               msources))
-        unbound = [n for n in type(comp).inputs if n not in (inputs or {})]
+        wiring = WIRING[comp.role]
+        inputs, outputs = wiring.at(site)
+        unbound = [n for n in type(comp).inputs if n not in inputs]
         if unbound:
             raise ComponentError(
                 f"component {type(comp).__qualname__} ({label}) declares input(s) {', '.join(map(repr, unbound))}; "
-                f"a {comp.role.value} block is given {', '.join(map(repr, inputs or {})) or 'no inputs'}: "
+                f"a {comp.role.value} block is given {', '.join(map(repr, inputs)) or 'no inputs'}: "
                 "declare only those in its `inputs`")
-        b = Block(label, prefix, comp, st, ptable, dtable, inputs or {}, outputs or {}, tuple(mods), sources)
+        b = Block(label, prefix, comp, st, ptable, dtable, inputs, outputs, tuple(mods), sources,
+                  traced_first=wiring.traced_first, held=wiring.held and sampled)
         blocks.append(b)
         return b
 
@@ -548,45 +566,26 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
     for i, area in enumerate(system.areas):
         pre = f"area{i + 1}"
         a1 = i + 1
-        block(f"{pre} power system", pre, area.dynamics_component(),
-              name_of=lambda s, a1=a1: f"{s.name}{a1}",
-              inputs={"Pgen": ("signal", f"Pgen{a1}", 1.0), "PL": ("load", i),
-                      "Ptie": ("signal", f"Ptie{a1}", 1.0), "dPtie": ("signal", f"dPtie{a1}", 1.0)},
-              outputs={"df": [("signal", f"df{a1}")], "ace": [("signal", f"ace{a1}")],
-                       "dace": [("signal", f"dace{a1}")]})
+        block(f"{pre} power system", pre, area.dynamics_component(), Site(area=i),
+              name_of=lambda s, a1=a1: f"{s.name}{a1}")
         spec = specs[i]
         ctrl = spec.component()
-        block(f"{pre} controller {spec.name}", pre, ctrl, section=0,
-              inputs={"ace": ("signal", f"ace{a1}", 1.0), "dace": ("signal", f"dace{a1}", 1.0),
-                      "df": ("signal", f"df{a1}", 1.0), "Ptie": ("signal", f"Ptie{a1}", 1.0)},
-              outputs={"uc": [("signal", f"uc{a1}")]})
+        block(f"{pre} controller {spec.name}", pre, ctrl, Site(area=i), section=0)
         for k, unit in enumerate(area.units):
             comp = unit.component()
             mods = unit.modifiers()
-            pm = f"Pm{a1}.{k + 1}"
             block(f"{pre} unit{k + 1} {comp.kind_name}", f"{pre}.unit{k + 1}", comp,
-                  inputs={"u": ("signal", f"u{a1}", float(unit.participation)),
-                          "df": ("signal", f"df{a1}", 1.0)},
-                  outputs={"Pm": [("signal", pm), ("port", f"Pgen{a1}", 1.0)],
-                           "Pt": [("signal", f"Pt{a1}.{k + 1}")]},
-                  modifiers=mods)
+                  Site(area=i, unit=k, gain=float(unit.participation)), modifiers=mods)
         delay = area.delay_component()
         if delay is not None:
-            block(f"{pre} delay", f"{pre}.delay", delay,
-                  inputs={"uc": ("signal", f"uc{a1}", 1.0)}, outputs={"u": [("signal", f"u{a1}")]})
+            block(f"{pre} delay", f"{pre}.delay", delay, Site(area=i))
     # tie-lines
     line_state = {}
     for l, ln in enumerate(system.lines):
         lab = ln.label
         aab = -system.areas[ln.a].Pr / system.areas[ln.b].Pr
         b = block(f"line {lab}", f"line{ln.a + 1}{ln.b + 1}", ln.component(aab),
-                  name_of=lambda s, lab=lab: lab,
-                  inputs={"df_from": ("signal", f"df{ln.a + 1}", 1.0), "df_to": ("signal", f"df{ln.b + 1}", 1.0),
-                          "flow": ("port", f"flow:{lab}"), "dflow": ("port", f"dflow:{lab}")},
-                  outputs={"P": [("signal", lab), ("port", f"Ptie{ln.a + 1}", 1.0),
-                                 ("port", f"Ptie{ln.b + 1}", aab)],
-                           "dP": [("signal", f"d{lab}"), ("port", f"dPtie{ln.a + 1}", 1.0),
-                                  ("port", f"dPtie{ln.b + 1}", aab)]})
+                  Site(area=ln.a, area_to=ln.b, line=lab, gain=aab), name_of=lambda s, lab=lab: lab)
         line_state[l] = b.states[0]
     # FACTS devices in the loop
     for d in dev_idx:
@@ -594,40 +593,36 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
         ln = system.lines[dev.line]
         sign = 1.0 if dev.src == ln.a else -1.0
         comp = dev.component(line_T=float(ln.T))
-        lab = ln.label
-        block(f"{dev.name} {comp.kind_name}", dev.name, comp, layout_prefix=dev.name, section=_FACTS_SEC,
-              inputs={"df": ("signal", f"df{dev.src + 1}", 1.0), "P_sync": ("state", line_state[dev.line], sign)},
-              outputs={"flow": [("signal", dev.name), ("port", f"flow:{lab}", sign)],
-                       "dflow": [("port", f"dflow:{lab}", sign)]})
+        block(f"{dev.name} {comp.kind_name}", dev.name, comp,
+              Site(area=dev.src, line=ln.label, name=dev.name, gain=sign, state=line_state[dev.line]),
+              layout_prefix=dev.name, section=_FACTS_SEC)
     # storage devices and renewable sources: their y.P is a term of the area's balance
     for s in sto_idx:
         dev = system.storage[s]
-        a1 = dev.area + 1
         comp = dev.component()
-        block(f"{dev.name} {comp.kind_name}", dev.name, comp, layout_prefix=dev.name, section=_STORAGE_SEC,
-              inputs={"df": ("signal", f"df{a1}", 1.0), "ace": ("signal", f"ace{a1}", 1.0)},
-              outputs={"P": [("signal", dev.name), ("port", f"Pgen{a1}", 1.0)]})
+        block(f"{dev.name} {comp.kind_name}", dev.name, comp, Site(area=dev.area, name=dev.name),
+              layout_prefix=dev.name, section=_STORAGE_SEC)
     for j, s in enumerate(src_idx):
         dev = system.sources[s]
-        a1 = dev.area + 1
         comp = dev.component()
-        block(f"{dev.name} {comp.kind_name}", dev.name, comp, layout_prefix=dev.name, section=_STORAGE_SEC,
-              inputs={"w": ("load", n_a + j), "df": ("signal", f"df{a1}", 1.0)},
-              outputs={"P": [("signal", dev.name), ("port", f"Pgen{a1}", 1.0)]})
+        block(f"{dev.name} {comp.kind_name}", dev.name, comp, Site(area=dev.area, name=dev.name, column=n_a + j),
+              layout_prefix=dev.name, section=_STORAGE_SEC)
     lay = layout.finish()
 
     # the recorded signals, in the order of the trajectory files
+    areas = range(n_a)
+    units = [(i, k) for i, a in enumerate(system.areas) for k in range(len(a.units))]
     sig: list[str] = []
-    sig += [f"df{i + 1}" for i in range(n_a)]
+    sig += [S.df(i) for i in areas]
     sig += [ln.label for ln in system.lines]
-    sig += [f"Ptie{i + 1}" for i in range(n_a)]
-    sig += [f"ace{i + 1}" for i in range(n_a)]
-    sig += [f"dace{i + 1}" for i in range(n_a)]
-    sig += [f"u{i + 1}" for i in range(n_a)]
-    sig += [f"Pm{i + 1}.{k + 1}" for i, a in enumerate(system.areas) for k in range(len(a.units))]
+    sig += [S.ptie(i) for i in areas]
+    sig += [S.ace(i) for i in areas]
+    sig += [S.dace(i) for i in areas]
+    sig += [S.u(i) for i in areas]
+    sig += [S.pm(i, k) for i, k in units]
     sig += [system.facts[d].name for d in dev_idx]
-    sig += [f"uc{i + 1}" for i in range(n_a)]
-    sig += [f"Pt{i + 1}.{k + 1}" for i, a in enumerate(system.areas) for k in range(len(a.units))]
+    sig += [S.uc(i) for i in areas]
+    sig += [S.pt(i, k) for i, k in units]
     sig += [system.storage[s].name for s in sto_idx]
     sig += [system.sources[s].name for s in src_idx]
 
@@ -635,6 +630,7 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
         system=system, controllers=specs, devices=dev_idx, layout=lay, state_names=tuple(states),
         signal_names=tuple(sig), blocks=tuple(blocks), coef_names=tuple(rows.names),
         plant_defaults=plant, frequency_states=tuple(freq), storage=sto_idx, sources=src_idx,
+        signal_defaults=tuple(d for i in range(n_a) for d in area_defaults(i)),
     )
     from .kernel.graph import system_graph
 

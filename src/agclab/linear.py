@@ -39,6 +39,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .errors import AgclabError, OptionError, ParameterError
+from .components import signals
 
 __all__ = ["NonlinearConfigError", "LinearModel", "ModalAnalysis", "linearize", "state_matrix",
            "modal_analysis", "to_statespace", "rhs_source", "linear_reasons"]
@@ -91,7 +92,7 @@ def rhs_source(cs, open_loop: bool = False) -> tuple[str, list[str]]:
     why = linear_reasons(cs)
     if why:
         raise NonlinearConfigError("linear analysis needs a linear configuration: " + "; ".join(why))
-    overrides = ({f"u{a + 1}": E.Expr("input", (), f"uin{a}") for a in range(cs.n_areas)}
+    overrides = ({signals.u(a): E.Expr("input", (), f"uin{a}") for a in range(cs.n_areas)}
                  if open_loop else None)
     em = Emitter(cs, None, overrides)
     n = cs.n_states
@@ -195,7 +196,7 @@ def linearize(cs, X=None, plant: Mapping[str, float | np.ndarray] | None = None,
     D = np.ascontiguousarray(Y[:, :, 1 + n:].transpose(1, 0, 2))
     inputs = (tuple(f"PL{a + 1}" for a in range(na))
               + tuple(f"{cs.system.sources[j].name}.w" for j in cs.sources)
-              + (tuple(f"u{a + 1}" for a in range(na)) if open_loop else ()))
+              + (tuple(signals.u(a) for a in range(na)) if open_loop else ()))
     return LinearModel(A, E, C, D, tuple(cs.state_names), inputs, tuple(cs.signal_names))
 
 

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from .errors import OptionError
+from .components import signals as S
 
 __all__ = ["Units", "Quantity", "SignalUnit", "signal_units"]
 
@@ -123,14 +124,13 @@ def signal_units(cs) -> dict[str, SignalUnit]:
     pr = [float(a.Pr) for a in system.areas]
     out: dict[str, SignalUnit] = {}
     for i, p in enumerate(pr):
-        a1 = i + 1
-        out[f"df{a1}"] = _HZ
-        for pre in ("Ptie", "ace", "u", "uc"):
-            out[f"{pre}{a1}"] = SignalUnit(Quantity.POWER, p)
-        out[f"dace{a1}"] = SignalUnit(Quantity.POWER_RATE, p)
+        out[S.df(i)] = _HZ
+        for name in (S.ptie, S.ace, S.u, S.uc):
+            out[name(i)] = SignalUnit(Quantity.POWER, p)
+        out[S.dace(i)] = SignalUnit(Quantity.POWER_RATE, p)
         for k in range(len(system.areas[i].units)):
-            out[f"Pm{a1}.{k + 1}"] = SignalUnit(Quantity.POWER, p)
-            out[f"Pt{a1}.{k + 1}"] = SignalUnit(Quantity.POWER, p)
+            out[S.pm(i, k)] = SignalUnit(Quantity.POWER, p)
+            out[S.pt(i, k)] = SignalUnit(Quantity.POWER, p)
     for ln in system.lines:
         out[ln.label] = SignalUnit(Quantity.POWER, pr[ln.a])
     for d in cs.devices:

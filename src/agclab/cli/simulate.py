@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ..components import signals as sig
 from ..errors import OptionError
 from .common import (LOAD_CHOICES, add_controller_arg, add_facts_arg, add_load_csv_mode_arg, add_params_args,
                      add_plant_args, add_source_args, add_units_arg, controller_label, controllers_from_args,
@@ -84,7 +85,7 @@ def simulate_command(args) -> dict[str, Any]:
     vd = verdict.as_dict()
     # each area's frequency signal also carries its RoCoF and nadir (issue 20)
     for i in range(len(system.areas)):
-        name = f"df{i + 1}"
+        name = sig.df(i)
         if name in signals:
             signals[name].update(_frequency_event(tr, name, finished))
     doc = {
@@ -211,8 +212,8 @@ def _standards_doc(tr, system, stable: bool, settings: dict[str, Any]) -> dict[s
             out[area.name] = entry
             continue
         t = tr.t
-        ace_mw = tr.signal(f"ace{i + 1}") * area.Pr
-        df = tr.signal(f"df{i + 1}")
+        ace_mw = tr.signal(sig.ace(i)) * area.Pr
+        df = tr.signal(sig.df(i))
         c1 = cps1_details(t, ace_mw, df, b_i, e1)
         ba = baal(t, ace_mw, df, b_i, e1)
         entry.update(cps1=finite_or_none(c1.cps1_percent), cf=finite_or_none(c1.cf), minutes=c1.minutes,

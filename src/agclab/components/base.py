@@ -41,6 +41,7 @@ import numpy as np
 
 from ..errors import ComponentError, ConfigError
 from . import expr as E
+from .wiring import Role, inputs_of, outputs_of
 
 __all__ = ["ParamKind", "Section", "Param", "Option", "State", "Component", "Role",
            "Controller", "GeneratingUnit", "Facts", "AreaDynamics", "TieLineDynamics",
@@ -199,19 +200,6 @@ class State:
     frequency: bool = False
 
 
-class Role(enum.Enum):
-    """What a component is in a system (fixes its inputs and outputs)."""
-
-    CONTROLLER = "controller"
-    UNIT = "unit"
-    FACTS = "facts"
-    STORAGE = "storage"
-    SOURCE = "source"
-    AREA = "area"
-    LINE = "line"
-    MODIFIER = "modifier"
-
-
 _RESERVED = {"equations", "derived", "states", "inputs", "outputs", "role", "parameters",
              "options", "state_names", "describe", "kind_name", "validate", "values"}
 
@@ -230,7 +218,8 @@ class Component:
     role: ClassVar[Role]
     kind_name: ClassVar[str] = ""
     states: ClassVar[tuple] = ()
-    #: inputs ``u.<name>`` the role provides; outputs ``y.<name>`` it takes
+    #: inputs ``u.<name>`` the role provides; outputs ``y.<name>`` it takes (the role's row of
+    #: the wiring table, :data:`agclab.components.wiring.WIRING`)
     inputs: ClassVar[tuple[str, ...]] = ()
     outputs: ClassVar[tuple[str, ...]] = ()
     required_outputs: ClassVar[tuple[str, ...]] = ()
@@ -354,6 +343,11 @@ class Component:
     def equations(self, p, x, u, dx, y) -> None:  # pragma: no cover - abstract
         raise ComponentError(f"component {type(self).__qualname__} defines no equations")
 
+    def default_outputs(self, x: Mapping[str, E.Expr], y: Mapping[str, E.Expr]) -> dict[str, E.Expr]:
+        """Outputs the role defines when the equations leave them unset, from the traced
+        states ``x`` and outputs ``y`` (none by default)."""
+        return {}
+
     # -------------------------------------------------------------- identity
     def _key(self):
         def opt(v):
@@ -385,8 +379,8 @@ class Controller(Component):
     """
 
     role = Role.CONTROLLER
-    inputs = ("ace", "dace", "df", "Ptie")
-    outputs = ("uc",)
+    inputs = inputs_of(Role.CONTROLLER)
+    outputs = outputs_of(Role.CONTROLLER)
     required_outputs = ("uc",)
 
 
@@ -402,13 +396,20 @@ class GeneratingUnit(Component):
     """
 
     role = Role.UNIT
-    inputs = ("u", "df")
-    outputs = ("Pm", "Pt")
+    inputs = inputs_of(Role.UNIT)
+    outputs = outputs_of(Role.UNIT)
     required_outputs = ("Pm",)
     #: the state whose rate a GRC clips (None: a GRC cannot be attached)
     rate_limited: ClassVar[str | None] = None
     #: whether a governor dead band can be attached (the unit calls governor_stage)
     has_governor: ClassVar[bool] = False
+
+    def default_outputs(self, x, y):
+        """``y.Pt`` when unset: the :attr:`rate_limited` state, else ``y.Pm``."""
+        if "Pt" in y:
+            return {}
+        rl = self.rate_limited
+        return {"Pt": x[rl] if rl in x else y["Pm"]}
 
     def governor_stage(self, p, v, xg, inv_Tg):
         """Governor lag ``Tg dxg/dt = v - xg`` with output ``xg``: ``(output, dxg/dt)``.
@@ -433,8 +434,8 @@ class Facts(Component):
     """
 
     role = Role.FACTS
-    inputs = ("df", "P_sync")
-    outputs = ("flow", "dflow")
+    inputs = inputs_of(Role.FACTS)
+    outputs = outputs_of(Role.FACTS)
     required_outputs = ("flow", "dflow")
 
 
@@ -449,8 +450,8 @@ class Storage(Component):
     """
 
     role = Role.STORAGE
-    inputs = ("df", "ace")
-    outputs = ("P",)
+    inputs = inputs_of(Role.STORAGE)
+    outputs = outputs_of(Role.STORAGE)
     required_outputs = ("P",)
 
 
@@ -465,8 +466,8 @@ class Source(Component):
     """
 
     role = Role.SOURCE
-    inputs = ("w", "df")
-    outputs = ("P",)
+    inputs = inputs_of(Role.SOURCE)
+    outputs = outputs_of(Role.SOURCE)
     required_outputs = ("P",)
 
 
@@ -480,8 +481,8 @@ class AreaDynamics(Component):
     """
 
     role = Role.AREA
-    inputs = ("Pgen", "PL", "Ptie", "dPtie")
-    outputs = ("df", "ace", "dace")
+    inputs = inputs_of(Role.AREA)
+    outputs = outputs_of(Role.AREA)
     required_outputs = ("df", "ace", "dace")
 
 
@@ -495,8 +496,8 @@ class TieLineDynamics(Component):
     """
 
     role = Role.LINE
-    inputs = ("df_from", "df_to", "flow", "dflow")
-    outputs = ("P", "dP")
+    inputs = inputs_of(Role.LINE)
+    outputs = outputs_of(Role.LINE)
     required_outputs = ("P", "dP")
 
 
@@ -531,8 +532,9 @@ class GovernorModel(Modifier):
 class SignalDelay(Modifier):
     """Delays an area's control signal on its way to the units: input ``u.uc``, output ``y.u``."""
 
-    inputs = ("uc",)
-    outputs = ("u",)
+    # the one wired modifier: its row of the wiring table is Role.MODIFIER's
+    inputs = inputs_of(Role.MODIFIER)
+    outputs = outputs_of(Role.MODIFIER)
     required_outputs = ("u",)
 
     def delay(self, p, uc: E.Expr) -> E.Expr:  # pragma: no cover - abstract

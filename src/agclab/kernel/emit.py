@@ -14,6 +14,7 @@ import math
 from typing import Sequence
 
 from ..components import expr as E
+from ..components import signals as vocab  # the signal vocabulary (the name "signals" is an argument here)
 from ..errors import ComponentError
 from ..objectives import N_OBJECTIVES
 from .graph import Graph, system_graph
@@ -278,8 +279,8 @@ def emit_rhs(em: Emitter, S: list[str], K: list[str], out: list[str], ind: str,
     em.begin(S, out, ind, tag, stage)
     sig_names = list(cs.signal_names) if signals is None else list(signals)
     n_a = cs.n_areas
-    ace = [E.Expr("signal", (), f"ace{a + 1}") for a in range(n_a)]
-    dfs = [E.Expr("signal", (), f"df{a + 1}") for a in range(n_a)]
+    ace = [E.Expr("signal", (), vocab.ace(a)) for a in range(n_a)]
+    dfs = [E.Expr("signal", (), vocab.df(a)) for a in range(n_a)]
     pls = [E.Expr("signal", (), ln.label) for ln in cs.system.lines]
     ia = _fold([abs(e) for e in ace])
     iq = _fold([e * e for e in ace])
@@ -315,7 +316,7 @@ def _effort_terms(cs) -> list:
     """``u_a - u_ss,a`` of every area (see :mod:`agclab.objectives`, EFFORT)."""
     out = []
     for a in range(cs.n_areas):
-        d = E.Expr("signal", (), f"u{a + 1}") - E.Expr("load", (), a)
+        d = E.Expr("signal", (), vocab.u(a)) - E.Expr("load", (), a)
         for j in cs.sources:
             src = cs.system.sources[j]
             if src.area == a:  # its injection covers part of the load

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from ..components import expr as E
-from ..components.base import GovernorModel, RateLimiter, Role, trace
+from ..components.base import GovernorModel, RateLimiter, trace
+from ..components.wiring import Load, Port, Signal, StateRef
 from ..errors import ComponentError
 
 __all__ = ["Graph", "system_graph"]
@@ -92,10 +93,9 @@ def system_graph(cs) -> Graph:  # cs: agclab.compiled.CompiledSystem (which impo
                 p[n] = E.const(ref) if kind == "const" else E.Expr("coef", (), ref)
         return p
 
-    # devices first: the lines continue the sums of what the devices add to them
-    order = sorted(cs.blocks, key=lambda b: 0 if b.role is Role.FACTS else 1)
+    # the blocks the wiring traces first (FACTS devices: the lines continue their sums)
+    order = sorted(cs.blocks, key=lambda b: 0 if b.traced_first else 1)
     traces = []
-    sampled = float(getattr(cs.system, "agc_period", 0.0) or 0.0) > 0.0
     held_in: list = []
     held_out: list = []
     for blk in order:
@@ -104,17 +104,16 @@ def system_graph(cs) -> Graph:  # cs: agclab.compiled.CompiledSystem (which impo
         x = {st.name: E.Expr("state", (), i) for st, i in zip(comp.state_list(), blk.states)}
         u = {}
         for n, b in blk.inputs.items():
-            kind = b[0]
-            if kind == "signal":
-                e = E.Expr("signal", (), b[1])
-                u[n] = e if b[2] == 1.0 else E.const(b[2]) * e
-            elif kind == "port":
-                u[n] = port(b[1])
-            elif kind == "load":
-                u[n] = E.Expr("load", (), b[1])
-            elif kind == "state":
-                e = E.Expr("state", (), b[1])
-                u[n] = e if b[2] == 1.0 else (-e if b[2] == -1.0 else E.const(b[2]) * e)
+            if isinstance(b, Signal):
+                e = E.Expr("signal", (), b.name)
+                u[n] = e if b.gain == 1.0 else E.const(b.gain) * e
+            elif isinstance(b, Port):
+                u[n] = port(b.name)
+            elif isinstance(b, Load):
+                u[n] = E.Expr("load", (), b.column)
+            elif isinstance(b, StateRef):
+                e = E.Expr("state", (), b.index)
+                u[n] = e if b.sign == 1.0 else (-e if b.sign == -1.0 else E.const(b.sign) * e)
             else:  # pragma: no cover - the compiler writes these
                 raise ComponentError(f"{blk.label}: unknown binding {b!r}")
         hooks = {}
@@ -128,7 +127,7 @@ def system_graph(cs) -> Graph:  # cs: agclab.compiled.CompiledSystem (which impo
             elif isinstance(mc, RateLimiter):
                 limiter = (mc, mp)
         live = {}
-        if sampled and blk.role is Role.CONTROLLER:
+        if blk.held:
             # a sampled AGC: the controller reads its inputs held at t_k (locals the kernel
             # sets at each sampling instant from the live signals)
             for n in list(u):
@@ -157,10 +156,7 @@ def system_graph(cs) -> Graph:  # cs: agclab.compiled.CompiledSystem (which impo
                                          f"{bad[0].op}")
                 d.value = i  # the state it decays (for its value as a derivative)
             derivs[i] = d
-        outs = dict(tr.outputs)
-        if blk.role is Role.UNIT and "Pt" not in outs:
-            rl = getattr(comp, "rate_limited", None)
-            outs["Pt"] = x[rl] if rl in x else outs["Pm"]
+        outs = {**tr.outputs, **comp.default_outputs(x, tr.outputs)}
         for name, targets in blk.outputs.items():
             if name not in outs:
                 continue
@@ -169,21 +165,22 @@ def system_graph(cs) -> Graph:  # cs: agclab.compiled.CompiledSystem (which impo
                 held_out.append((_held_name(blk.prefix, name), e))
                 e = E.Expr("input", (), held_out[-1][0])
             for t in targets:
-                if t[0] == "signal":
-                    if t[1] in signals:
-                        raise ComponentError(f"{blk.label}: signal {t[1]!r} has two producers")
-                    signals[t[1]] = e
+                if isinstance(t, Signal):
+                    if t.name in signals:
+                        raise ComponentError(f"{blk.label}: signal {t.name!r} has two producers")
+                    signals[t.name] = e
                 else:
-                    port(t[1]).terms.append((t[2], e))
-    # closed sums (an area's generation, net tie flow and its derivative) become signals
+                    port(t.name).terms.append((t.gain, e))
+    # closed sums (an area's generation, net tie flow and its derivative) become signals; a
+    # sum an input reads (a line's FACTS flow) is that input's open expression
+    read = {b.name for blk in cs.blocks for b in blk.inputs.values() if isinstance(b, Port)}
     for name, prt in ports.items():
-        if not name.startswith(("flow:", "dflow:")) and name not in signals:
+        if name not in read and name not in signals:
             signals[name] = prt.total()
-    for i in range(cs.n_areas):  # no delay block: the units get the controller's output
-        signals.setdefault(f"u{i + 1}", E.Expr("signal", (), f"uc{i + 1}"))
-    for i in range(cs.n_areas):
-        for nm in (f"Pgen{i + 1}", f"Ptie{i + 1}", f"dPtie{i + 1}"):
-            signals.setdefault(nm, E.const(0.0))
+    # what a signal no block produces is (the units get the controller's output without a
+    # delay block; an area without units has zero sums): the compiler's defaults
+    for name, d in cs.signal_defaults:
+        signals.setdefault(name, E.Expr("signal", (), d.name) if isinstance(d, Signal) else E.const(d))
     missing = sorted({n.value for n in E.walk([e for e in list(signals.values()) + derivs if e is not None])
                       if n.op == "signal" and n.value not in signals})
     if missing:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..components import signals
 from ..errors import NetworkError
 from .case import GovernorKind, ReducedModel, corridor_inflow_b, corridor_outflow, open_case, reduce_case
 
@@ -258,10 +259,10 @@ def run_reduced(cs, x, rm: ReducedModel, step: LoadStep, step_area: int, horizon
     load = step_load(amp, on)
     tr = simulate_trajectories(cs, np.asarray(x)[None, :], load, horizon=horizon, dt=dt)
     t = tr.t
-    df = np.stack([tr.signal(f"df{i + 1}") for i in range(n)], axis=1)
-    ace = np.stack([tr.signal(f"ace{i + 1}") for i in range(n)], axis=1)
-    pt = np.stack([tr.signal(f"Ptie{i + 1}") for i in range(n)], axis=1)
-    u = np.stack([tr.signal(f"u{i + 1}") for i in range(n)], axis=1)
+    df = np.stack([tr.signal(signals.df(i)) for i in range(n)], axis=1)
+    ace = np.stack([tr.signal(signals.ace(i)) for i in range(n)], axis=1)
+    pt = np.stack([tr.signal(signals.ptie(i)) for i in range(n)], axis=1)
+    u = np.stack([tr.signal(signals.u(i)) for i in range(n)], axis=1)
     return Trajectories(t, df, ace, pt, u)
 
 

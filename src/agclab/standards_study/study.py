@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from agclab.components import signals
 from agclab.errors import OptionError
 from agclab.studies.kit import PAPER_BUDGET, Budget, check_int, num, resolve_budget
 from agclab.standards_study.configs import CONFIGS, TUNED, Config, phase_key, ts_key
@@ -257,8 +258,8 @@ def score_vectors(cs, X: np.ndarray, load, horizon: float, dt: float, epsilon1: 
                     details = []
                     for i, area in enumerate(system.areas):
                         b_i = bias_mw_per_01hz(area.B, area.Pr)
-                        ace = tr.signal(f"ace{i + 1}", p) * area.Pr
-                        df = tr.signal(f"df{i + 1}", p)
+                        ace = tr.signal(signals.ace(i), p) * area.Pr
+                        df = tr.signal(signals.df(i), p)
                         c1 = cps1_details(tr.t, ace, df, b_i, epsilon1)
                         lim = l10(epsilon10, b_i, b_s)
                         c2 = cps2_details(tr.t, ace, lim) if tr.t[-1] >= 600.0 * (1 - 1e-9) else None

@@ -48,6 +48,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from agclab.components import signals
 from agclab.errors import ParameterError
 from agclab.tuning.base import TuningError
 
@@ -491,8 +492,8 @@ class TuningProblem:
         tr = simulate_trajectories(self.compiled, F, self.load, horizon=self.horizon, dt=self.dt,
                                    stride=max(1, n_steps))   # t = 0 and t = T only
         names = list(tr.signal_names)
-        df = [names.index(f"df{a + 1}") for a in range(self.compiled.n_areas)]
-        ace = [names.index(f"ace{a + 1}") for a in range(self.compiled.n_areas)]
+        df = [names.index(signals.df(a)) for a in range(self.compiled.n_areas)]
+        ace = [names.index(signals.ace(a)) for a in range(self.compiled.n_areas)]
         end = tr.data[-1]                                      # (n_signals, P)
         out = []
         for p, v in enumerate(verdicts):

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from agclab.components import signals
 from agclab.errors import OptionError
 
 __all__ = ["StandardsObjective", "StandardsSettings", "NAMES", "MIN_HORIZON_S", "MIN_LOAD_SPAN_S",
@@ -162,8 +163,8 @@ def candidate_cps1(tr, system, candidate: int, epsilon1: float) -> list[float]:
 
     out = []
     for i, area in enumerate(system.areas):
-        ace_mw = tr.signal(f"ace{i + 1}", candidate) * area.Pr
-        df = tr.signal(f"df{i + 1}", candidate)
+        ace_mw = tr.signal(signals.ace(i), candidate) * area.Pr
+        df = tr.signal(signals.df(i), candidate)
         out.append(cps1(tr.t, ace_mw, df, bias_mw_per_01hz(area.B, area.Pr), epsilon1))
     return out
 

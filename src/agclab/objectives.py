@@ -24,11 +24,30 @@ threshold (early termination stays exact).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from enum import Enum
 
 from .errors import OptionError
 
-__all__ = ["Objective"]
+__all__ = ["Objective", "Integrand", "Quadrature"]
+
+
+class Integrand(Enum):
+    """What the kernels integrate for the integral objectives (built from the signals by
+    :func:`agclab.kernel.emit_rhs`); the value is its local in the generated code."""
+
+    ABS_ACE = "ia"  #: sum_i |ACE_i|
+    SQ_ACE = "iq"  #: sum_i ACE_i^2
+    FREQ_TIE = "if_"  #: sum_i |df_i| + sum_lines |P_ij|
+    EFFORT = "iu"  #: sum_i (u_i - u_ss,i)^2
+
+
+@dataclass(frozen=True)
+class Quadrature:
+    """An integral objective: int_0^T (t if ``time_weighted``) * ``integrand`` dt."""
+
+    integrand: Integrand
+    time_weighted: bool
 
 
 class Objective(Enum):
@@ -46,6 +65,11 @@ class Objective(Enum):
     def index(self) -> int:
         return _ORDER.index(self)
 
+    @property
+    def quadrature(self) -> Quadrature | None:
+        """What the kernels integrate for this objective; None for MAX_DF (a running maximum)."""
+        return _QUADRATURE.get(self)
+
     @classmethod
     def parse(cls, text: str) -> "Objective":
         try:
@@ -60,3 +84,12 @@ _ORDER = [Objective.ITAE, Objective.IAE, Objective.ITSE, Objective.ISE, Objectiv
 #: the column names of an objectives array, in order
 NAMES = tuple(o.value for o in _ORDER)
 N_OBJECTIVES = len(_ORDER)
+#: the integral objectives' declarations (the kernels accumulate them in column order)
+_QUADRATURE = {
+    Objective.ITAE: Quadrature(Integrand.ABS_ACE, True),
+    Objective.IAE: Quadrature(Integrand.ABS_ACE, False),
+    Objective.ITSE: Quadrature(Integrand.SQ_ACE, True),
+    Objective.ISE: Quadrature(Integrand.SQ_ACE, False),
+    Objective.ITAE_FT: Quadrature(Integrand.FREQ_TIE, True),
+    Objective.EFFORT: Quadrature(Integrand.EFFORT, False),
+}

@@ -16,7 +16,7 @@ from typing import Sequence
 from ..components import expr as E
 from ..components import signals as vocab  # the signal vocabulary (the name "signals" is an argument here)
 from ..errors import ComponentError
-from ..objectives import N_OBJECTIVES
+from ..objectives import N_OBJECTIVES, Integrand
 from .graph import Graph, system_graph
 from .lanes import BLOCK, DECAY_ROWS, ETD_FIELDS, DecayField
 
@@ -289,7 +289,8 @@ def emit_rhs(em: Emitter, S: list[str], K: list[str], out: list[str], ind: str,
     # u_a - u_ss,a with u_ss,a = PL_a - (renewable injection in area a), the control that
     # restores frequency and ACE in steady state (objectives.py)
     iu = _fold([e * e for e in _effort_terms(cs)])
-    roots = list(g.derivs) + [ia, iq, if_, iu] + [E.Expr("signal", (), s) for s in sig_names]
+    integrands = {Integrand.ABS_ACE: ia, Integrand.SQ_ACE: iq, Integrand.FREQ_TIE: if_, Integrand.EFFORT: iu}
+    roots = list(g.derivs) + list(integrands.values()) + [E.Expr("signal", (), s) for s in sig_names]
     roots_k = [d.args[1] if (lawson and d.op == "decay") else d for d in g.derivs]
     em.count(roots + roots_k)
     for i, d in enumerate(roots_k):
@@ -303,8 +304,8 @@ def emit_rhs(em: Emitter, S: list[str], K: list[str], out: list[str], ind: str,
         c = em.code(d)
         if c != K[i]:
             em.line(f"{K[i]} = {c}")
-    for name, e in (("ia", ia), ("iq", iq), ("if_", if_), ("iu", iu)):
-        em.line(f"{name}{tag} = {em.code(e)}")
+    for ig, e in integrands.items():
+        em.line(f"{ig.value}{tag} = {em.code(e)}")
     sg = {s: em.code(E.Expr("signal", (), s)) for s in sig_names}
     if delay_write:
         for j, e in em.writes:

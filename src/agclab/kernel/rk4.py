@@ -53,8 +53,7 @@ def emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) -> 
         for r, name in enumerate(cs.signal_names):
             L(f"{em.w(em.oS + r)} = {sg[name]}")
     # objective integrals: the RK4 weights at the stage times t, t+h/2, t+h/2, t+h
-    for r, expr in enumerate(("wt * tq * ia", "wt * ia", "wt * tq * iq", "wt * iq", "wt * tq * if_",
-                              "wt * iu")):
+    for r, expr in _integrals("wt", "tq", ""):
         # the single-objective kernels integrate EFFORT too: without that use of the control
         # signals LLVM may fold their arithmetic differently (fast-math), and the objective
         # would not be the full kernel's to the bit
@@ -183,8 +182,18 @@ def decay_pass(em: Emitter, ind: str) -> list[str]:
 
 _STAGE_TIME = ("t0", "t0 + half", "t0 + half", "t0 + h")
 _STAGE_WEIGHT = ("h6", "2.0 * h6", "2.0 * h6", "h6")
-_INTEGRANDS = ("wt{t} * tq{t} * ia_{t}", "wt{t} * ia_{t}", "wt{t} * tq{t} * iq_{t}", "wt{t} * iq_{t}",
-               "wt{t} * tq{t} * if__{t}", "wt{t} * iu_{t}")
+
+
+def _integrals(wt: str, tq: str, tag: str) -> list[tuple[int, str]]:
+    """``(column, increment)`` of every integral objective at one stage, as its declaration
+    says (:attr:`agclab.objectives.Objective.quadrature`): the quadrature weight ``wt``,
+    times the stage time ``tq`` if it is time-weighted, times its integrand's local."""
+    out = []
+    for obj in sorted(Objective, key=lambda o: o.index):
+        q = obj.quadrature
+        if q is not None:
+            out.append((obj.index, " * ".join([wt] + ([tq] if q.time_weighted else []) + [q.integrand.value + tag])))
+    return out
 
 
 def emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[list[str], list[str]]:
@@ -217,9 +226,9 @@ def emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[lis
     for t in range(4):
         K = [f"k{i}_{t}" for i in range(n)]
         emit_rhs(em, xin, K, out, ind, lawson=True, tag=f"_{t}", stage=str(t))
-        for r, expr in enumerate(_INTEGRANDS):
+        for r, expr in _integrals(f"wt{t}", f"tq{t}", f"_{t}"):
             if only is None or r == only or r == _EFFORT:  # EFFORT: see emit_stage
-                L(f"{em.w(em.oJ + r)} += {expr.format(t=t)}")
+                L(f"{em.w(em.oJ + r)} += {expr}")
         nxt = []
         for i in range(n):
             k = f"k{i}_{t}"

@@ -28,6 +28,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from agclab.components import signals
 from agclab.errors import OptionError
 from agclab.reproduce.configs import CONFIG_BY_KEY, CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS, Config
 from agclab.studies.kit import (
@@ -239,8 +240,8 @@ def _itae_definitions(tr) -> dict:
         return float(np.trapezoid(t * y, t))
     def iae(y):
         return float(np.trapezoid(y, t))
-    ace = sum(np.abs(tr[f"ace{i}"][:, 0]) for i in (1, 2, 3))
-    df = sum(np.abs(tr[f"df{i}"][:, 0]) for i in (1, 2, 3))
+    ace = sum(np.abs(tr[signals.ace(i)][:, 0]) for i in range(3))
+    df = sum(np.abs(tr[signals.df(i)][:, 0]) for i in range(3))
     tie = sum(np.abs(tr[s][:, 0]) for s in ("P12", "P23", "P13"))
     d = {
         "itae_sum_abs_ace": {"value": float(tr.objectives[0, 0]),

@@ -4,7 +4,9 @@ symbolic namespaces into one expression graph (:class:`Graph`, :func:`system_gra
 This sits between the placement (:mod:`agclab.compiled`, which traces a new system at once so
 that a mistake in a component is reported where it is declared) and the kernels
 (:mod:`agclab.kernel.emit` walks the graph into straight-line code; :mod:`agclab.linear`
-differentiates it).  It imports neither.
+differentiates it).  It imports neither, and knows no roles: a block's typed bindings
+(:mod:`agclab.components.wiring`, resolved by the compiler from the wiring table), its
+``traced_first`` and ``held`` flags and the compiler's ``signal_defaults`` say all it links.
 """
 
 from __future__ import annotations

@@ -61,7 +61,7 @@ def emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) -> 
             L(f"{em.w(em.oJ + r)} += {expr}")
     for i in range(n):
         if i in decays:
-            # a decay faster than RK4 can take (rate h > _ETD_THRESHOLD, set per candidate at
+            # a decay faster than RK4 can take (rate h > ETD_THRESHOLD, set per candidate at
             # the block's start) is integrated by exponential time differencing RK4 (Cox and
             # Matthews 2002) for x' = -r x + n: stage inputs a = E x + Q n0, b = E x + Q n1,
             # c = E a + Q (2 n2 - n0), x_next = E2 x + f1 n0 + 2 f2 (n1 + n2) + f3 n3.  A slower

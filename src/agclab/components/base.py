@@ -201,7 +201,7 @@ class State:
 
 
 _RESERVED = {"equations", "derived", "states", "inputs", "outputs", "role", "parameters",
-             "options", "state_names", "describe", "kind_name", "validate", "values"}
+             "options", "state_names", "describe", "kind_name", "validate", "values", "default_outputs"}
 
 
 class Component:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 from enum import IntEnum
 
-__all__ = ["BLOCK", "SUB_BLOCK", "Status", "DecayField", "ETD_FIELDS", "DECAY_ROWS"]
+__all__ = ["BLOCK", "SUB_BLOCK", "Status", "DecayField", "RunColumn", "ETD_FIELDS", "DECAY_ROWS"]
 
 #: Candidates advanced together in one block (a multiple of the SIMD width).
 BLOCK = int(os.environ.get("AGCLAB_BLOCK", "16"))
@@ -57,6 +57,18 @@ class DecayField(IntEnum):
     N0 = 7  #: the first stage's n
     STAGE2 = 8  #: the stage-2 input
     N = 9  #: this stage's n (also the rate, before the first stage)
+
+
+class RunColumn(IntEnum):
+    """The columns of a generated module's ``DECAY_RUNS``: one row per stretch of decaying
+    states consecutive in the state vector (:func:`agclab.kernel.rk4.decay_runs`), element
+    offsets in the block's work array (rows times ``B``)."""
+
+    FIELD_E = 0  #: the stretch's first row of field E (the other fields follow, field-major)
+    XS = 1  #: its first stage-input row
+    A = 2  #: its first RK4 accumulator row
+    X = 3  #: its first state row
+    LENGTH = 4  #: its number of states times B
 
 
 #: The fields ``_etd`` returns (E to RATE_LEFT), in its order.

@@ -14,6 +14,7 @@ from ..components import expr as E
 from ..objectives import Objective
 from .emit import Emitter, _leaf, _reachable, emit_rhs
 from .lanes import DecayField as F
+from .lanes import RunColumn as R
 from .lanes import Status
 
 __all__ = ["emit_stage", "emit_signal_pass", "decay_runs", "decay_pass", "emit_step_fused", "emit_check",
@@ -150,12 +151,12 @@ def decay_pass(em: Emitter, ind: str) -> list[str]:
     e, q, f1, f2, f3, n0, a, n = (w[f] for f in (F.E, F.Q, F.F1, F.F2, F.F3, F.N0, F.STAGE2, F.N))
     lines = [
         "for q_ in range(DECAY_RUNS.shape[0]):",
-        f"    {e} = DECAY_RUNS[q_, 0]",
+        f"    {e} = DECAY_RUNS[q_, {R.FIELD_E:d}]",
         *rows,
-        "    xs_ = DECAY_RUNS[q_, 1]",
-        "    xa_ = DECAY_RUNS[q_, 2]",
-        "    xx_ = DECAY_RUNS[q_, 3]",
-        "    m_ = DECAY_RUNS[q_, 4]",
+        f"    xs_ = DECAY_RUNS[q_, {R.XS:d}]",
+        f"    xa_ = DECAY_RUNS[q_, {R.A:d}]",
+        f"    xx_ = DECAY_RUNS[q_, {R.X:d}]",
+        f"    m_ = DECAY_RUNS[q_, {R.LENGTH:d}]",
         "    if st == 0:",
         "        for b in range(m_):",
         f"            k_ = W[{n} + b]",
@@ -375,11 +376,11 @@ def decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
         return []
     lines = [
         "for q_ in range(DECAY_RUNS.shape[0]):",  # unsigned indices: see decay_pass
-        f"    w{F.E2:d}_ = DECAY_RUNS[q_, 0] + np.uint64({F.E2 * em.n_decays * em.B})",
-        "    xs_ = DECAY_RUNS[q_, 1]",
-        "    xa_ = DECAY_RUNS[q_, 2]",
-        "    xx_ = DECAY_RUNS[q_, 3]",
-        "    for b in range(DECAY_RUNS[q_, 4]):",
+        f"    w{F.E2:d}_ = DECAY_RUNS[q_, {R.FIELD_E:d}] + np.uint64({F.E2 * em.n_decays * em.B})",
+        f"    xs_ = DECAY_RUNS[q_, {R.XS:d}]",
+        f"    xa_ = DECAY_RUNS[q_, {R.A:d}]",
+        f"    xx_ = DECAY_RUNS[q_, {R.X:d}]",
+        f"    for b in range(DECAY_RUNS[q_, {R.LENGTH:d}]):",
         f"        n_ = W[w{F.E2:d}_ + b] * W[xx_ + b] + W[xa_ + b]",
         "        W[xx_ + b] = n_",
         "        W[xs_ + b] = n_",

@@ -23,7 +23,7 @@ import os
 
 from ..objectives import N_OBJECTIVES
 from .emit import Emitter
-from .lanes import SUB_BLOCK, Status
+from .lanes import SUB_BLOCK, RunColumn, Status
 from .rk4 import (ETD_THRESHOLD, decay_pass, decay_runs, decay_update, emit_sample, emit_signal_pass,
                   emit_stage, emit_step_fused, emit_update)
 
@@ -206,7 +206,9 @@ def generate_source(cs, dt: float) -> str:
            # unsigned element offsets (row times B): see decay_pass
            f"DECAY_XX = np.array({[(em.oX + i) * em.B for i, _ in em.graph.decays]!r}, dtype=np.uint64)",
            "DECAY_RUNS = np.array({!r}, dtype=np.uint64)".format(
-               [[(em.oE + j) * em.B, (em.oXS + i) * em.B, (em.oA + i) * em.B, (em.oX + i) * em.B, n * em.B]
+               [[{RunColumn.FIELD_E: (em.oE + j) * em.B, RunColumn.XS: (em.oXS + i) * em.B,
+                  RunColumn.A: (em.oA + i) * em.B, RunColumn.X: (em.oX + i) * em.B,
+                  RunColumn.LENGTH: n * em.B}[c] for c in RunColumn]
                 for j, i, n in decay_runs(em)]), ""]
           if em.graph.decays else []),
         *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),

@@ -44,7 +44,7 @@ import numpy as np
 from agclab.errors import OptionError
 from agclab.catalogue.configs import (COMPARISONS, CONFIG_BY_KEY, CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS,
                                      Comparison, Config, Scenario)
-from agclab.studies.kit import PAPER_BUDGET, Budget, num, resolve_budget
+from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, num, resolve_budget
 
 __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", "STORAGE_KEYS", "Comparison",
            "COMPARISONS", "CatalogueOptions", "run_catalogue", "SCHEMA_ID", "QUICK", "FULL", "problem_of"]
@@ -59,7 +59,7 @@ FULL = dataclasses.asdict(PAPER_BUDGET)
 
 
 @dataclass
-class CatalogueOptions:
+class CatalogueOptions(StudyOptions):
     """What ``agclab catalogue-study`` runs.
 
     ``runs``, ``pop`` and ``generations`` default to the paper's 30 / 50 / 100, or to the
@@ -67,28 +67,16 @@ class CatalogueOptions:
     the rank tests (after Holm's correction).
     """
 
-    quick: bool = False
-    runs: int | None = None
-    pop: int | None = None
-    generations: int | None = None
-    seed: int = 0
     out: str | os.PathLike = "results/catalogue"
-    resume: bool = False
-    workers: int | None = None
-    dask: str | None = None
     horizon: float = 50.0
-    dt: float = 0.01
     alpha: float = 0.05
-    progress: bool | None = None        # None: on a terminal only
-    formats: tuple[str, ...] = ("png", "svg")
-    tuning: Any = None                  # TuningInputs: --bounds / --fix, applied where they match
 
     def resolved(self) -> "CatalogueOptions":
         """A copy with the budget filled in, every option checked (:class:`OptionError`)."""
         from agclab.errors import ParameterError
         from agclab.simulate import check_time
 
-        o = CatalogueOptions(**{**self.__dict__})
+        o = self.copy()
         resolve_budget(o, QUICK_BUDGET)
         if not (isinstance(o.alpha, (int, float)) and 0.0 < float(o.alpha) < 1.0):
             raise OptionError(f"--alpha: {o.alpha!r}; need a number in (0, 1)")

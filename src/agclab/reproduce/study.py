@@ -34,6 +34,7 @@ from agclab.reproduce.configs import CONFIG_BY_KEY, CONFIGS, LOAD_KEYS, MAIN_KEY
 from agclab.studies.kit import (
     Progress,
     StudyData,
+    StudyOptions,
     abort,
     config_seed,
     default_workers,
@@ -58,32 +59,20 @@ FULL = {"runs": 30, "pop": 50, "generations": 100}
 
 
 @dataclass
-class ReproduceOptions:
+class ReproduceOptions(StudyOptions):
     """What ``agclab reproduce`` runs.
 
     ``runs``, ``pop`` and ``generations`` default to the paper's 30 / 50 / 100, or to the
     quick budget with ``quick``.
     """
 
-    quick: bool = False
-    runs: int | None = None
-    pop: int | None = None
-    generations: int | None = None
-    seed: int = 0
     out: str | os.PathLike = "results/seed-paper"
-    resume: bool = False
-    workers: int | None = None
-    dask: str | None = None
     structures: str | None = None       # native / shared (default: shared if quick)
     horizon: float = 50.0
-    dt: float = 0.01
-    progress: bool | None = None        # None: on a terminal only
-    formats: tuple[str, ...] = ("png", "svg")
-    tuning: Any = None                  # TuningInputs: --bounds / --fix, applied where they match
 
     def resolved(self) -> "ReproduceOptions":
         base = QUICK if self.quick else FULL
-        o = ReproduceOptions(**{**self.__dict__})
+        o = self.copy()
         o.runs = base["runs"] if self.runs is None else int(self.runs)
         o.pop = base["pop"] if self.pop is None else int(self.pop)
         o.generations = base["generations"] if self.generations is None else int(self.generations)

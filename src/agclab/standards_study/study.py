@@ -45,7 +45,7 @@ import numpy as np
 
 from agclab.components import signals
 from agclab.errors import OptionError
-from agclab.studies.kit import PAPER_BUDGET, Budget, check_int, num, resolve_budget
+from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, check_int, num, resolve_budget
 from agclab.standards_study.configs import CONFIGS, TUNED, Config, phase_key, ts_key
 
 __all__ = ["StandardsStudyOptions", "run_standards", "score_vectors", "problem_of", "SCHEMA_ID", "QUICK", "FULL",
@@ -67,7 +67,7 @@ STEP_HORIZON_S = 50.0
 
 
 @dataclass
-class StandardsStudyOptions:
+class StandardsStudyOptions(StudyOptions):
     """What ``agclab standards-study`` runs.
 
     ``runs``, ``pop`` and ``generations`` (each phase's DE budget) default to the paper's
@@ -78,26 +78,14 @@ class StandardsStudyOptions:
     ``alpha`` the significance level of the tests.
     """
 
-    quick: bool = False
-    runs: int | None = None
-    pop: int | None = None
-    generations: int | None = None
-    seed: int = 0
     out: str | os.PathLike = "results/standards"
-    resume: bool = False
-    workers: int | None = None
-    dask: str | None = None
     horizon: float = 3600.0
-    dt: float = 0.01
     agc_periods: tuple[float, ...] = (2.0, 4.0)
     load_seed: int = 0
     interconnection: str = "eastern"
     epsilon1: float | None = None
     epsilon10: float = EPSILON10_DEFAULT_HZ
     alpha: float = 0.05
-    progress: bool | None = None
-    formats: tuple[str, ...] = ("png", "svg")
-    tuning: Any = None                  # TuningInputs: --bounds / --fix, applied where they match
 
     def resolved(self) -> "StandardsStudyOptions":
         """A copy with the budget filled in, every option checked (:class:`OptionError`)."""
@@ -105,7 +93,7 @@ class StandardsStudyOptions:
         from agclab.simulate import check_agc_period, check_time
         from agclab.tuning.standards import MIN_HORIZON_S, StandardsSettings
 
-        o = StandardsStudyOptions(**{**self.__dict__})
+        o = self.copy()
         resolve_budget(o, QUICK_BUDGET)
         o.load_seed = check_int(self.load_seed, "--load-seed", 0, "an integer >= 0")
         if not (isinstance(o.alpha, (int, float)) and 0.0 < float(o.alpha) < 1.0):

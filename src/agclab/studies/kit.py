@@ -25,7 +25,9 @@ The report side is :mod:`agclab.studies.report`, the ``results.json`` validator
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
 import platform
 import time
 import zlib
@@ -48,7 +50,7 @@ from agclab.simulate import simulate_trajectories
 from agclab.tuning.study import Reporter, StudyError, cpu_count, run_study
 from agclab.verdict import loop_verdicts
 
-__all__ = ["Budget", "PAPER_BUDGET", "check_int", "resolve_budget", "config_seed", "utc", "num", "Progress", "StudyData", "evaluate", "modal", "convergence", "check_out",
+__all__ = ["Budget", "PAPER_BUDGET", "StudyOptions", "check_int", "resolve_budget", "config_seed", "utc", "num", "Progress", "StudyData", "evaluate", "modal", "convergence", "check_out",
            "require_study_memory", "open_out", "default_workers", "tune", "tuned_doc", "abort", "environment",
            "finish"]
 
@@ -80,6 +82,39 @@ def check_int(v: Any, option: str, low: int, need: str) -> int:
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
         raise OptionError(f"{option}: {v!r}; need {need}")
     return int(v)
+
+
+@dataclass
+class StudyOptions:
+    """The options every study command shares (``agclab reproduce``, ``catalogue-study``,
+    ``standards-study``); a study's own options dataclass subclasses it, adds its fields
+    and redeclares ``out`` with its default folder.
+
+    ``runs``, ``pop`` and ``generations`` (None: the quick budget with ``quick``, else the
+    paper's; :func:`resolve_budget`), the study ``seed``, the output folder ``out`` and
+    whether to ``resume`` it, ``workers`` local processes or a ``dask`` scheduler (not
+    both), the time step ``dt`` (s), ``progress`` (None: a live display on a terminal
+    only), the figure ``formats`` and ``tuning`` (:class:`agclab.tuning.bounds.TuningInputs`:
+    ``--bounds`` / ``--fix``, applied where they match).
+    """
+
+    quick: bool = False
+    runs: int | None = None
+    pop: int | None = None
+    generations: int | None = None
+    seed: int = 0
+    out: str | os.PathLike = "results"
+    resume: bool = False
+    workers: int | None = None
+    dask: str | None = None
+    dt: float = 0.01
+    progress: bool | None = None
+    formats: tuple[str, ...] = ("png", "svg")
+    tuning: Any = None
+
+    def copy(self):
+        """A shallow copy (what ``resolved`` fills in and checks)."""
+        return dataclasses.replace(self)
 
 
 def resolve_budget(o: Any, quick: Budget, full: Budget = PAPER_BUDGET) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from agclab.cli.reproduce import add_report_flags, study_options
+from agclab.cli.reproduce import add_report_flags, add_study_flags, study_options
 
 __all__ = ["add_catalogue_parser", "cmd_catalogue"]
 
@@ -21,23 +21,8 @@ def add_catalogue_parser(subparsers) -> argparse.ArgumentParser:
                     "the report: a table of the claims and whether they hold, best/median/IQR/worst per "
                     "configuration, box plots of the runs, rank tests (Mann-Whitney U with Holm's correction, "
                     "A12), the responses of each configuration's best, every sentence from the measured numbers.")
-    p.add_argument("--quick", action="store_true",
-                   help="small budget for a smoke run (3 runs, NP 20, 20 generations)")
-    p.add_argument("--runs", type=int, default=None, metavar="N",
-                   help="independent runs per configuration (default 30, the paper's; quick 3)")
-    p.add_argument("--pop", type=int, default=None, metavar="NP", help="DE population size (default 50; quick 20)")
-    p.add_argument("--generations", type=int, default=None, metavar="G",
-                   help="DE generations (default 100; quick 20)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
-    p.add_argument("--out", default="results/catalogue", metavar="DIR",
-                   help="output folder (default results/catalogue)")
-    p.add_argument("--resume", action="store_true",
-                   help="continue an interrupted study in --out, keeping its finished runs")
-    par = p.add_mutually_exclusive_group()
-    par.add_argument("--workers", type=int, default=None, metavar="W",
-                     help="local worker processes (default: one per core; this process for small budgets)")
-    par.add_argument("--dask", default=None, metavar="ADDRESS|local",
-                     help="run the tuning runs on a Dask scheduler, or 'local' for a LocalCluster")
+    add_study_flags(p, quick=(3, 20, 20), out="results/catalogue", runs_of="per configuration",
+                    workers_help="local worker processes (default: one per core; this process for small budgets)")
     p.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS", help="simulated time (default 50)")
     p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="integration step (default 0.01)")
     p.add_argument("--alpha", type=float, default=0.05,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["add_reproduce_parser", "cmd_reproduce"]
+__all__ = ["add_reproduce_parser", "cmd_reproduce", "add_study_flags", "add_report_flags", "study_options"]
 
 
 def add_reproduce_parser(subparsers) -> argparse.ArgumentParser:
@@ -15,25 +15,42 @@ def add_reproduce_parser(subparsers) -> argparse.ArgumentParser:
                     "FPID with IPFC, PSO-tuned PID with IPFC (best of N runs each), FPID under ITAE/IAE/ITSE/ISE, "
                     "the paper's published gains, random loads and the uncontrolled loop; then write the report "
                     "with the paper's values beside agclab's.")
-    p.add_argument("--quick", action="store_true",
-                   help="small budget (5 runs, NP 30, 40 generations, shared structures): about a minute")
-    p.add_argument("--runs", type=int, default=None, metavar="N", help="independent runs per configuration "
-                   "(default 30, quick 5)")
-    p.add_argument("--pop", type=int, default=None, metavar="NP", help="population size (default 50, quick 30)")
-    p.add_argument("--generations", type=int, default=None, metavar="G", help="generations (default 100, quick 40)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
-    p.add_argument("--out", default="results/seed-paper", metavar="DIR",
-                   help="output folder (default results/seed-paper)")
-    p.add_argument("--resume", action="store_true", help="continue an interrupted study in --out, "
-                   "keeping its finished runs")
-    p.add_argument("--workers", type=int, default=None, metavar="W", help="local worker processes")
-    p.add_argument("--dask", default=None, metavar="ADDRESS",
-                   help="run the tuning runs on a Dask scheduler (ADDRESS, or 'local' for a LocalCluster)")
+    add_study_flags(p, quick=(5, 30, 40), out="results/seed-paper", runs_of="per configuration",
+                    quick_note=", shared structures): about a minute", algorithm="",
+                    workers_help="local worker processes")
     p.add_argument("--structures", choices=("native", "shared"), default=None,
                    help="compile each controller natively, or simulate I/PI/PID on one PID structure "
                         "(fewer numba compiles; default: shared with --quick, native otherwise)")
     add_report_flags(p)
     return p
+
+
+def add_study_flags(p, *, quick: tuple[int, int, int], out: str, runs_of: str = "per configuration",
+                    algorithm: str = "DE", quick_note: str = ")",
+                    workers_help: str = "local worker processes (default: this process for small budgets, "
+                                        "else one per core)") -> None:
+    """The flags every study command shares (read by :func:`study_options`): the budget
+    ``--quick``/``--runs``/``--pop``/``--generations`` (the paper's 30 / 50 / 100, or the
+    study's quick ``(runs, pop, generations)``), ``--seed``, ``--out`` (default ``out``),
+    ``--resume`` and ``--workers`` or ``--dask`` (not both); ``algorithm`` names the
+    tuner in the help of ``--pop`` and ``--generations`` (empty: several)."""
+    r, n, g = quick
+    p.add_argument("--quick", action="store_true",
+                   help=f"small budget for a smoke run ({r} runs, NP {n}, {g} generations{quick_note}")
+    p.add_argument("--runs", type=int, default=None, metavar="N",
+                   help=f"independent runs {runs_of} (default 30, the paper's; quick {r})")
+    p.add_argument("--pop", type=int, default=None, metavar="NP",
+                   help=f"{algorithm} population size (default 50; quick {n})".lstrip())
+    p.add_argument("--generations", type=int, default=None, metavar="G",
+                   help=f"{algorithm} generations (default 100; quick {g})".lstrip())
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
+    p.add_argument("--out", default=out, metavar="DIR", help=f"output folder (default {out})")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted study in --out, keeping its finished runs")
+    par = p.add_mutually_exclusive_group()
+    par.add_argument("--workers", type=int, default=None, metavar="W", help=workers_help)
+    par.add_argument("--dask", default=None, metavar="ADDRESS|local",
+                     help="run the tuning runs on a Dask scheduler, or 'local' for a LocalCluster")
 
 
 def add_report_flags(p) -> None:

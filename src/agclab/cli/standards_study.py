@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from agclab.cli.reproduce import add_report_flags, study_options
+from agclab.cli.reproduce import add_report_flags, add_study_flags, study_options
 
 __all__ = ["add_standards_study_parser", "cmd_standards_study"]
 
@@ -31,23 +31,7 @@ def add_standards_study_parser(subparsers) -> argparse.ArgumentParser:
                     "each T_s and score it the same way. The report says whether the ITAE ranking survives "
                     "(Kendall's tau-b), whether CPS1 tuning improves CPS1 (Mann-Whitney U, Holm), with per-minute "
                     "CF, ACE vs BAAL and 10-minute ACE vs L10 plots.")
-    p.add_argument("--quick", action="store_true",
-                   help="small budget for a smoke run (2 runs, NP 8, 4 generations)")
-    p.add_argument("--runs", type=int, default=None, metavar="N",
-                   help="independent runs per tuning (default 30, the paper's; quick 2)")
-    p.add_argument("--pop", type=int, default=None, metavar="NP", help="DE population size (default 50; quick 8)")
-    p.add_argument("--generations", type=int, default=None, metavar="G",
-                   help="DE generations (default 100; quick 4)")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
-    p.add_argument("--out", default="results/standards", metavar="DIR",
-                   help="output folder (default results/standards)")
-    p.add_argument("--resume", action="store_true",
-                   help="continue an interrupted study in --out, keeping its finished runs")
-    par = p.add_mutually_exclusive_group()
-    par.add_argument("--workers", type=int, default=None, metavar="W",
-                     help="local worker processes (default: this process for small budgets, else one per core)")
-    par.add_argument("--dask", default=None, metavar="ADDRESS|local",
-                     help="run the tuning runs on a Dask scheduler, or 'local' for a LocalCluster")
+    add_study_flags(p, quick=(2, 8, 4), out="results/standards", runs_of="per tuning")
     p.add_argument("--horizon", type=float, default=3600.0, metavar="SECONDS",
                    help="the regulation run scored and CPS1-tuned on (default 3600; at least 120)")
     p.add_argument("--agc-periods", default="2,4", metavar="S[,S...]",

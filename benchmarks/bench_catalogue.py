@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     load = ag.paper_load(ag.LoadKind.STEP)
     runs = {}
     for k in kinds:
-        cs = ag.compile_system(seed, ag.ControllerKind.parse(k), facts=True)
+        cs = ag.compile_system(seed, ag.controller_class(k), facts=True)
         X, frac = population(cs, load, a.pop)
         ag.simulate_population(cs, X[:8], load, threads=1)        # compile / load the kernel
         runs[k] = (cs, X, frac)

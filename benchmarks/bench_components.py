@@ -39,7 +39,7 @@ import sys, numpy as np
 import agclab as ag
 from agclab.codegen import generate_source
 out = sys.argv[1]; P = int(sys.argv[2]); ctrl = sys.argv[3]
-cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind(ctrl), facts=True)
+cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(ctrl), facts=True)
 X = np.random.default_rng(0).uniform(cs.layout.lower, cs.layout.upper, (P, cs.layout.size))
 np.save(out + "/X.npy", X)
 np.save(out + "/coef.npy", cs.coefficients(X))
@@ -101,7 +101,7 @@ def _count_mode(a) -> int:
         (tmp / "old.py").write_text((tmp / "kernel.py").read_text())
         np.save(tmp / "old_coef.npy", np.load(tmp / "coef.npy"))
         X = np.load(tmp / "X.npy")
-        cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind(a.controller), facts=True)
+        cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(a.controller), facts=True)
         (tmp / "new.py").write_text(generate_source(cs, 0.01))
         np.save(tmp / "new_coef.npy", cs.coefficients(X))
         res = {}
@@ -136,7 +136,7 @@ def main(argv=None) -> int:
         X = np.load(tmp / "X.npy")
         old_coef = np.ascontiguousarray(np.load(tmp / "coef.npy"))
         old = _import_source((tmp / "kernel.py").read_text())
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind(a.controller), facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(a.controller), facts=True)
     new_coef = np.ascontiguousarray(cs.coefficients(X))
     new = get_kernels(cs, 0.01)
     load = ag.paper_load(ag.LoadKind.STEP)

@@ -27,10 +27,10 @@ from pathlib import Path
 
 CHILD = r'''
 import json, sys, time
-from agclab import ControllerKind, load_builtin
+from agclab import controller_class, load_builtin
 from agclab.tuning import DESettings, differential_evolution
 from agclab.tuning.problem import build_problem
-p = build_problem(load_builtin("seed-paper"), ControllerKind(sys.argv[1]), facts=True).with_threads(1)
+p = build_problem(load_builtin("seed-paper"), controller_class(sys.argv[1]), facts=True).with_threads(1)
 differential_evolution(p, p.lower, p.upper, DESettings(), seed=0, accepts_thresholds=True)
 cpu, wall = [], []
 for _ in range(3):

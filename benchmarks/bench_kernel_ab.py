@@ -33,9 +33,13 @@ import numpy as np
 
 GEN = r'''
 import sys
-from agclab import ControllerKind, compile_system, load_builtin
+from agclab import compile_system, load_builtin
+try:
+    from agclab import controller_class
+except ImportError:  # a checkout from before kinds were classes (issue 23): the enum took the name
+    from agclab import ControllerKind as controller_class
 from agclab.codegen import generate_source
-cs = compile_system(load_builtin("seed-paper"), ControllerKind(sys.argv[1]), facts=True)
+cs = compile_system(load_builtin("seed-paper"), controller_class(sys.argv[1]), facts=True)
 open(sys.argv[2], "w").write(generate_source(cs, 0.01))
 '''
 
@@ -54,7 +58,7 @@ def main(argv=None) -> int:
     if not (a.before / "src" / "agclab").is_dir():
         ap.error(f"--before {a.before}: no src/agclab there")
 
-    from agclab import ControllerKind, LoadKind, compile_system, load_builtin, paper_load, simulate_population
+    from agclab import LoadKind, compile_system, controller_class, load_builtin, paper_load, simulate_population
     from agclab.codegen import _import_source, get_kernels
     from agclab.objectives import Objective
     from agclab.tuning.problem import build_problem
@@ -71,14 +75,14 @@ def main(argv=None) -> int:
             path = Path(tmp) / "before.py"
             subprocess.run([sys.executable, "-c", GEN, kind, str(path)], env=env, check=True)
             before_src = path.read_text()
-        cs = compile_system(load_builtin("seed-paper"), ControllerKind(kind), facts=True)
+        cs = compile_system(load_builtin("seed-paper"), controller_class(kind), facts=True)
         after = get_kernels(cs, 0.01)
         if _signature(before_src) != _signature(Path(after.__file__).read_text()):
             print(f"  {kind.upper()}: the two trees' kernels are called differently; not comparable here "
                   f"(use bench_de_eval.py)")
             continue
         before = _import_source(before_src)
-        p = build_problem(load_builtin("seed-paper"), ControllerKind(kind), facts=True)
+        p = build_problem(load_builtin("seed-paper"), controller_class(kind), facts=True)
         rng = np.random.default_rng(0)
         X = p.lower + (p.upper - p.lower) * rng.random((a.population, len(p.lower)))
         full = simulate_population(cs, X, load, threads=1)

@@ -58,7 +58,7 @@ def measure(pop: int, rounds: int, offsets: bool) -> list[dict]:
         forms += [(f"{f}+{o}", x, o, True) for o in (16, 32, 48) for f, x in (("stage", -1), ("fused", 1e9))]
     rows = []
     for name in KINDS:
-        kind = ag.ControllerKind(name)
+        kind = ag.controller_class(name)
         css = {}
         try:
             for form, fuse, off, stack in forms:

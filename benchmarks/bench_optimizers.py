@@ -33,7 +33,7 @@ import time
 
 import numpy as np
 
-from agclab import ControllerKind, load_builtin
+from agclab import FPID, load_builtin
 from agclab.tuning import build_problem, minimize, settings_for
 from agclab.tuning.study import cpu_count
 
@@ -98,7 +98,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args(argv)
     repeats = 1 if a.quick else a.repeats
-    problem = build_problem(load_builtin("seed-paper"), ControllerKind.FPID, facts=True)
+    problem = build_problem(load_builtin("seed-paper"), FPID, facts=True)
     problem(problem.lower[None, :])  # load the kernel before timing
     try:
         load = open("/proc/loadavg").read().split()[0]

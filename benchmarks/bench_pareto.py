@@ -32,7 +32,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from agclab import ControllerKind, load_builtin
+from agclab import FPID, load_builtin
 from agclab.objectives import Objective
 from agclab.tuning import build_problem, minimize, settings_for
 from agclab.tuning.base import accepts_thresholds
@@ -72,10 +72,10 @@ def main() -> None:
     ap.add_argument("--json", metavar="FILE")
     args = ap.parse_args()
     system = load_builtin("seed-paper")
-    so = build_problem(system, ControllerKind.FPID, facts=True)
+    so = build_problem(system, FPID, facts=True)
     cases = [("de", "de", so, 1), ("de, no ET", "de", replace(so, early_termination=False), 1),
              ("NSGA-II itae,effort", "pymoo:NSGA2",
-              build_problem(system, ControllerKind.FPID, facts=True, objectives=(Objective.ITAE, Objective.EFFORT)),
+              build_problem(system, FPID, facts=True, objectives=(Objective.ITAE, Objective.EFFORT)),
               2)]
     for _, label, p, m in cases:  # compile / load every kernel first
         one(replace(p, horizon=1.0), label, 0, m)

@@ -43,7 +43,7 @@ def main() -> None:
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args()
 
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.FPID, facts=True)
     x = cs.layout.vector(paper_gains("fpid", True))
     load = ag.paper_load(ag.LoadKind.STEP)
     monte_carlo(cs, x, load, n=32, seed=99)  # warm-up: compile or load the kernel

@@ -149,7 +149,7 @@ def main(argv=None):
     big = 1000 if args.quick else 5000
 
     sysm = ag.load_builtin("seed-paper")
-    cs = ag.compile_system(sysm, ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(sysm, ag.FPID, facts=True)
     load = ag.paper_load(ag.LoadKind.STEP)
     x0 = cs.layout.vector(paper_gains("fpid"))
     rng = np.random.default_rng(0)

@@ -43,10 +43,13 @@ import time
 import numpy as np
 
 import agclab as ag
+from agclab import RFB
 from agclab.builtin import paper_gains
 from agclab.codegen import generate_source
 from agclab.components import Param, ParamKind, State, Storage, decay
-from agclab.model import RenewableSource, StorageKind, storage_in_every_area
+from agclab.components.base import Role
+from agclab.components.registry import builtin_names
+from agclab.model import RenewableSource, storage_in_every_area
 
 
 class DecayRFB(Storage):
@@ -70,9 +73,9 @@ def configurations():
     src = (RenewableSource("wind1", "wind", 0, {"penetration": 0.1}),
            RenewableSource("pv1", "pv", 1, {"penetration": 0.1}))
     out = [("fpid+ipfc", seed)]
-    for k in StorageKind:
-        out.append((f"+{k.value}", storage_in_every_area(seed, k)))
-    out.append(("+rfb limited", storage_in_every_area(seed, StorageKind.RFB, Pmax=0.05)))
+    for k in builtin_names(Role.STORAGE):
+        out.append((f"+{k}", storage_in_every_area(seed, k)))
+    out.append(("+rfb limited", storage_in_every_area(seed, RFB, Pmax=0.05)))
     out.append(("+rfb (decay)", storage_in_every_area(seed, DecayRFB)))
     out.append(("+wind+pv", seed.replace(sources=src)))
     out.append(("seed-paper-res", ag.load_builtin("seed-paper-res")))
@@ -155,12 +158,12 @@ def main(argv=None) -> int:
     if a.instructions:
         rows = []
         for label, system in configurations():
-            cs = ag.compile_system(system, ag.ControllerKind.FPID, facts=True)
+            cs = ag.compile_system(system, ag.FPID, facts=True)
             rows.append((label, cs, _population(cs, gains, factors)))
         return _instructions(a, rows)
     runs = []
     for label, system in configurations():
-        cs = ag.compile_system(system, ag.ControllerKind.FPID, facts=True)
+        cs = ag.compile_system(system, ag.FPID, facts=True)
         X = _population(cs, gains, factors)
         src = generate_source(cs, 0.01)
         res = ag.simulate_population(cs, X, load, threads=1)  # compile (or load) before timing

@@ -34,7 +34,7 @@ import time
 
 import numpy as np
 
-from agclab import ControllerKind, load_builtin
+from agclab import FPID, I, load_builtin
 from agclab.tuning import DESettings, Optimizer, differential_evolution
 from agclab.tuning.problem import build_problem
 from agclab.tuning.study import LOCKSTEP, cpu_count, run_study
@@ -218,8 +218,8 @@ def main(argv=None) -> int:
 
     cores = cpu_count()
     system = load_builtin("seed-paper")
-    probs = {"fpid": build_problem(system, ControllerKind.FPID, facts=True),
-             "i": build_problem(system, ControllerKind.I, facts=True)}
+    probs = {"fpid": build_problem(system, FPID, facts=True),
+             "i": build_problem(system, I, facts=True)}
     for p in probs.values():  # compile / load the kernels before timing (both signatures)
         X0 = np.tile(p.base[p.columns], (2, 1))
         p(X0)

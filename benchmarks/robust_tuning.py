@@ -22,7 +22,7 @@ from agclab.tuning.problem import Aggregate, TuningProblem
 
 
 def main() -> None:
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.FPID, facts=True)
     load = ag.paper_load(ag.LoadKind.STEP)
     st = DESettings(pop_size=50, generations=100)
     plants = robust_plants(cs, ("Tg", "Tt", "B"), (-0.25, 0.25))

@@ -89,7 +89,7 @@ def main(argv=None) -> int:
     ap.add_argument("--resume", action="store_true")
     a = ap.parse_args(argv)
 
-    problem = build_problem(ag.load_builtin("seed-paper"), ag.ControllerKind(a.controller), facts=True,
+    problem = build_problem(ag.load_builtin("seed-paper"), ag.controller_class(a.controller), facts=True,
                             horizon=a.horizon)
     settings = OnePlusLambdaSettings(pop_size=a.pop, max_evaluations=a.max_evaluations)
     study = run_study(problem, settings=settings, runs=a.runs, seed=a.seed, out=a.out, resume=a.resume,

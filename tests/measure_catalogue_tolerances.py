@@ -26,7 +26,7 @@ EPS = np.finfo(float).eps
 def linear():
     for kind, j in C.LINEAR:
         want, _, _ = C._exact(kind, j)
-        cs = ag.compile_system(C.SEED, ag.ControllerKind(kind), facts=True)
+        cs = ag.compile_system(C.SEED, ag.controller_class(kind), facts=True)
         r = ag.simulate_population(cs, np.array([C.CASES[kind][j]]), spec_scenario("step"))
         rel = np.abs(r.objectives[0, :5] / want - 1.0)
         print(f"linear objectives {kind}-{j}: max rel {rel.max():.3g}  per objective {' '.join(f'{v:.3g}' for v in rel)}",
@@ -36,7 +36,7 @@ def linear():
 def signals():
     for kind in C.CASES:
         _, t, Y = C._exact(kind, 0)
-        cs = ag.compile_system(C.SEED, ag.ControllerKind(kind), facts=True)
+        cs = ag.compile_system(C.SEED, ag.controller_class(kind), facts=True)
         tr = ag.simulate_trajectories(cs, np.array([C.CASES[kind][0]]), spec_scenario("step"))
         plant = max(float(np.max(np.abs(tr.signal(nm, 0) - Y[RC.OUTPUTS.index(nm)]))) for nm in RC.OUTPUTS[:12])
         late = t >= 0.15
@@ -61,26 +61,26 @@ def _same(a, b, label):
 
 def limits():
     load = ag.paper_load(ag.LoadKind.STEP)
-    pid = ag.compile_system(C.SEED, ag.ControllerKind.PID, facts=True)
+    pid = ag.compile_system(C.SEED, ag.PID, facts=True)
     X = C._random(pid, 60, 11)
     Xf = np.hstack([C._interleave([(X[:, :9], 3), (np.ones((60, 6)), 2)]), X[:, 9:]])
-    fo = ag.compile_system(C.SEED, ag.ControllerKind.FOPID, facts=True)
+    fo = ag.compile_system(C.SEED, ag.FOPID, facts=True)
     _same(ag.simulate_population(pid, X, load), ag.simulate_population(fo, Xf, load), "fopid lam=mu=1 vs pid")
     X = C._random(pid, 60, 12)
     X[:, [0, 3, 6]] = 0.0
     n = np.random.default_rng(0).uniform(2.0, 10.0, (60, 3))
     Xt = np.hstack([C._interleave([(np.zeros((60, 3)), 1), (np.delete(X[:, :9], [0, 3, 6], axis=1), 2), (n, 1)]),
                     X[:, 9:]])
-    tid = ag.compile_system(C.SEED, ag.ControllerKind.TID, facts=True)
+    tid = ag.compile_system(C.SEED, ag.TID, facts=True)
     _same(ag.simulate_population(pid, X, load), ag.simulate_population(tid, Xt, load), "tid KT=0 vs pid KP=0")
     X = C._random(pid, 60, 13)
     Xn = np.hstack([C._interleave([(X[:, :9], 3), (np.full((60, 3), 100.0), 1)]), X[:, 9:]])
-    pidn = ag.compile_system(C.SEED, ag.ControllerKind.PIDN, facts=True)
+    pidn = ag.compile_system(C.SEED, ag.PIDN, facts=True)
     _same(ag.simulate_population(pid, X, load), ag.simulate_population(pidn, Xn, load), "pidn N=100 vs pid")
-    fpid = ag.compile_system(C.SEED, ag.ControllerKind.FPID, facts=True)
+    fpid = ag.compile_system(C.SEED, ag.FPID, facts=True)
     X = C._random(fpid, 60, 14)
     X3 = np.hstack([C._interleave([(X[:, :12], 4), (np.zeros((60, 3)), 1)]), X[:, 12:]])
-    f3 = ag.compile_system(C.SEED, ag.ControllerKind.FPID3, facts=True)
+    f3 = ag.compile_system(C.SEED, ag.FPID3, facts=True)
     _same(ag.simulate_population(fpid, X, load), ag.simulate_population(f3, X3, load), "fpid3 KD=0 vs fpid")
 
 

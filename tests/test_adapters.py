@@ -30,7 +30,7 @@ pytest.importorskip("nevergrad")
 pytest.importorskip("pymoo")
 pytest.importorskip("cma")
 
-from agclab import ControllerKind, load_builtin  # noqa: E402
+from agclab import I, load_builtin  # noqa: E402
 from agclab.cli import main  # noqa: E402
 from agclab.tuning import TuningError, build_problem, minimize, run_study, settings_for  # noqa: E402
 from agclab.tuning.adapters import PYMOO_ALGORITHMS, CMASettings, NevergradSettings, PymooSettings  # noqa: E402
@@ -84,7 +84,7 @@ def test_cli_tunes_to_a_finite_best_that_simulate_reproduces(capsys, tmp_path, l
 
 @pytest.fixture(scope="module")
 def problem():
-    return build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon=5.0)
+    return build_problem(load_builtin("seed-paper"), I, facts=True, horizon=5.0)
 
 
 @pytest.mark.parametrize("label", ["nevergrad:TwoPointsDE", "pymoo:DE", "cma"])

@@ -26,6 +26,7 @@ pytest.importorskip("pymoo")
 pytest.importorskip("cma")
 
 from agclab.cli import main  # noqa: E402
+from agclab import I
 from agclab.tuning.benchmark import slug  # noqa: E402
 from agclab.tuning.benchmark_report import FIGURE_IDS, TABLE_IDS  # noqa: E402
 from agclab.tuning.study import read_runs  # noqa: E402
@@ -171,11 +172,11 @@ def test_resume_and_folder_guards(bench, capsys):
 
 def test_dask_gives_the_same_runs(tmp_path):
     pytest.importorskip("distributed")
-    from agclab import ControllerKind, load_builtin
+    from agclab import load_builtin
     from agclab.tuning import build_problem, settings_for
     from agclab.tuning.benchmark import benchmark_optimizers
 
-    problem = build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon=5.0)
+    problem = build_problem(load_builtin("seed-paper"), I, facts=True, horizon=5.0)
     specs = [settings_for(l, pop_size=10, max_evaluations=60) for l in ("de", "cma")]
     a = benchmark_optimizers(problem, specs, runs=2, out=tmp_path / "a", workers=1)
     b = benchmark_optimizers(problem, specs, runs=2, out=tmp_path / "b", dask="local")

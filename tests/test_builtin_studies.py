@@ -28,6 +28,7 @@ import pytest
 
 import agclab as ag
 from agclab.builtin import BUILTIN_STUDIES, paper_gains, study_info
+from agclab.components.registry import spec_of
 from agclab.cli import main
 
 
@@ -53,7 +54,7 @@ def test_two_area_nonreheat_holds_the_benchmark_numbers():
     for a in s.areas:
         assert (a.Kp, a.Tp, a.B) == (120.0, 20.0, 0.425)
         (u,) = a.units
-        assert u.kind is ag.UnitKind.NONREHEAT and u.params == {"Tg": 0.08, "Tt": 0.3, "R": 2.4}
+        assert u.kind is ag.NonReheat and u.params == {"Tg": 0.08, "Tt": 0.3, "R": 2.4}
     assert 2 * math.pi * s.lines[0].T == pytest.approx(0.545, abs=1e-9)
     assert -s.areas[0].Pr / s.areas[1].Pr == -1.0
     assert s.step_load == (0.1, 0.0)
@@ -63,12 +64,12 @@ def test_two_area_nonreheat_classical_steady_states():
     s = ag.load_builtin("two-area-nonreheat")
     load = ag.step_load(s.step_load)
     beta = 1 / 2.4 + 1 / 120.0
-    none = ag.compile_system(s, ag.ControllerKind.NONE, facts=False)
+    none = ag.compile_system(s, ag.NoControl, facts=False)
     tr = ag.simulate_trajectories(none, np.zeros((1, 0)), load, horizon=300.0, stride=100)
     assert tr.signal("df1")[-1] == pytest.approx(-0.1 / (2 * beta), abs=1e-14)
     assert tr.signal("df2")[-1] == pytest.approx(-0.1 / (2 * beta), abs=1e-14)
     assert tr.signal("P12")[-1] == pytest.approx(beta * (-0.1 / (2 * beta)), abs=1e-14)
-    pi = ag.compile_system(s, ag.ControllerKind.PI, facts=False)
+    pi = ag.compile_system(s, ag.PI, facts=False)
     tr = ag.simulate_trajectories(pi, pi.layout.default[None, :], load, horizon=300.0, stride=100)
     for sig in ("df1", "df2", "P12"):
         assert abs(tr.signal(sig)[-1]) < 1e-14, sig
@@ -88,12 +89,12 @@ def test_seed_paper_res_is_the_seed_plant_with_rfb_wind_and_pv(capsys):
     s = ag.load_builtin("seed-paper-res")
     seed = ag.load_builtin("seed-paper")
     assert s.areas == seed.areas and s.lines == seed.lines and s.facts == seed.facts
-    assert [(d.name, d.kind.value, d.area) for d in s.storage] == [("rfb1", "rfb", 0), ("rfb2", "rfb", 1),
+    assert [(d.name, spec_of(d.kind), d.area) for d in s.storage] == [("rfb1", "rfb", 0), ("rfb2", "rfb", 1),
                                                                      ("rfb3", "rfb", 2)]
     assert all(d.component().values() == {"K": 0.3, "T": 0.1, "Pmax": 0.05} for d in s.storage)
-    assert [(d.name, d.kind.value, d.area, d.component().values()["penetration"]) for d in s.sources] == [
+    assert [(d.name, spec_of(d.kind), d.area, d.component().values()["penetration"]) for d in s.sources] == [
         ("wind1", "wind", 0, 0.1), ("pv1", "pv", 1, 0.1)]
-    cs = ag.compile_system(s, ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(s, ag.FPID, facts=True)
     assert cs.layout.names[12:] == ("ipfc1.T", "ipfc1.ka", "ipfc1.kb", "ipfc2.T", "ipfc2.ka", "ipfc2.kb",
                                     "ipfc3.T", "ipfc3.ka", "ipfc3.kb", "rfb1.K", "rfb1.T", "rfb2.K", "rfb2.T",
                                     "rfb3.K", "rfb3.T")

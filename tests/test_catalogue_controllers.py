@@ -224,7 +224,7 @@ def test_band_and_order_are_checked():
     for kw, msg in (({"order": 0}, "order"), ({"order": 2.5}, "order"), ({"wb": 10.0, "wh": 1.0}, "wb < wh"),
                     ({"wb": -1.0}, "wb")):
         with pytest.raises(ag.AgclabError, match=msg):
-            ag.ControllerSpec(ag.ControllerKind.FOPID, options=kw)
+            ag.ControllerSpec(ag.FOPID, options=kw)
 
 
 # ============================================================ the linear loops, python-control
@@ -404,7 +404,7 @@ def _exact(kind, j):
 @pytest.mark.parametrize("kind,j", LINEAR, ids=[f"{k}-{j}" for k, j in LINEAR])
 def test_linear_loop_objectives_against_python_control(kind, j):
     want, _, _ = _exact(kind, j)
-    cs = ag.compile_system(SEED, ag.ControllerKind(kind), facts=True)
+    cs = ag.compile_system(SEED, ag.controller_class(kind), facts=True)
     r = ag.simulate_population(cs, np.array([CASES[kind][j]]), spec_scenario("step"))
     assert r.stable[0]
     np.testing.assert_allclose(r.objectives[0, :5], want, rtol=obj_rtol(kind, j))
@@ -415,7 +415,7 @@ def test_linear_loop_signals_against_python_control(kind):
     """Absolute errors on agclab's 10 ms grid against the exact response there (the matrix
     exponential per segment: its own error ~1e-12, negligible): MARGIN x SIGNALS."""
     _, t, Y = _exact(kind, 0)
-    cs = ag.compile_system(SEED, ag.ControllerKind(kind), facts=True)
+    cs = ag.compile_system(SEED, ag.controller_class(kind), facts=True)
     tr = ag.simulate_trajectories(cs, np.array([CASES[kind][0]]), spec_scenario("step"))
     plant, u_late, u_all = SIGNALS[kind]
     for nm in OUTPUTS[:12]:
@@ -480,7 +480,7 @@ def test_how_close_the_approximated_controller_is_to_the_fractional_one(kind):
 def test_fopid_options_exact_derivative_and_order_against_python_control():
     """derivative = "exact" (s^(mu - 1) on dACE/dt, no filter) and order 2 (5 poles per factor)."""
     x = np.array(CASES["fopid"][0])
-    spec = ag.ControllerSpec(ag.ControllerKind.FOPID, derivative=ag.DerivativeMode.EXACT, options={"order": 2})
+    spec = ag.ControllerSpec(ag.FOPID, derivative=ag.DerivativeMode.EXACT, options={"order": 2})
     cs = ag.compile_system(SEED, spec, facts=True)
     # the controller's states (area1.<name>; the unit's are area1.unit1.<name>)
     assert sum(n.startswith("area1.") and n.count(".") == 1 for n in cs.state_names) == 1 + 5 + 5
@@ -565,7 +565,7 @@ FPID3_CASES = [
 def test_fpid3_against_rk4_and_solve_ivp_of_the_equations(j):
     x = np.array(FPID3_CASES[j])
     G, IP = x[:15].reshape(3, 5), x[15:].reshape(3, 3)
-    cs = ag.compile_system(SEED, ag.ControllerKind.FPID3, facts=True)
+    cs = ag.compile_system(SEED, ag.FPID3, facts=True)
     r = ag.simulate_population(cs, x[None], ag.step_load(STEP))
     assert r.stable[0]
     J = r.objectives[0, :5]
@@ -645,41 +645,41 @@ def _interleave(parts):
 
 def test_fopid_with_integer_orders_is_pid():
     load = ag.paper_load(ag.LoadKind.STEP)
-    pid = ag.compile_system(SEED, ag.ControllerKind.PID, facts=True)
+    pid = ag.compile_system(SEED, ag.PID, facts=True)
     X = _random(pid, 60, 11)
     ones = np.ones((60, 6))
     Xf = np.hstack([_interleave([(X[:, :9], 3), (ones, 2)]), X[:, 9:]])
-    fo = ag.compile_system(SEED, ag.ControllerKind.FOPID, facts=True)
+    fo = ag.compile_system(SEED, ag.FOPID, facts=True)
     _same(ag.simulate_population(pid, X, load), ag.simulate_population(fo, Xf, load), "fopid")
 
 
 def test_tid_without_its_tilt_is_pid_without_kp():
     load = ag.paper_load(ag.LoadKind.STEP)
-    pid = ag.compile_system(SEED, ag.ControllerKind.PID, facts=True)
+    pid = ag.compile_system(SEED, ag.PID, facts=True)
     X = _random(pid, 60, 12)
     X[:, [0, 3, 6]] = 0.0
     n = np.random.default_rng(0).uniform(2.0, 10.0, (60, 3))
     Xt = np.hstack([_interleave([(np.zeros((60, 3)), 1), (np.delete(X[:, :9], [0, 3, 6], axis=1), 2), (n, 1)]),
                     X[:, 9:]])
-    tid = ag.compile_system(SEED, ag.ControllerKind.TID, facts=True)
+    tid = ag.compile_system(SEED, ag.TID, facts=True)
     _same(ag.simulate_population(pid, X, load), ag.simulate_population(tid, Xt, load), "tid")
 
 
 def test_pidn_at_n_100_is_pid():
     load = ag.paper_load(ag.LoadKind.STEP)
-    pid = ag.compile_system(SEED, ag.ControllerKind.PID, facts=True)
+    pid = ag.compile_system(SEED, ag.PID, facts=True)
     X = _random(pid, 60, 13)
     Xn = np.hstack([_interleave([(X[:, :9], 3), (np.full((60, 3), 100.0), 1)]), X[:, 9:]])
-    pidn = ag.compile_system(SEED, ag.ControllerKind.PIDN, facts=True)
+    pidn = ag.compile_system(SEED, ag.PIDN, facts=True)
     _same(ag.simulate_population(pid, X, load), ag.simulate_population(pidn, Xn, load), "pidn")
 
 
 def test_fpid3_without_kd_is_fpid():
     load = ag.paper_load(ag.LoadKind.STEP)
-    fpid = ag.compile_system(SEED, ag.ControllerKind.FPID, facts=True)
+    fpid = ag.compile_system(SEED, ag.FPID, facts=True)
     X = _random(fpid, 60, 14)
     X3 = np.hstack([_interleave([(X[:, :12], 4), (np.zeros((60, 3)), 1)]), X[:, 12:]])
-    f3 = ag.compile_system(SEED, ag.ControllerKind.FPID3, facts=True)
+    f3 = ag.compile_system(SEED, ag.FPID3, facts=True)
     _same(ag.simulate_population(fpid, X, load), ag.simulate_population(f3, X3, load), "fpid3")
 
 

@@ -39,7 +39,7 @@ def _layout(cs):
 
 @pytest.mark.parametrize("kind", list(CONTROLLERS))
 def test_controller_defaults_and_bounds_are_the_docs(kind):
-    cs = ag.compile_system(SEED, ag.ControllerKind(kind), facts=False)
+    cs = ag.compile_system(SEED, ag.controller_class(kind), facts=False)
     want = {f"area{a}.{n}": (d, lo, hi) for a in (1, 2, 3) for n, d, lo, hi in CONTROLLERS[kind]}
     assert _layout(cs) == want
 
@@ -53,7 +53,7 @@ STORAGE_T = {"bess": 0.1, "smes": 0.03, "rfb": 0.1, "ces": 0.05}
 @pytest.mark.parametrize("kind", list(STORAGE_T))
 def test_storage_defaults_and_bounds_are_the_docs(kind):
     system = ag.model.storage_in_every_area(SEED, kind)
-    cs = ag.compile_system(system, ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(system, ag.I, facts=False)
     got = {n: v for n, v in _layout(cs).items() if not n.startswith("area")}
     assert got == {n: v for i in (1, 2, 3)
                    for n, v in ((f"{kind}{i}.K", (0.3, 0.0, 1.0)), (f"{kind}{i}.T", (STORAGE_T[kind], 0.01, 1.0)))}
@@ -75,7 +75,7 @@ def test_source_defaults_are_the_docs():
     assert (w.name, p.name) == ("wind1", "pv1")
     assert w.series == OUSeries(mean=0.6, sigma=0.1, tau=5.0, step=0.1, seed=1, low=0.0, high=1.0)
     assert p.series == OUSeries(mean=0.7, sigma=0.05, tau=10.0, step=0.1, seed=2, low=0.0, high=1.0)
-    cs = ag.compile_system(s, ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(s, ag.I, facts=False)
     got = {n: v for n, v in cs.plant_defaults.items() if n.startswith(("wind1.", "pv1."))}
     assert got == {"wind1.penetration": 0.1, "wind1.K": 1.0, "wind1.T": 1.5,
                    "pv1.penetration": 0.1, "pv1.K": 1.0, "pv1.T": 1.8}
@@ -87,5 +87,5 @@ def test_oustaloup_default_order_is_the_docs():
     per fractional factor; "### FOPID": 24 states per area at the default order (int,
     i0..i10, dflt, d0..d10); "### TID": 13 (int, t0..t10, dflt)."""
     for kind, n in (("fopid", 24), ("tid", 13)):
-        cs = ag.compile_system(SEED, ag.ControllerKind(kind), facts=False)
+        cs = ag.compile_system(SEED, ag.controller_class(kind), facts=False)
         assert sum(s.startswith("area1.") and s.count(".") == 1 for s in cs.state_names) == n, kind

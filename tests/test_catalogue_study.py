@@ -47,6 +47,7 @@ from agclab.catalogue.report import FIGURE_IDS, TABLE_IDS
 from agclab.catalogue.schema import SchemaError, validate
 from agclab.catalogue.study import COMPARISONS, CONFIGS, QUICK, CatalogueOptions
 from agclab.cli import main
+from agclab.components.registry import spec_of
 from agclab.studies.findings import g as _g
 
 ARGS = ["--quick", "--horizon", "10", "--workers", "1", "--no-progress"]
@@ -137,7 +138,7 @@ def test_results_json_matches_schema_and_its_runs(quick):
     vals = {}
     for c in CONFIGS:
         x = R["configurations"][c.key]
-        assert x["controller"] == c.controller.value and x["study"] == c.study
+        assert x["controller"] == spec_of(c.controller) and x["study"] == c.study
         assert bool(x["storage"]) is c.storage and bool(x["sources"]) is c.sources
         assert x["storage"] == (["rfb1", "rfb2", "rfb3"] if c.storage else [])
         assert x["sources"] == (["wind1", "pv1"] if c.sources else [])
@@ -186,8 +187,8 @@ def test_rfb_plant_is_the_seed_plant_plus_rfbs():
     import agclab as ag
 
     load = ag.paper_load(ag.LoadKind.STEP)
-    a = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.FPID, facts=True)
-    b = ag.compile_system(ag.load_builtin("seed-paper-res"), ag.ControllerKind.FPID, facts=True, storage=False,
+    a = ag.compile_system(ag.load_builtin("seed-paper"), ag.FPID, facts=True)
+    b = ag.compile_system(ag.load_builtin("seed-paper-res"), ag.FPID, facts=True, storage=False,
                           sources=False)
     assert a.layout.names == b.layout.names
     X = np.random.default_rng(3).uniform(a.layout.lower, a.layout.upper, (6, a.layout.size))

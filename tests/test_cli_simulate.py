@@ -74,7 +74,7 @@ def test_params_file_equals_params(capsys, tmp_path):
 
 def _api(controller, x, load, **kw):
     """The same simulation through the Python API (the CLI must match it exactly)."""
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.parse(controller), facts=False)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(controller), facts=False)
     return ag.simulate_trajectories(cs, np.array([x]), load, **kw)
 
 

@@ -34,8 +34,9 @@ import numpy as np
 import pytest
 
 import agclab as ag
+from agclab import NonReheat, Reheat
 from agclab.builtin import paper_reported
-from agclab.model import Area, System, TieLine, Unit, UnitKind
+from agclab.model import Area, System, TieLine, Unit
 
 PL = np.array([0.1, 0.01, 0.2])
 BETA = 1.0 / 2.4 + 1.0 / 120.0        # 0.425
@@ -47,7 +48,7 @@ def _final(tr, name):
 
 @pytest.fixture(scope="module")
 def nocontrol_300s():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.NONE, facts=False)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.NoControl, facts=False)
     return ag.simulate_trajectories(cs, np.zeros((1, 0)), ag.paper_load(ag.LoadKind.STEP),
                                     horizon=300.0, stride=100)
 
@@ -78,7 +79,7 @@ def test_no_control_steady_state(nocontrol_300s):
 
 def test_no_control_itae_definition():
     """The 'without controller' ITAE (spec section 8: about 396 at T = 50 s with sum|ACE|)."""
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.NONE, facts=False)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.NoControl, facts=False)
     r = ag.simulate_population(cs, np.zeros((1, 0)), ag.paper_load(ag.LoadKind.STEP))
     assert r.stable[0]
     # 395.935 measured; the spec's 396 is rounded to 3 figures (half a unit: 1.3e-3 relative)
@@ -103,7 +104,7 @@ LOOP_CASES = [
 
 @pytest.mark.parametrize("kind,ipfc,load", LOOP_CASES)
 def test_conserved_loop_flow_and_net_tie_flow(kind, ipfc, load):
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.parse(kind), facts=ipfc)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(kind), facts=ipfc)
     rng = np.random.default_rng(4)
     x = cs.layout.lower + (cs.layout.upper - cs.layout.lower) * rng.uniform(0.2, 0.8, cs.layout.size)
     tr = ag.simulate_trajectories(cs, x, ag.paper_load(ag.LoadKind(load), seed=3))
@@ -122,7 +123,7 @@ def _paper_fpid_ipfc():
 
 
 def test_paper_gains_are_stable_on_every_scenario():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.FPID, facts=True)
     x = _paper_fpid_ipfc()
     assert cs.layout.names[:4] == ("area1.K1", "area1.K2", "area1.K3", "area1.K4")
     assert cs.layout.names[12:15] == ("ipfc1.T", "ipfc1.ka", "ipfc1.kb")
@@ -148,13 +149,13 @@ def test_paper_gains_are_stable_on_every_scenario():
 
 # ------------------------------------------------------------------ unequal areas
 def _unequal_system():
-    reheat = Unit(UnitKind.REHEAT, {"Tg": 0.1, "Tt": 0.35, "Kr": 0.4, "Tr": 8.0, "R": 2.0})
+    reheat = Unit(Reheat, {"Tg": 0.1, "Tt": 0.35, "Kr": 0.4, "Tr": 8.0, "R": 2.0})
     a1 = Area("north", Kp=100.0, Tp=18.0, B=0.3, Pr=1500.0, units=(reheat,))
     a2 = Area("south", Kp=80.0, Tp=25.0, B=0.6, Pr=3000.0, units=(
-        Unit(UnitKind.REHEAT, {"R": 3.0}, participation=0.6),
-        Unit(UnitKind.NONREHEAT, {"R": 2.5, "Tg": 0.07}, participation=0.4)))
+        Unit(Reheat, {"R": 3.0}, participation=0.6),
+        Unit(NonReheat, {"R": 2.5, "Tg": 0.07}, participation=0.4)))
     a3 = Area("west", Kp=120.0, Tp=20.0, B=0.425, Pr=1000.0,
-              units=(Unit(UnitKind.NONREHEAT, {"R": 2.4}),))
+              units=(Unit(NonReheat, {"R": 2.4}),))
     return System("unequal", (a1, a2, a3), (TieLine(0, 1, 0.07), TieLine(1, 2, 0.1)))
 
 
@@ -167,7 +168,7 @@ def _expected_df(sysm, pl):
 def test_unequal_areas_no_control_steady_state():
     sysm = _unequal_system()
     pl = np.array([0.05, 0.02, 0.08])
-    cs = ag.compile_system(sysm, ag.ControllerKind.NONE, facts=False)
+    cs = ag.compile_system(sysm, ag.NoControl, facts=False)
     tr = ag.simulate_trajectories(cs, np.zeros((1, 0)), ag.step_load(pl, onsets=[0.0, 2.0, 5.0]),
                                   horizon=300.0, stride=100)
     df, beta = _expected_df(sysm, pl)
@@ -187,7 +188,7 @@ def test_unequal_areas_no_control_steady_state():
 def test_unequal_areas_integral_control_returns_to_schedule():
     sysm = _unequal_system()
     pl = np.array([0.05, 0.02, 0.08])
-    cs = ag.compile_system(sysm, ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(sysm, ag.I, facts=False)
     tr = ag.simulate_trajectories(cs, np.array([[0.2, 0.2, 0.2]]), ag.step_load(pl),
                                   horizon=300.0, stride=100)
     assert tr.stable[0]
@@ -202,12 +203,12 @@ def test_unequal_areas_integral_control_returns_to_schedule():
 
 
 def test_single_area_and_two_area_systems():
-    one = System("one", (Area("a", units=(Unit(UnitKind.REHEAT),)),))
-    cs = ag.compile_system(one, ag.ControllerKind.NONE, facts=False)
+    one = System("one", (Area("a", units=(Unit(Reheat),)),))
+    cs = ag.compile_system(one, ag.NoControl, facts=False)
     tr = ag.simulate_trajectories(cs, np.zeros((1, 0)), ag.step_load([0.1]), horizon=300.0, stride=100)
     assert _final(tr, "df1") == pytest.approx(-0.1 / BETA, abs=1e-9)
     two = System("two", (Area("a", Pr=1000.0), Area("b", Pr=4000.0, B=0.5)), (TieLine(0, 1),))
-    cs = ag.compile_system(two, ag.ControllerKind.NONE, facts=False)
+    cs = ag.compile_system(two, ag.NoControl, facts=False)
     pl = np.array([0.0, 0.1])
     tr = ag.simulate_trajectories(cs, np.zeros((1, 0)), ag.step_load(pl), horizon=300.0, stride=100)
     df, beta = _expected_df(two, pl)

@@ -35,6 +35,8 @@ import agclab as ag
 from agclab.compiled import compile_system
 from agclab.components import expr as E
 from agclab.components.area import PowerSystem
+from agclab.components.base import Role
+from agclab.components.registry import builtin, spec_of
 from agclab.components.base import (Component, Controller, GeneratingUnit, Option, Param, ParamKind, Section,
                                     State, trace, with_param_kind)
 from agclab.components.controllers import FPID, PI, PID, I, NoControl
@@ -47,7 +49,7 @@ from agclab.config import system_from_dict
 from agclab.controllers import DerivativeMode
 from agclab.errors import ComponentError, ConfigError
 from agclab.linear import linearize
-from agclab.model import UNIT_DEFAULTS, Area, FactsDevice, FactsKind, System, TieLine, Unit, UnitKind
+from agclab.model import UNIT_DEFAULTS, Area, FactsDevice, System, TieLine, Unit
 from tests.test_ext_plants import backlash_df, dead_band_gains
 
 W = np.logspace(-3, 3, 31)
@@ -322,17 +324,17 @@ def test_controller_options_and_states():
 
 
 def test_model_defaults_and_unit_defaults():
-    assert UNIT_DEFAULTS == {UnitKind(k): v for k, v in DEFAULT_UNIT.items()}
+    assert UNIT_DEFAULTS == {builtin(Role.UNIT, k): v for k, v in DEFAULT_UNIT.items()}
     a = Area("a")
     assert (a.Kp, a.Tp, a.B, a.Pr, a.delay, a.controller) == (120.0, 20.0, 0.425, 2000.0, 0.0, None)
-    assert len(a.units) == 1 and a.units[0].kind is UnitKind.REHEAT
+    assert len(a.units) == 1 and a.units[0].kind is Reheat
     u = Unit()
     assert (u.participation, u.grc, u.deadband, u.params) == (1.0, None, None, DEFAULT_UNIT["reheat"])
     assert TieLine(0, 1).T == 0.0866
     d = FactsDevice("d")
-    assert (d.kind, d.line, d.src, d.T, d.ka, d.kb, d.gain, d.params) == (FactsKind.IPFC, 0, 0, 0.5, 1.0, 1.0,
+    assert (d.kind, d.line, d.src, d.T, d.ka, d.kb, d.gain, d.params) == (IPFC, 0, 0, 0.5, 1.0, 1.0,
                                                                           None, ())
-    assert FactsDevice("d", kind=FactsKind.TCSC).kb == 0.0
+    assert FactsDevice("d", kind=TCSC).kb == 0.0
     assert Param(1.0).kind is ParamKind.OPTION and Param(1.0).section is Section.MAIN
     assert (Param(1.0).low_open, Param(1.0).high_open, Param(1.0).bounds) == (False, False, None)
     assert State("s").frequency is False
@@ -357,8 +359,8 @@ def test_facts_components_from_the_devices():
     assert [facts_gain(sys_, d) for d in sys_.facts] == [0.07, 0.3, 1.0, 1.0]
     with pytest.raises(ConfigError, match=r"^kb: kb \(the line-flow feedback\) belongs to the IPFC model; a tcsc "
                                           r"device is driven by df only \(kb = 0\)$"):
-        FactsDevice("d", kind=FactsKind.TCSC, kb=0.5)
-    FactsDevice("d", kind=FactsKind.TCSC, kb=0.0)
+        FactsDevice("d", kind=TCSC, kb=0.5)
+    FactsDevice("d", kind=TCSC, kb=0.0)
     with pytest.raises(ConfigError, match=r"^T: must be > 0, got 0\.0$"):
         FactsDevice("d", T=0.0)
     with pytest.raises(ConfigError, match=r"^ka: must be finite, got inf$"):
@@ -522,7 +524,7 @@ def test_units_validated_by_the_model():
         Unit(params={"Tx": 1.0})
     with pytest.raises(ConfigError, match=r"^Tg: must be > 0, got -1\.0$"):
         Unit(params={"Tg": -1.0})
-    assert Unit(kind=UnitKind.HYDRO, params={"Tw": 2.0}).params == {**DEFAULT_UNIT["hydro"], "Tw": 2.0}
+    assert Unit(kind=Hydro, params={"Tw": 2.0}).params == {**DEFAULT_UNIT["hydro"], "Tw": 2.0}
     with pytest.raises(ConfigError, match=r"^participation: must be >= 0, got -0\.1$"):
         Unit(participation=-0.1)
     Unit(participation=0.0)
@@ -531,11 +533,11 @@ def test_units_validated_by_the_model():
     with pytest.raises(ConfigError, match=r"^deadband: must be >= 0, got -1e-05$"):
         Unit(deadband=-1e-5)
     assert Unit(deadband=0.0).modifiers()[0][0] == "deadband"
-    for kind in (UnitKind.HYDRO, UnitKind.GAS):
+    for kind in (Hydro, Gas):
         with pytest.raises(ConfigError, match=rf"^deadband: the dead-band model \(describing-function governor\) "
-                                              rf"is defined for thermal governors only, not for a {kind.value} unit$"):
+                                              rf"is defined for thermal governors only, not for a {spec_of(kind)} unit$"):
             Unit(kind=kind, deadband=0.0005)
-    Unit(kind=UnitKind.NONREHEAT, deadband=0.0005)
+    Unit(kind=NonReheat, deadband=0.0005)
 
     class NoLimit(GeneratingUnit):
         states = ("a",)
@@ -575,7 +577,7 @@ def test_areas_lines_and_systems_validated_by_the_model():
     with pytest.raises(ConfigError, match=r"^units: participation factors must sum to 1 \(within 1e-9\), got 0\.9$"):
         Area("a", units=(Unit(participation=0.4), half))
     a = Area("a", Kp=100.0, units=(Unit(participation=0.5, params={"R": 2.0}),
-                                   Unit(kind=UnitKind.HYDRO, participation=0.5, params={"R": 4.0})))
+                                   Unit(kind=Hydro, participation=0.5, params={"R": 4.0})))
     assert a.beta == 1 / 2.0 + 1 / 4.0 + 1 / 100.0
     assert a.dynamics_component().values() == {"Kp": 100.0, "Tp": 20.0, "B": 0.425}
     with pytest.raises(ConfigError, match=r"^T: must be > 0, got 0\.0$"):
@@ -652,11 +654,11 @@ def test_a_component_class_declared_at_run_time():
     assert cls().values() == {"Ta": 0.2, "g": 1.5}
     # a system with it: the unit's plant parameter is a plant row, its option a literal
     s = System("s", (Area("a", units=(Unit(kind=cls, params={"Ta": 0.3}, grc=0.01),)),))
-    cs = compile_system(s, ag.ControllerKind.I, facts=False)
+    cs = compile_system(s, ag.I, facts=False)
     assert cs.plant_defaults["area1.unit1.Ta"] == 0.3 and "area1.unit1.g" not in cs.coef_names
     assert cs.state_names == ("df1", "area1.int", "area1.unit1.a", "area1.unit1.b")
     # UNIT_DEFAULTS is computed from the declarations (at import; recomputed here)
-    assert model._unit_defaults() == {UnitKind(k): v for k, v in DEFAULT_UNIT.items()}
+    assert model._unit_defaults() == {builtin(Role.UNIT, k): v for k, v in DEFAULT_UNIT.items()}
 
 
 def test_equality_hash_and_repr_of_components():

@@ -418,7 +418,7 @@ def test_random_configs_load_or_raise_agclab_errors(tmp_path, doc):
     # a description that loads compiles and gives finite-or-inf coefficients without errors:
     # validation belongs to the loader, so any error here (an AgclabError included) fails
     for facts in (False, True):
-        cs = ag.compile_system(s, ag.ControllerKind.PID, facts=facts)
+        cs = ag.compile_system(s, ag.PID, facts=facts)
         c = cs.coefficients(cs.layout.default[None, :])
         assert c.shape[1] == 1 and not np.any(np.isnan(c))
 

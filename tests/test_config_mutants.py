@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 import agclab as ag
+from agclab import FPID, Gas, Hydro, I, IPFC, PID, Reheat, TCPS, TCSC
 from agclab.components.fuzzy import FLC, PAPER_RULES, MembershipSet, uniform_rules
 from agclab.config import load_system, system_from_dict
-from agclab.controllers import ControllerKind, ControllerSpec, DerivativeMode
+from agclab.controllers import ControllerSpec, DerivativeMode
 from agclab.errors import ConfigError
-from agclab.model import FactsKind, UnitKind
 
 SRC = "sys.toml"
 
@@ -53,24 +53,24 @@ def test_names_defaults_and_references():
     assert s.name == "stem" and [a.name for a in s.areas] == ["area1", "area2", "c"]
     assert [(ln.a, ln.b, ln.T) for ln in s.lines] == [(0, 1, 0.0866), (2, 1, 0.0866)]
     d0, d1 = s.facts
-    assert (d0.name, d0.kind, d0.line, d0.src, d0.T, d0.ka, d0.kb) == ("ipfc1", FactsKind.IPFC, 1, 1, 0.5, 1.0, 1.0)
-    assert (d1.name, d1.kind, d1.line, d1.src, d1.kb) == ("tcsc2", FactsKind.TCSC, 1, 1, 0.0)
+    assert (d0.name, d0.kind, d0.line, d0.src, d0.T, d0.ka, d0.kb) == ("ipfc1", IPFC, 1, 1, 0.5, 1.0, 1.0)
+    assert (d1.name, d1.kind, d1.line, d1.src, d1.kb) == ("tcsc2", TCSC, 1, 1, 0.0)
     assert system_from_dict({"areas": [{}]}).name == "system"
     assert load({"name": "n", "description": "d", "areas": [{}]}).name == "n"
     a = load(two(Kp=100.0, Tp=15, B=0.5, Pr=1000, delay=0.1)).areas[0]
     assert (a.Kp, a.Tp, a.B, a.Pr, a.delay) == (100.0, 15.0, 0.5, 1000.0, 0.1)
     assert isinstance(a.Tp, float) and isinstance(a.Pr, float)
     f = load({**two(), "facts": [{"kind": "tcps", "line": ["b", "a"], "T": 0.3, "ka": 0.2, "gain": 0.05}]}).facts[0]
-    assert (f.kind, f.src, f.T, f.ka, f.gain, f.kb) == (FactsKind.TCPS, 1, 0.3, 0.2, 0.05, 0.0)
+    assert (f.kind, f.src, f.T, f.ka, f.gain, f.kb) == (TCPS, 1, 0.3, 0.2, 0.05, 0.0)
 
 
 def test_units_inline_and_as_tables():
     a = load(two(unit="hydro", Tw=2.0, participation=1.0)).areas[0]
-    assert a.units[0].kind is UnitKind.HYDRO and a.units[0].params["Tw"] == 2.0
+    assert a.units[0].kind is Hydro and a.units[0].params["Tw"] == 2.0
     a = load(two(Tg=0.1)).areas[0]
-    assert a.units[0].kind is UnitKind.REHEAT and a.units[0].params["Tg"] == 0.1
+    assert a.units[0].kind is Reheat and a.units[0].params["Tg"] == 0.1
     a = load(two(units=[{"participation": 0.25}, {"kind": "gas", "participation": 0.75, "c": 1.5}])).areas[0]
-    assert [u.kind for u in a.units] == [UnitKind.REHEAT, UnitKind.GAS]
+    assert [u.kind for u in a.units] == [Reheat, Gas]
     assert [u.participation for u in a.units] == [0.25, 0.75] and a.units[1].params["c"] == 1.5
     # grc = true: the kind's literature rate (3 %/min reheat, 10 %/min non-reheat, 270 %/min hydro)
     for kind, rate in (("reheat", 0.03 / 60), ("nonreheat", 0.10 / 60), ("hydro", 2.70 / 60)):
@@ -85,16 +85,16 @@ def test_units_inline_and_as_tables():
 def test_controllers_from_the_config():
     s = load(two(controller={"kind": "pid", "derivative": "exact", "N": 50.0, "KP": 0.5}))
     spec = s.areas[0].controller
-    assert spec == ControllerSpec(ControllerKind.PID, derivative=DerivativeMode.EXACT, N=50.0, options={"KP": 0.5})
+    assert spec == ControllerSpec(PID, derivative=DerivativeMode.EXACT, N=50.0, options={"KP": 0.5})
     assert s.areas[1].controller is None
     cs = ag.compile_system(s, facts=False)
-    assert cs.controllers[1] == ControllerSpec(ControllerKind.FPID)            # an area naming none: FPID
+    assert cs.controllers[1] == ControllerSpec(FPID)            # an area naming none: FPID
     assert cs.layout.default[cs.layout.names.index("area1.KP")] == 0.5
     spec = load(two(controller={"saturate": False, "tune_mf": True, "a_e1": 0.3, "K2": 1.5})).areas[0].controller
-    assert spec.kind is ControllerKind.FPID and (spec.saturate, spec.tune_mf) == (False, True)
+    assert spec.kind is FPID and (spec.saturate, spec.tune_mf) == (False, True)
     assert dict(spec.options) == {"a_e1": 0.3, "K2": 1.5} and spec.derivative is DerivativeMode.EXACT
     spec = load(two(controller={"kind": "i"})).areas[0].controller
-    assert spec == ControllerSpec(ControllerKind.I)
+    assert spec == ControllerSpec(I)
     spec = load(two(controller={"kind": "pi", "KI": 1}))
     assert dict(spec.areas[0].controller.options) == {"KI": 1.0}
 

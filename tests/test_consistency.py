@@ -271,7 +271,7 @@ def test_robustness_default_varies_hydro_and_gas_parameters(tmp_path):
 
     f = tmp_path / "hg.toml"
     f.write_text(HYDRO_GAS)
-    cs = ag.compile_system(ag.load_system(f), ag.ControllerKind.PI)
+    cs = ag.compile_system(ag.load_system(f), ag.PI)
     every = default_parameters(cs)
     assert every == ("Tp", "Kp", "R", "B", "T", "T1", "TR", "T2", "Tw", "X", "Y", "b", "c", "Tf", "Tcr", "Tcd")
     groups = parameter_groups(cs)
@@ -284,9 +284,9 @@ def test_robustness_default_varies_hydro_and_gas_parameters(tmp_path):
 def test_robustness_default_on_the_seed_study_is_the_literature_set():
     from agclab.robustness import PARAMETERS, default_parameters
 
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.PI)
     assert default_parameters(cs) == PARAMETERS
-    res = ag.compile_system(ag.load_builtin("seed-paper-res"), ag.ControllerKind.PI)
+    res = ag.compile_system(ag.load_builtin("seed-paper-res"), ag.PI)
     assert default_parameters(res) == PARAMETERS  # the sources' K, T, penetration: only when named
 
 
@@ -356,7 +356,7 @@ def test_compile_time_is_not_a_run_s_time(monkeypatch):
         warm(problem)
 
     monkeypatch.setattr(st, "_warm_up", slow_warm_up)
-    problem = build_problem(ag.load_builtin("seed-paper"), ag.ControllerKind.I, horizon=5.0)
+    problem = build_problem(ag.load_builtin("seed-paper"), ag.I, horizon=5.0)
     r = st.run_study(problem, Optimizer.DE, DESettings(pop_size=6, generations=2), runs=2, seed=1, workers=1)
     assert r.compile_s >= 0.6
     assert all(run.wall_s < 0.6 for run in r.runs)
@@ -431,7 +431,7 @@ def test_numpy_tanh_sign_sin_cos_work_in_equations(tmp_path):
     f.write_text(TRIG)
     system = ag.load_builtin("seed-paper")
     cs = ag.compile_system(system, controller_spec(f"{f}:TrigI"), facts=False)
-    ci = ag.compile_system(system, ag.ControllerKind.I, facts=False)
+    ci = ag.compile_system(system, ag.I, facts=False)
     X = np.array([[0.3, 0.4, 0.5], [0.2, 0.2, 0.2]])
     load = ag.paper_load(ag.LoadKind.STEP)
     a = ag.simulate_population(cs, X, load, horizon=10.0).objectives
@@ -482,7 +482,7 @@ def test_linear_json_has_the_state_space_matrices(capsys):
     rc, out, err = run(capsys, "linear", "--controller", "pi", "--ipfc", "--json")
     assert rc == 0, err
     d = json.loads(out)
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.PI, facts=True)
     x = cs.layout.vector(d["params"])
     lm = linearize(cs, x)
     ss = d["state_space"]

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from agclab import ControllerKind, load_builtin
+from agclab import PI, load_builtin
 from agclab.tuning import build_problem, run_study
 from agclab.tuning.study import load_study
 
@@ -43,7 +43,7 @@ def strip(records):
 
 
 def test_user_optimiser_runs_studies_like_de(example, tmp_path):
-    problem = build_problem(load_builtin("seed-paper"), ControllerKind.PI, facts=True, horizon=5.0)
+    problem = build_problem(load_builtin("seed-paper"), PI, facts=True, horizon=5.0)
     s = example.OnePlusLambdaSettings(pop_size=20, max_evaluations=330)
     a = run_study(problem, settings=s, runs=3, seed=1, workers=1, out=tmp_path / "a")
     assert all(r.evaluations <= 330 for r in a.runs) and a.summary.n_finite >= 1

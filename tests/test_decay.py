@@ -69,7 +69,7 @@ class DecayPID(Controller):
 
 
 def test_below_the_threshold_a_decay_is_rk4():
-    pid = ag.compile_system(SEED, ag.ControllerKind.PID, facts=True)
+    pid = ag.compile_system(SEED, ag.PID, facts=True)
     dp = ag.compile_system(SEED, ag.ControllerSpec(DecayPID), facts=True)
     X = np.random.default_rng(4).uniform(pid.layout.lower, pid.layout.upper, (64, pid.layout.size))
     a, b = ag.simulate_population(pid, X, LOAD), ag.simulate_population(dp, X, LOAD)

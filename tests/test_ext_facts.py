@@ -9,6 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import agclab as ag
+from agclab.components.registry import spec_of
 
 KI = (0.3, 0.3)
 LOAD = (0.1, 0.0)
@@ -17,7 +18,7 @@ LOAD = (0.1, 0.0)
 @pytest.fixture(scope="module")
 def all_devices():
     """two-area-facts with all five devices on the tie-line at once (sum of their outputs)."""
-    return ag.compile_system(ag.load_builtin("two-area-facts"), ag.ControllerKind.I, facts=True)
+    return ag.compile_system(ag.load_builtin("two-area-facts"), ag.I, facts=True)
 
 
 def _reference(system, x_dev, t_eval):
@@ -34,7 +35,7 @@ def _reference(system, x_dev, t_eval):
     devs = []
     for d in system.facts:
         T, ka, kb = x_dev[f"{d.name}.T"], x_dev[f"{d.name}.ka"], x_dev.get(f"{d.name}.kb", 0.0)
-        g = T12 if d.kind is ag.FactsKind.TCPS else 1.0
+        g = T12 if d.kind is ag.TCPS else 1.0
         devs.append((T, ka, kb, g))
     nd = len(devs)
 
@@ -110,4 +111,4 @@ def test_builtin_registered():
 
     assert "two-area-facts" in BUILTIN_STUDIES
     s = ag.load_builtin("two-area-facts")
-    assert [d.kind.value for d in s.facts] == ["ipfc", "tcsc", "sssc", "tcps", "upfc"]
+    assert [spec_of(d.kind) for d in s.facts] == ["ipfc", "tcsc", "sssc", "tcps", "upfc"]

@@ -16,7 +16,8 @@ import pytest
 from scipy.linalg import expm
 
 import agclab as ag
-from agclab.controllers import ControllerKind, ControllerSpec
+from agclab import FPID, I, PID, controller_class
+from agclab.controllers import ControllerSpec
 from agclab.linear import NonlinearConfigError, linearize, modal_analysis, state_matrix, to_statespace
 from tests.test_reference_control import GAINS, build
 
@@ -28,12 +29,12 @@ PID_IPFC = np.array((1.583, 1.5908, 1.7667, 0.3071, 1.8768, 1.858, 1.7045, 0.577
 
 @pytest.fixture(scope="module")
 def pid():
-    return ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(ControllerKind.PID), facts=True)
+    return ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(PID), facts=True)
 
 
 @pytest.fixture(scope="module")
 def i_plain():
-    return ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(ControllerKind.I), facts=False)
+    return ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(I), facts=False)
 
 
 def test_state_matrix_reproduces_the_simulator(pid):
@@ -84,7 +85,7 @@ def _reference_order(kind: str, ipfc: bool) -> list[str]:
 def test_state_matrix_against_the_independent_one(kind, ipfc):
     """agclab's A, E (and eigenvalues) equal the A, B built from the spec in
     test_reference_control.py, on that file's well-damped gains and on a random draw."""
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ControllerKind.parse(kind), facts=ipfc)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), controller_class(kind), facts=ipfc)
     draws = [np.asarray(GAINS[(kind, ipfc)], dtype=float),
              np.random.default_rng(3).uniform(cs.layout.lower, cs.layout.upper)]
     for x in draws:
@@ -150,14 +151,14 @@ def test_stability_flag_agrees_with_eigenvalues(which, request):
 def test_nonlinear_configurations_are_refused():
     s = ag.load_builtin("seed-paper")
     with pytest.raises(NonlinearConfigError, match="FPID"):
-        linearize(ag.compile_system(s, ControllerKind.FPID, facts=False))
+        linearize(ag.compile_system(s, FPID, facts=False))
     a0 = s.areas[0]
     grc = s.replace(areas=(a0.__class__(**{**a0.__dict__, "units": (ag.Unit(grc=0.0005),)}),) + s.areas[1:])
     with pytest.raises(NonlinearConfigError, match="GRC"):
-        linearize(ag.compile_system(grc, ControllerKind.I, facts=False))
+        linearize(ag.compile_system(grc, I, facts=False))
     dl = s.replace(areas=(a0.__class__(**{**a0.__dict__, "delay": 0.1}),) + s.areas[1:])
     with pytest.raises(NonlinearConfigError, match="delay"):
-        modal_analysis(ag.compile_system(dl, ControllerKind.I, facts=False))
+        modal_analysis(ag.compile_system(dl, I, facts=False))
 
 
 def test_linear_and_robustness_cli_through_main(capsys):
@@ -169,7 +170,7 @@ def test_linear_and_robustness_cli_through_main(capsys):
     assert main(["linear", "--controller", "pid", "--ipfc", "--params",
                  ",".join(str(v) for v in PID_IPFC), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(ControllerKind.PID), facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ControllerSpec(PID), facts=True)
     m = modal_analysis(cs, PID_IPFC)
     assert doc["stable"] is True
     assert doc["spectral_abscissa"] == pytest.approx(m.spectral_abscissa, rel=1e-12)

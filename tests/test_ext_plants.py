@@ -78,12 +78,12 @@ def _config(nonlinear: bool) -> dict:
 
 @pytest.fixture(scope="module")
 def lin():
-    return ag.compile_system(system_from_dict(_config(False)), ag.ControllerKind.I, facts=False)
+    return ag.compile_system(system_from_dict(_config(False)), ag.I, facts=False)
 
 
 @pytest.fixture(scope="module")
 def nl():
-    return ag.compile_system(system_from_dict(_config(True)), ag.ControllerKind.I, facts=False)
+    return ag.compile_system(system_from_dict(_config(True)), ag.I, facts=False)
 
 
 # ------------------------------------------------------------------ the reference model
@@ -101,12 +101,12 @@ class Reference:
             for u in area.units:
                 p = u.params
                 ss = None
-                if u.kind.value in ("reheat", "nonreheat"):
+                if u.kind in (ag.Reheat, ag.NonReheat):
                     n1, n2, w0 = dead_band_gains(u.deadband) if u.deadband is not None else (1.0, 0.0, 1.0)
                     num = [n2 / w0, n1] if n2 != 0.0 else [n1]
                     ss = tf2ss(num, [p["Tg"], 1.0])
                     k = ss[0].shape[0] + 2
-                elif u.kind.value == "hydro":
+                elif u.kind is ag.Hydro:
                     k = 3
                 else:
                     k = 4
@@ -141,13 +141,13 @@ class Reference:
                 Pt, Pr = x[o + ng], x[o + ng + 1]
                 dPt = clip((pg - Pt) / p["Tt"])
                 dx[o + ng] = dPt
-                if u.kind.value == "reheat":
+                if u.kind is ag.Reheat:
                     dx[o + ng + 1] = (Pt - Pr) / p["Tr"] + p["Kr"] * dPt
                     pm[i] += Pr
                 else:
                     dx[o + ng + 1] = 0.0
                     pm[i] += Pt
-            elif u.kind.value == "hydro":
+            elif u.kind is ag.Hydro:
                 x1, gate, P = x[o:o + 3]
                 dx1 = (v - x1) / p["T1"]
                 dgate = clip((x1 + p["TR"] * dx1 - gate) / p["T2"])
@@ -287,7 +287,7 @@ def test_unequal_capacities_steady_frequency(lin):
         b = 1.0 / a.Kp
         for u in a.units:
             gain = 1.0
-            if u.kind.value == "gas":
+            if u.kind is ag.Gas:
                 gain = 1.0 / u.params["c"]
             if u.deadband is not None:
                 gain = dead_band_gains(u.deadband)[0]
@@ -316,7 +316,7 @@ def test_hydro_and_gas_steady_state_participation(lin):
         for k, unit in enumerate(area.units):
             pm = tr.signal(f"Pm{a + 1}.{k + 1}")[-1]
             # closed forms: hydro and reheat/non-reheat static gain 1 (dead band: N1), gas 1/c
-            g = 1.0 / unit.params["c"] if unit.kind.value == "gas" else 1.0
+            g = 1.0 / unit.params["c"] if unit.kind is ag.Gas else 1.0
             if unit.deadband is not None:
                 g = dead_band_gains(unit.deadband)[0]
             assert abs(pm - g * unit.participation * u_end) < 1e-6, (a, k, pm)
@@ -402,7 +402,7 @@ def test_deadband_governor_transfer_function(lin):
 
 def test_deadband_only_for_thermal_governors():
     with pytest.raises(ag.ConfigError, match="thermal"):
-        ag.Unit(kind=ag.UnitKind.HYDRO, deadband=0.0005)
+        ag.Unit(kind=ag.Hydro, deadband=0.0005)
 
 
 def test_facts_kinds_forms():
@@ -410,8 +410,8 @@ def test_facts_kinds_forms():
     from agclab.compiled import facts_gain
 
     s = ag.load_builtin("seed-paper")
-    tcps = ag.FactsDevice("p", kind=ag.FactsKind.TCPS, line=1, src=1)
+    tcps = ag.FactsDevice("p", kind=ag.TCPS, line=1, src=1)
     assert tcps.kb == 0.0 and facts_gain(s, tcps) == s.lines[1].T
     assert ag.FactsDevice("q").kb == 1.0
     with pytest.raises(ag.ConfigError, match="kb"):
-        ag.FactsDevice("t", kind=ag.FactsKind.TCSC, kb=0.5)
+        ag.FactsDevice("t", kind=ag.TCSC, kb=0.5)

@@ -17,13 +17,13 @@ LOAD = ag.paper_load(ag.LoadKind.STEP)
 
 @pytest.fixture(scope="module")
 def fpid():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.FPID, facts=True)
     return cs, cs.layout.vector(paper_gains("fpid", True))
 
 
 @pytest.fixture(scope="module")
 def pi():
-    return ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=False)
+    return ag.compile_system(ag.load_builtin("seed-paper"), ag.PI, facts=False)
 
 
 def _modified(system, area_fn=None, unit_fn=None, line_fn=None):
@@ -67,7 +67,7 @@ def test_one_at_a_time_is_the_changed_plant(fpid):
              ("T", 0.5): _modified(s, line_fn=lambda t: t * 1.5)}
     for (p, ch), sysm in cases.items():
         c = next(c for c in oat if c["param"] == p and c["change"] == ch)
-        cs2 = ag.compile_system(sysm, ag.ControllerKind.FPID, facts=True)
+        cs2 = ag.compile_system(sysm, ag.FPID, facts=True)
         J = ag.simulate_population(cs2, x, LOAD).objectives[0]
         assert np.allclose(c["objectives"], J, rtol=1e-12, atol=0), (p, ch)
 

@@ -154,9 +154,9 @@ def test_custom_rule_base_is_honoured():
     sysm = ag.load_builtin("seed-paper")
     x = np.full((1, 12), 1.0)
     load = ag.paper_load(ag.LoadKind.STEP)
-    base = ag.simulate_population(ag.compile_system(sysm, ag.ControllerKind.FPID, facts=False), x, load,
+    base = ag.simulate_population(ag.compile_system(sysm, ag.FPID, facts=False), x, load,
                                   horizon=5.0)
-    cs = ag.compile_system(sysm, ag.ControllerKind.FPID, facts=False, rules=custom)
+    cs = ag.compile_system(sysm, ag.FPID, facts=False, rules=custom)
     assert np.array_equal(cs.rules, custom)
     res = ag.simulate_population(cs, x, load, horizon=5.0)
     assert not np.allclose(res.objectives, base.objectives, rtol=1e-9, atol=0.0), \

@@ -138,6 +138,6 @@ def test_a_fuzzy_pid_with_three_sets_from_toml(tmp_path):
     x = np.array([1.2, 0.6, 1.1, 0.9] * 3)
     load = ag.paper_load(ag.LoadKind.STEP)
     r3 = ag.simulate_population(cs, x, load)
-    r5 = ag.simulate_population(ag.compile_system(base, ag.ControllerKind.FPID, facts=False), x, load)
+    r5 = ag.simulate_population(ag.compile_system(base, ag.FPID, facts=False), x, load)
     assert r3.stable[0] and r5.stable[0]
     assert abs(r3.objectives[0, 0] - r5.objectives[0, 0]) > 1e-3 * r5.objectives[0, 0]

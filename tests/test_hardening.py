@@ -76,7 +76,7 @@ def test_trajectories_beyond_memory_are_refused_and_stride_fits(capsys, monkeypa
     doc = json.loads(out)
     assert doc["stride"] == 50 and doc["stable"] is True
     # the API refuses the same request with a ResourceError
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=True)
     with pytest.raises(ResourceError, match="stride"):
         ag.simulate_trajectories(cs, cs.layout.default, ag.paper_load(ag.LoadKind.STEP))
     tr = ag.simulate_trajectories(cs, cs.layout.default, ag.paper_load(ag.LoadKind.STEP), stride=50)
@@ -84,7 +84,7 @@ def test_trajectories_beyond_memory_are_refused_and_stride_fits(capsys, monkeypa
 
 
 def test_stride_records_every_kth_step_of_the_full_record():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.PI, facts=True)
     x, load = cs.layout.default, ag.paper_load(ag.LoadKind.STEP)
     full = ag.simulate_trajectories(cs, x, load, horizon=5.0)
     every = ag.simulate_trajectories(cs, x, load, horizon=5.0, stride=7)
@@ -96,7 +96,7 @@ def test_stride_records_every_kth_step_of_the_full_record():
 
 
 def test_population_beyond_memory_is_refused(monkeypatch):
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=True)
     monkeypatch.setenv("AGCLAB_MEMORY_LIMIT", "1M")
     X = np.tile(cs.layout.default, (20000, 1))
     with pytest.raises(ResourceError, match=r"a population of 20,000 candidates"):
@@ -116,7 +116,7 @@ def test_monte_carlo_in_batches_equals_one_call(monkeypatch):
     """Batches of 7 plants give the plants and objectives of one batched call, to the bit."""
     import agclab.robustness as rb
 
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.PI, facts=True)
     x, load = cs.layout.default, ag.paper_load(ag.LoadKind.STEP)
     one = rb.monte_carlo(cs, x, load, n=40, seed=3, horizon=2.0)
     monkeypatch.setattr(rb, "MC_BATCH", 7)

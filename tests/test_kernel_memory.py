@@ -24,6 +24,9 @@ import pytest
 
 import agclab as ag
 import agclab.codegen as cg
+from agclab.components.base import Role
+from agclab.components.registry import builtin_classes
+from agclab.model import kind_label
 
 
 def _aligned_module(offset):
@@ -53,7 +56,7 @@ def test_work_allocation_source():
         cg.WORK_OFFSET_BYTES = None  # the kernels before the alignment: numpy's allocation
         assert cg._work_alloc("nblk * 2560", "(nblk, 2560)") == "np.zeros((nblk, 2560))"
         assert cg._work_alloc("2560") == "np.zeros(2560)"
-        cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True)
+        cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.PI, facts=True)
         src = cg.generate_source(cs, 0.01)
         assert "_zeros_aligned" not in src and "WA = np.zeros((nblk, " in src
         cg.WORK_OFFSET_BYTES = 0
@@ -69,11 +72,11 @@ def test_work_allocation_source():
         cg.WORK_OFFSET_BYTES = old
 
 
-CASES = [("seed-paper", k) for k in ag.ControllerKind] + [
-    ("two-area-nonreheat", ag.ControllerKind.PID), ("seed-paper-res", ag.ControllerKind.FPID)]
+CASES = [("seed-paper", k) for k in builtin_classes(Role.CONTROLLER)] + [
+    ("two-area-nonreheat", ag.PID), ("seed-paper-res", ag.FPID)]
 
 
-@pytest.mark.parametrize("study,kind", CASES, ids=[f"{s}-{k.value}" for s, k in CASES])
+@pytest.mark.parametrize("study,kind", CASES, ids=[f"{s}-{kind_label(k)}" for s, k in CASES])
 def test_nominal_coefficients_equal_the_block_by_block_matrix(study, kind):
     cs = ag.compile_system(ag.load_builtin(study), kind, facts=True)
     X = np.random.default_rng(5).uniform(cs.layout.lower, cs.layout.upper, (37, cs.layout.size))
@@ -92,7 +95,7 @@ def test_nominal_coefficients_equal_the_block_by_block_matrix(study, kind):
     # the cached column is the same after pickling (the cache is dropped and rebuilt)
     assert np.array_equal(pickle.loads(pickle.dumps(cs)).coefficients(X), full, equal_nan=True)
     static, dynamic = cs._static_coefficients()
-    if kind is not ag.ControllerKind.NONE:  # the controllers (and the FACTS devices) are tuned
+    if kind is not ag.NoControl:  # the controllers (and the FACTS devices) are tuned
         assert dynamic and all(any(s[0] == "decision" for s in b.sources.values()) or b.modifiers
                                for b in dynamic)
     # a candidate's gain moves only its own block's rows; the plant's rows are the nominal ones
@@ -101,7 +104,7 @@ def test_nominal_coefficients_equal_the_block_by_block_matrix(study, kind):
 
 
 def test_a_plant_override_still_reaches_the_plant_rows():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=True)
     X = np.tile(cs.layout.default, (3, 1))
     name = next(k for k in cs.plant_defaults if k.endswith(".Tg"))
     nominal = cs.coefficients(X)
@@ -142,7 +145,7 @@ def test_stack_align64_realigns_the_frame():
 
 
 def test_kernels_call_stack_align64_first():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=True)
     old = cg.ALIGN_STACK
     try:
         cg.ALIGN_STACK = True

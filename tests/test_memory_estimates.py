@@ -48,7 +48,7 @@ from agclab.simulate import check_time, trajectory_bytes
 
 @pytest.fixture(scope="module")
 def cs():
-    return ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    return ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=True)
 
 
 def _k(cs):

@@ -284,7 +284,7 @@ def paper_fpid_traj():
     rep = ag.builtin.paper_reported()["gains"]
     x = [v for a in ("area1", "area2", "area3") for v in rep["table6_fpid"][a]]
     x += [v for a in ("area1", "area2", "area3") for v in rep["table7_ipfc_with_fpid"][a]]
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.FPID, facts=True)
     return ag.simulate_trajectories(cs, np.array([x]), ag.paper_load(ag.LoadKind.STEP), horizon=20.0)
 
 
@@ -313,7 +313,7 @@ def test_trajectory_metrics_defaults_and_values(paper_fpid_traj):
 def test_trajectory_metrics_of_a_diverged_candidate():
     # The paper's I gains (Table 8) without IPFC make this plant unstable (spec section 8);
     # the growth is slow, so a state passes the divergence bound 1e4 only after ~50 s.
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=False)
     rep = ag.builtin.paper_reported()["gains"]["table8_i"]
     x = np.array([[rep["area1"][0], rep["area2"][0], rep["area3"][0]]])
     tr = ag.simulate_trajectories(cs, x, ag.paper_load(ag.LoadKind.STEP), horizon=200.0)

@@ -47,10 +47,11 @@ import numpy as np
 import pytest
 
 import agclab as ag
+from agclab import FPID, NoControl, PID
 from agclab.codegen import Emitter, emit_rhs
 from agclab.compiled import compile_system
 from agclab.config import system_from_dict
-from agclab.controllers import ControllerKind, ControllerSpec, DerivativeMode
+from agclab.controllers import ControllerSpec, DerivativeMode
 from agclab.errors import ConfigError, ParameterError
 from tests.test_ext_plants import dead_band_gains
 
@@ -537,7 +538,7 @@ def test_signal_index_and_rules(mixed):
     paper = np.array([[0, 0, 1, 1, 2], [0, 1, 1, 2, 3], [1, 1, 2, 3, 3], [1, 2, 3, 3, 4], [2, 3, 3, 4, 4]])
     assert np.array_equal(cs.rules, paper)
     mine = np.array(paper[::-1])
-    fp = compile_system(ag.load_builtin("seed-paper"), ControllerKind.FPID, facts=False, rules=mine)
+    fp = compile_system(ag.load_builtin("seed-paper"), FPID, facts=False, rules=mine)
     assert np.array_equal(fp.rules, mine) and fp.rules.dtype == np.int64
 
 
@@ -566,12 +567,12 @@ def _ref_index(name):
 
 
 SEED_CASES = {
-    "fpid+ipfc": (ControllerSpec(ControllerKind.FPID), True),
-    "fpid-filtered-unsaturated-tuned-mf+ipfc": (ControllerSpec(ControllerKind.FPID, derivative=DerivativeMode.FILTERED,
+    "fpid+ipfc": (ControllerSpec(FPID), True),
+    "fpid-filtered-unsaturated-tuned-mf+ipfc": (ControllerSpec(FPID, derivative=DerivativeMode.FILTERED,
                                                                N=60.0, saturate=False, tune_mf=True), True),
-    "pid-exact": (ControllerSpec(ControllerKind.PID, derivative=DerivativeMode.EXACT), False),
-    "pid-N37+ipfc": (ControllerSpec(ControllerKind.PID, N=37.0), True),
-    "none+ipfc": (ControllerSpec(ControllerKind.NONE), True),
+    "pid-exact": (ControllerSpec(PID, derivative=DerivativeMode.EXACT), False),
+    "pid-N37+ipfc": (ControllerSpec(PID, N=37.0), True),
+    "none+ipfc": (ControllerSpec(NoControl), True),
 }
 
 

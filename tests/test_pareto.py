@@ -32,7 +32,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from agclab import ControllerKind, load_builtin
+from agclab import I, PI, load_builtin
 from agclab.objectives import Objective
 from agclab.simulate import simulate_population
 from agclab.tuning import TuningError, build_problem, run_study, settings_for
@@ -174,7 +174,7 @@ OBJ2 = (Objective.ITAE, Objective.EFFORT)
 
 @pytest.fixture(scope="module")
 def problem():
-    return build_problem(load_builtin("seed-paper"), ControllerKind.PI, facts=True, horizon=H, objectives=OBJ2)
+    return build_problem(load_builtin("seed-paper"), PI, facts=True, horizon=H, objectives=OBJ2)
 
 
 def test_problem_values_are_the_simulators_columns(problem):
@@ -191,7 +191,7 @@ def test_problem_values_are_the_simulators_columns(problem):
     assert problem.n_objectives == 2 and problem.objective_names == ("itae", "effort")
     assert problem.accepts_thresholds is False
     assert problem.describe()["objectives"] == ["itae", "effort"]
-    assert "objectives" not in build_problem(load_builtin("seed-paper"), ControllerKind.PI, facts=True,
+    assert "objectives" not in build_problem(load_builtin("seed-paper"), PI, facts=True,
                                              horizon=H).describe()  # old study.json files still match
     with pytest.raises(TuningError, match="no early termination"):
         problem(X, thresholds=np.ones(64))
@@ -223,11 +223,11 @@ def test_robust_problem_aggregates_each_column(problem):
 def test_problem_objectives_are_validated():
     sysm = load_builtin("seed-paper")
     with pytest.raises(TuningError, match="one objective"):
-        build_problem(sysm, ControllerKind.PI, objectives=(Objective.ITAE,))
+        build_problem(sysm, PI, objectives=(Objective.ITAE,))
     with pytest.raises(TuningError, match="twice"):
-        build_problem(sysm, ControllerKind.PI, objectives=(Objective.ITAE, Objective.ITAE))
+        build_problem(sysm, PI, objectives=(Objective.ITAE, Objective.ITAE))
     with pytest.raises(TuningError, match="one or the other"):
-        build_problem(sysm, ControllerKind.PI, objective=Objective.IAE, objectives=OBJ2)
+        build_problem(sysm, PI, objective=Objective.IAE, objectives=OBJ2)
 
 
 # --------------------------------------------------------------------------- settings
@@ -257,7 +257,7 @@ def test_settings_take_a_number_of_objectives():
 def test_study_refuses_an_optimiser_with_another_number_of_objectives(problem):
     with pytest.raises(TuningError, match="takes 1 objective"):
         run_study(problem, settings=settings_for("pymoo:GA", pop_size=10, max_evaluations=20), runs=1)
-    single = build_problem(load_builtin("seed-paper"), ControllerKind.PI, facts=True, horizon=H)
+    single = build_problem(load_builtin("seed-paper"), PI, facts=True, horizon=H)
     with pytest.raises(TuningError, match="problem has 1"):
         run_study(single, settings=settings_for("pymoo:NSGA2", pop_size=10, max_evaluations=20,
                                                 n_objectives=2), runs=1)
@@ -321,7 +321,7 @@ def test_dask_gives_the_same_fronts(problem, tmp_path):
 
 def test_a_study_without_a_stable_candidate_has_an_empty_front(tmp_path):
     # I + IPFC with KI = 50 in every area diverges whatever the IPFC does
-    p = build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon=H, objectives=OBJ2)
+    p = build_problem(load_builtin("seed-paper"), I, facts=True, horizon=H, objectives=OBJ2)
     from dataclasses import replace
 
     p = replace(p, bounds={n: (50.0, 50.0) for n in p.names if n.endswith("KI")})

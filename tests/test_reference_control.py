@@ -212,7 +212,7 @@ def _run(kind, ipfc, load, x=None):
         sys_, _ = build(kind, x, ipfc)
         ld = _load(load)
         t, Y, _ = exact_response(sys_, ld)
-        cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.parse(kind), facts=ipfc)
+        cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(kind), facts=ipfc)
         tr = ag.simulate_trajectories(cs, np.asarray(x, dtype=float).reshape(1, -1), ld)
         _CACHE[key] = (t, Y, tr)
     return _CACHE[key]
@@ -254,7 +254,7 @@ def test_control_signals(case):
 
 def _substeps(case, k):
     kind, ipfc, load = case
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.parse(kind), facts=ipfc)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(kind), facts=ipfc)
     x = np.asarray(GAINS[(kind, ipfc)], dtype=float).reshape(1, -1)
     return ag.simulate_trajectories(cs, x, _load(load), substeps=k)
 
@@ -332,7 +332,7 @@ def test_unstable_paper_i_gains_follow_the_exact_growth():
     sys_, A = build("i", PAPER_I, False)
     assert np.max(np.linalg.eigvals(A).real) > 0.0
     t, Y, X = exact_response(sys_, _load("step"))
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=False)
     x = np.array([PAPER_I])
     assert ag.simulate_population(cs, x, _load("step")).stable[0] == (not diverges(X))
     tr = ag.simulate_trajectories(cs, x, _load("step"), df_limit=np.inf)
@@ -349,7 +349,7 @@ def test_no_control_with_ipfc_set_is_unstable():
     assert np.max(np.linalg.eigvals(A).real) > 0.0
     t, Y, X = exact_response(sys_, _load("step"))
     assert diverges(X)
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.NONE, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.NoControl, facts=True)
     r = ag.simulate_population(cs, np.array([IPFC_SET]), _load("step"))
     assert not r.stable[0]
 
@@ -370,7 +370,7 @@ VERDICT_SEEDS = {("i", False): 41, ("i", True): 51, ("pi", False): 42, ("pi", Tr
 
 @pytest.mark.parametrize("kind,ipfc", list(VERDICT_SEEDS))
 def test_stability_verdict_and_eigenvalues(kind, ipfc):
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.parse(kind), facts=ipfc)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.controller_class(kind), facts=ipfc)
     rng = np.random.default_rng(VERDICT_SEEDS[(kind, ipfc)])
     X = rng.uniform(cs.layout.lower, cs.layout.upper, size=(12, cs.layout.size))
     res = ag.simulate_population(cs, X, _load("step"))

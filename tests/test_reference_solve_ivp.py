@@ -94,8 +94,9 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 import agclab as ag
+from agclab import FPID, I, NoControl, PI, PID
 from agclab.builtin import paper_reported
-from agclab.controllers import ControllerKind, ControllerSpec, DerivativeMode
+from agclab.controllers import ControllerSpec, DerivativeMode
 from tests.test_loads import spec_random, spec_scenario, spec_step
 
 # ------------------------------------------------------------------ spec constants
@@ -348,8 +349,8 @@ def ref_rk4(kind, G, ipfc, IP, N, filtered, saturate, MF, seg_t, seg_v, h, n_ste
 
 
 # ------------------------------------------------------------------ cases
-_CODES = {ControllerKind.NONE: K_NONE, ControllerKind.I: K_I, ControllerKind.PI: K_PI,
-          ControllerKind.PID: K_PID, ControllerKind.FPID: K_FPID}
+_CODES = {NoControl: K_NONE, I: K_I, PI: K_PI,
+          PID: K_PID, FPID: K_FPID}
 _NGAIN = {K_NONE: 0, K_I: 1, K_PI: 2, K_PID: 3, K_FPID: 4}
 
 
@@ -365,9 +366,9 @@ class RefOptions:
 
 #: spec section 2's defaults: PID with the N = 100 rad/s filter, FPID with the exact
 #: derivative and saturated inputs (I, PI: no derivative)
-SPEC_DEFAULTS = {ControllerKind.NONE: RefOptions(False), ControllerKind.I: RefOptions(False),
-                 ControllerKind.PI: RefOptions(False), ControllerKind.PID: RefOptions(True, N=100.0),
-                 ControllerKind.FPID: RefOptions(False, saturate=True)}
+SPEC_DEFAULTS = {NoControl: RefOptions(False), I: RefOptions(False),
+                 PI: RefOptions(False), PID: RefOptions(True, N=100.0),
+                 FPID: RefOptions(False, saturate=True)}
 
 
 @dataclass(frozen=True)
@@ -534,7 +535,6 @@ def _table(name):
     return [v for a in ("area1", "area2", "area3") for v in _REP[name][a]]
 
 
-FPID = ControllerSpec(ControllerKind.FPID)
 PAPER_FPID_IPFC = tuple(_table("table6_fpid") + _table("table7_ipfc_with_fpid"))
 PAPER_FPID = tuple(_table("table6_fpid"))
 
@@ -558,8 +558,8 @@ WELL_DAMPED = {
                   1.9891, 0.2162, 1.273, 0.0196, 1.983, 1.6131, 1.3784, 0.3365, 1.9597, 0.6475,
                   0.4838),
 }
-_KIND = {"none": ControllerKind.NONE, "i": ControllerKind.I, "pi": ControllerKind.PI,
-         "pid": ControllerKind.PID, "fpid": ControllerKind.FPID}
+_KIND = {"none": NoControl, "i": I, "pi": PI,
+         "pid": PID, "fpid": FPID}
 
 
 def _case(name: str, x, load: str, tag: str, spec: ControllerSpec | None = None,
@@ -581,15 +581,15 @@ DAMPED_CASES = [_case(name, x, load, "damped") for load in ("step", "random")
 #: the spec's options, each on one well-damped candidate (step load)
 OPTION_CASES = [
     _case("pid+ipfc", WELL_DAMPED["pid+ipfc"], "step", "exactD",
-          ControllerSpec(ControllerKind.PID, derivative=DerivativeMode.EXACT), RefOptions(False)),
-    _case("pid", WELL_DAMPED["pid"], "step", "N50", ControllerSpec(ControllerKind.PID, N=50.0),
+          ControllerSpec(PID, derivative=DerivativeMode.EXACT), RefOptions(False)),
+    _case("pid", WELL_DAMPED["pid"], "step", "N50", ControllerSpec(PID, N=50.0),
           RefOptions(True, N=50.0)),
     _case("fpid+ipfc", WELL_DAMPED["fpid+ipfc"], "step", "nosat",
-          ControllerSpec(ControllerKind.FPID, saturate=False), RefOptions(False, saturate=False)),
+          ControllerSpec(FPID, saturate=False), RefOptions(False, saturate=False)),
     _case("fpid+ipfc", WELL_DAMPED["fpid+ipfc"], "step", "filteredD",
-          ControllerSpec(ControllerKind.FPID, derivative=DerivativeMode.FILTERED), RefOptions(True, N=100.0)),
+          ControllerSpec(FPID, derivative=DerivativeMode.FILTERED), RefOptions(True, N=100.0)),
     _case("fpid+ipfc", WELL_DAMPED["fpid+ipfc"] + (0.3, 0.7, 0.45, 0.6, 0.25, 0.55, 0.4, 0.5, 0.8),
-          "step", "tunedMF", ControllerSpec(ControllerKind.FPID, tune_mf=True), RefOptions(False, tune_mf=True)),
+          "step", "tunedMF", ControllerSpec(FPID, tune_mf=True), RefOptions(False, tune_mf=True)),
 ]
 #: the paper's I and PI sets (Tables 8-11) and no secondary control with Table 7's IPFC:
 #: unstable on this model (spec section 8); both must say so
@@ -860,7 +860,7 @@ def test_rk4_convergence_order(case):
         if e[1][i] == 0.0:      # no control: u = 0 exactly in both
             assert e[2][i] == e[4][i] == 0.0
             continue
-        if case.spec.kind is ControllerKind.FPID:
+        if case.spec.kind is FPID:
             order = 0.5 * math.log2(e[1][i] / e[4][i])
             assert order >= 1.0, (what, order, e)
         else:
@@ -918,7 +918,7 @@ def test_agclab_is_rk4_of_the_reference_equations(case):
 FINE_DT = 0.00125
 #: the controllers whose dt = 0.01 results miss a tolerance (the others meet every
 #: tolerance at dt = 0.01 already)
-FINE_CASES = [c for c in PAPER_CASES + DAMPED_CASES if c.spec.kind in (ControllerKind.PID, ControllerKind.FPID)]
+FINE_CASES = [c for c in PAPER_CASES + DAMPED_CASES if c.spec.kind in (PID, FPID)]
 
 
 @pytest.mark.parametrize("case", FINE_CASES, ids=_ids(FINE_CASES))

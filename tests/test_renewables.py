@@ -125,7 +125,7 @@ GAINS = [0.35, 0.5, 0.3, 0.45, 0.4, 0.55, 0.02856, 0.09608, 1.885, 0.1401, 1.742
 
 @pytest.fixture(scope="module")
 def seed_sources():
-    cs = ag.compile_system(_seed_with_sources(), ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(_seed_with_sources(), ag.PI, facts=True)
     return cs, np.array(GAINS)
 
 
@@ -178,7 +178,7 @@ def test_a_source_is_a_term_of_the_power_balance():
     drop = TableSeries((0.0, 1.0, 1.1), (0.6, 0.6, 0.4))           # -0.2 of the rating after 1.1 s
     system = base.replace(sources=(ag.model.RenewableSource("wind1", "wind", 0, {"penetration": 0.25},
                                                             series=drop),))
-    cs = ag.compile_system(system, ag.ControllerKind.NONE, facts=False)
+    cs = ag.compile_system(system, ag.NoControl, facts=False)
     tr = ag.simulate_trajectories(cs, np.zeros((1, 0)), ag.step_load([0.1, 0.0]), horizon=300.0, stride=100)
     beta = 1 / 2.4 + 1 / 120.0
     df_ss = -(0.1 + 0.25 * 0.2) / (2 * beta)
@@ -194,7 +194,7 @@ def test_penetration_is_plant_data(seed_sources):
     assert "wind1.penetration" not in cs.layout.names
     load = ag.paper_load(ag.LoadKind.STEP)
     zero = ag.simulate_population(cs, x, load, plant={"wind1.penetration": 0.0, "pv1.penetration": 0.0})
-    off = ag.compile_system(cs.system, ag.ControllerKind.PI, facts=True, sources=False)
+    off = ag.compile_system(cs.system, ag.PI, facts=True, sources=False)
     ref = ag.simulate_population(off, x, load)
     np.testing.assert_allclose(zero.objectives, ref.objectives, rtol=1e-14)
     # the penetration's effect is linear in it (superposition: the source enters the power
@@ -218,7 +218,7 @@ def test_penetration_is_plant_data(seed_sources):
 @pytest.fixture(scope="module")
 def res_params(tmp_path_factory):
     d = tmp_path_factory.mktemp("res")
-    cs = ag.compile_system(ag.load_builtin("seed-paper-res"), ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper-res"), ag.PI, facts=True)
     x = cs.layout.vector(dict(zip(cs.layout.names, GAINS)))
     p = d / "x.json"
     p.write_text(json.dumps(cs.layout.as_dict(x)))
@@ -303,7 +303,7 @@ name = "offshore"
     assert b.component().values() == {"penetration": 0.3, "K": 1.0, "T": 2.0}
     assert b.series == OUSeries(mean=0.7, sigma=0.05, tau=10.0, seed=2)      # the PV default, seed = number
     assert c.series == OUSeries(mean=0.6, sigma=0.2, tau=5.0, seed=42)
-    cs = ag.compile_system(s, ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(s, ag.I, facts=False)
     assert cs.n_load_columns == 5 and cs.signal_names[-3:] == ("wind1", "pv1", "offshore")
     assert [n for n in cs.plant_defaults if n.startswith("offshore")] == ["offshore.penetration", "offshore.K",
                                                                          "offshore.T"]

@@ -41,8 +41,9 @@ import numpy as np
 import pytest
 
 import agclab as ag
+from agclab import PI, controller_class
 from agclab.compiled import compile_system
-from agclab.controllers import ControllerKind, ControllerSpec
+from agclab.controllers import ControllerSpec
 from agclab.errors import ConfigError, ParameterError
 from agclab.kernels import flc_eval
 from agclab.simulate import simulate_population, simulate_trajectories
@@ -110,10 +111,10 @@ def _structures(agc_period: float = 0.0):
             system = system.replace(agc_period=agc_period)
         for k in ("i", "pi", "pid", "fpid"):
             for facts in ((False, True) if system.facts else (False,)):
-                yield (study, k, facts), compile_system(system, ControllerSpec(ControllerKind(k)), facts=facts)
+                yield (study, k, facts), compile_system(system, ControllerSpec(controller_class(k)), facts=facts)
     system = ag.load_builtin("seed-paper")
     system = system.replace(areas=tuple(replace(a, delay=0.05) for a in system.areas), agc_period=agc_period)
-    yield ("seed-paper+delay", "pi", True), compile_system(system, ControllerSpec(ControllerKind.PI), facts=True)
+    yield ("seed-paper+delay", "pi", True), compile_system(system, ControllerSpec(PI), facts=True)
 
 
 def test_continuous_kernel_source_is_byte_identical_to_main():
@@ -140,7 +141,7 @@ def _compiled(kind: str, Ts: float, facts: bool = False, delay: float = 0.0):
         from dataclasses import replace
 
         system = system.replace(areas=tuple(replace(a, delay=delay) for a in system.areas))
-    return compile_system(system, ControllerSpec(ControllerKind(kind)), facts=facts)
+    return compile_system(system, ControllerSpec(controller_class(kind)), facts=facts)
 
 
 def _x(cs, kind):

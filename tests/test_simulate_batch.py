@@ -22,7 +22,7 @@ from agclab.simulate import Status
 
 @pytest.fixture(scope="module")
 def fpid():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.FPID, facts=True)
     rng = np.random.default_rng(11)
     X = rng.uniform(cs.layout.lower, cs.layout.upper, (150, cs.layout.size))
     load = ag.paper_load(ag.LoadKind.STEP)

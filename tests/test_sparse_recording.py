@@ -84,7 +84,7 @@ def _record(cs, X, load, stride, min_stride):
 @pytest.fixture(scope="module", params=sorted(CASES))
 def case(request):
     system, kind, facts = _system(request.param)
-    cs = ag.compile_system(system, ag.ControllerKind(kind), facts=facts)
+    cs = ag.compile_system(system, ag.controller_class(kind), facts=facts)
     rng = np.random.default_rng(1)
     lo, hi = np.array(cs.layout.lower, float), np.array(cs.layout.upper, float)
     X = rng.uniform(lo, hi, (20, cs.layout.size))

@@ -104,7 +104,7 @@ def reference_ss():
 @pytest.fixture(scope="module")
 def two_storage():
     system = _two_area_with_storage()
-    cs = ag.compile_system(system, ag.ControllerKind.PI, facts=False)
+    cs = ag.compile_system(system, ag.PI, facts=False)
     x = cs.layout.vector({"area1.KP": PI_GAINS[0], "area1.KI": PI_GAINS[1], "area2.KP": PI_GAINS[2],
                           "area2.KI": PI_GAINS[3], **{f"{d[0]}.K": d[4] for d in DEVICES},
                           **{f"{d[0]}.T": d[5] for d in DEVICES}})
@@ -222,9 +222,9 @@ def _rk4_seed(G, IP, ST, PL, pmax, h, n):
 
 @pytest.fixture(scope="module")
 def seed_rfb():
-    system = ag.model.storage_in_every_area(ag.load_builtin("seed-paper"), ag.model.StorageKind.RFB,
+    system = ag.model.storage_in_every_area(ag.load_builtin("seed-paper"), ag.RFB,
                                             Pmax=PMAX)
-    cs = ag.compile_system(system, ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(system, ag.PI, facts=True)
     x = np.concatenate([G3, IP3.reshape(-1), ST3.reshape(-1)])
     assert cs.layout.names[-6:] == ("rfb1.K", "rfb1.T", "rfb2.K", "rfb2.T", "rfb3.K", "rfb3.T")
     return cs, x
@@ -269,7 +269,7 @@ def test_toml_names_defaults_and_several_devices_per_area():
     assert comp.option_values()["input"].value == "ace"
     assert comp.values()["T"] == 0.03                     # the SMES's own default
     assert s.storage[2].component().values() == {"K": 0.5, "T": 0.1, "Pmax": 0.05}
-    cs = ag.compile_system(s, ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(s, ag.I, facts=False)
     assert cs.layout.names == ("area1.KI", "area2.KI", "rfb1.K", "rfb1.T", "smes1.K", "smes1.T",
                                "rfb2.K", "rfb2.T", "b.K", "b.T")
     assert cs.signal_names[-4:] == ("rfb1", "smes1", "rfb2", "b")
@@ -277,15 +277,15 @@ def test_toml_names_defaults_and_several_devices_per_area():
         j = cs.layout.index(n)
         assert (cs.layout.lower[j], cs.layout.upper[j]) == ag.components.resolve(
             ag.components.Role.STORAGE, "rfb").declared_parameters()[cls].bounds
-    off = ag.compile_system(s, ag.ControllerKind.I, facts=False, storage=False)
+    off = ag.compile_system(s, ag.I, facts=False, storage=False)
     assert off.layout.names == ("area1.KI", "area2.KI") and not off.storage
-    one = ag.compile_system(s, ag.ControllerKind.I, facts=False, storage=["smes1"])
+    one = ag.compile_system(s, ag.I, facts=False, storage=["smes1"])
     assert one.layout.names[2:] == ("smes1.K", "smes1.T")
 
 
 def test_storage_comes_after_facts_and_before_shapes():
     cs = ag.compile_system(ag.model.storage_in_every_area(ag.load_builtin("seed-paper"), "ces"),
-                           ag.ControllerSpec(ag.ControllerKind.FPID, tune_mf=True), facts=True)
+                           ag.ControllerSpec(ag.FPID, tune_mf=True), facts=True)
     names = cs.layout.names
     assert names[12:21] == ("ipfc1.T", "ipfc1.ka", "ipfc1.kb", "ipfc2.T", "ipfc2.ka", "ipfc2.kb",
                             "ipfc3.T", "ipfc3.ka", "ipfc3.kb")
@@ -347,7 +347,7 @@ def test_command_line_storage_input_and_limit(capsys):
     d = json.loads(capsys.readouterr().out)
     system = ag.model.storage_in_every_area(ag.load_builtin("seed-paper"), "rfb", input="ace", Pmax=0.01)
     assert [dv.component().option_values()["input"].value for dv in system.storage] == ["ace"] * 3
-    cs = ag.compile_system(system, ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(system, ag.PI, facts=True)
     res = ag.simulate_population(cs, x, ag.paper_load(ag.LoadKind.STEP))
     assert d["stable"] and d["objectives"]["itae"] == pytest.approx(float(res.objectives[0, 0]), rel=1e-12)
     assert main(argv[:-5] + ["--json"]) == 0  # df-driven, no limit: another loop

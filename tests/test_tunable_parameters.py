@@ -44,25 +44,25 @@ SEED = ag.load_builtin("seed-paper")
 #: areas -- the bound is where that loop is best, not a fault -- so "moved" could not be
 #: asserted there), TID and PIDN case 1
 BASE = {
-    ag.ControllerKind.FOPID: [0.0692, 0.7923, 0.9875, 0.9892, 0.7733, 1.0372, 1.5924, 1.0321, 0.9036, 0.7852,
+    ag.FOPID: [0.0692, 0.7923, 0.9875, 0.9892, 0.7733, 1.0372, 1.5924, 1.0321, 0.9036, 0.7852,
                               0.6985, 0.5644, 1.2645, 0.8329, 0.6247, 0.1366, 0.6752, 0.6624, 0.909, 0.5475,
                               0.167, 0.8759, 0.0466, 0.892],
-    ag.ControllerKind.TID: [1.8828, 1.4672, 0.4181, 2.1052, 0.5683, 1.2084, 0.9202, 4.4056, 0.7016, 0.4029,
+    ag.TID: [1.8828, 1.4672, 0.4181, 2.1052, 0.5683, 1.2084, 0.9202, 4.4056, 0.7016, 0.4029,
                             0.7897, 5.2334, 1.5644, 0.5357, 0.894, 1.3865, 1.8309, 1.979, 1.8492, 0.8284,
                             1.7029],
-    ag.ControllerKind.PIDN: [0.039, 1.7945, 1.9019, 95.207, 0.2203, 1.9349, 0.0331, 36.5036, 0.5031, 0.5817,
+    ag.PIDN: [0.039, 1.7945, 1.9019, 95.207, 0.2203, 1.9349, 0.0331, 36.5036, 0.5031, 0.5817,
                              1.9777, 166.0661, 0.6476, 1.1996, 1.4775, 0.9058, 1.5368, 0.0709, 1.229, 0.1428,
                              0.4698],
 }
 
 #: case -> (controller, storage kind or None, the parameter names tuned (every area's))
 CASES = {
-    "fopid-lam": (ag.ControllerKind.FOPID, None, ("lam",)),
-    "fopid-mu": (ag.ControllerKind.FOPID, None, ("mu",)),
-    "tid-n": (ag.ControllerKind.TID, None, ("n",)),
-    "pidn-N": (ag.ControllerKind.PIDN, None, ("N",)),
-    "bess-K": (ag.ControllerKind.PI, "bess", ("K",)),
-    "bess-T": (ag.ControllerKind.PI, "bess", ("T",)),
+    "fopid-lam": (ag.FOPID, None, ("lam",)),
+    "fopid-mu": (ag.FOPID, None, ("mu",)),
+    "tid-n": (ag.TID, None, ("n",)),
+    "pidn-N": (ag.PIDN, None, ("N",)),
+    "bess-K": (ag.PI, "bess", ("K",)),
+    "bess-T": (ag.PI, "bess", ("T",)),
 }
 
 

@@ -29,7 +29,7 @@ import pytest
 
 pytest.importorskip("pymoo")
 
-from agclab import ControllerKind, load_builtin  # noqa: E402
+from agclab import PI, load_builtin  # noqa: E402
 from agclab.cli import main  # noqa: E402
 from agclab.compiled import compile_system  # noqa: E402
 from agclab.objectives import NAMES, Objective  # noqa: E402
@@ -61,7 +61,7 @@ def check_front(points, names):
 
 
 def resimulate(points, names):
-    cs = compile_system(load_builtin("seed-paper"), ControllerKind.PI, facts=True)
+    cs = compile_system(load_builtin("seed-paper"), PI, facts=True)
     X = np.array([cs.layout.vector(p["params"]) for p in points])
     from agclab.loads import LoadKind, paper_load
 
@@ -84,7 +84,7 @@ def test_front_of_at_least_ten_points_that_resimulate(two, capsys, tmp_path):
     names = ["itae", "effort"]
     assert len(points) >= 10
     F = check_front(points, names)
-    cs = compile_system(load_builtin("seed-paper"), ControllerKind.PI, facts=True)
+    cs = compile_system(load_builtin("seed-paper"), PI, facts=True)
     for p in points:
         assert list(p["params"]) == list(cs.layout.names)  # the full named decision vector
         assert list(p["objectives"]) == names and p["run"] == 0

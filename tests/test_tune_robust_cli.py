@@ -29,7 +29,7 @@ def test_robust_tune_reports_the_worst_case(tmp_path, capsys):
     plants = study["problem"]["plants"] if "problem" in study else study["plants"]
     assert len(plants) == 5
     assert (study.get("problem", study))["aggregate"] == "worst"
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=True)
     expected = robust_plants(cs, ("B", "Tg"), (-0.2, 0.2))
     assert [dict(p) for p in plants] == [dict(p) for p in expected]
     x = cs.layout.vector(doc["best"]["params"])

@@ -39,7 +39,7 @@ NAMES = ("area1.KP, area1.KI, area2.KP, area2.KI, area3.KP, area3.KI, ipfc1.T, i
 
 @pytest.fixture(scope="module")
 def pi_ipfc():
-    return build_problem(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True)
+    return build_problem(ag.load_builtin("seed-paper"), ag.PI, facts=True)
 
 
 def cli_error(capsys, *argv) -> str:
@@ -122,7 +122,7 @@ def test_refusals_name_the_parameter_and_what_is_allowed(pi_ipfc, inputs, messag
 
 def test_python_api_checks_the_valid_range(pi_ipfc):
     with pytest.raises(BoundsError) as ei:
-        build_problem(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True,
+        build_problem(ag.load_builtin("seed-paper"), ag.PI, facts=True,
                       bounds={"ipfc1.T": (0.0, 2.0)})
     assert str(ei.value) == ("bounds: 'ipfc1.T' lower bound 0 is outside its valid range > 0 (s, device time "
                              "constant); give bounds within > 0")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from agclab import ControllerKind, load_builtin
+from agclab import I, load_builtin
 from agclab.compiled import compile_system
 from agclab.cli import main
 
@@ -34,7 +34,7 @@ def test_tune_json_contract(capsys, tmp_path):
     assert out.count("\n") == 1  # one JSON object, no progress output off a terminal
     assert err == ""
     d = json.loads(out)
-    names = list(compile_system(load_builtin("seed-paper"), ControllerKind.I, facts=True).layout.names)
+    names = list(compile_system(load_builtin("seed-paper"), I, facts=True).layout.names)
     assert list(d["best"]["params"]) == names
     assert isinstance(d["best"]["objective"], float)
     assert len(d["runs"]) == 2

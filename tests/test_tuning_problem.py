@@ -8,7 +8,7 @@ import pickle
 import numpy as np
 import pytest
 
-from agclab import ControllerKind, Objective, load_builtin, paper_load, LoadKind
+from agclab import FPID, I, LoadKind, Objective, PI, PID, load_builtin, paper_load
 from agclab.compiled import compile_system
 from agclab.errors import AgclabError, ParameterError
 from agclab.simulate import simulate_population
@@ -24,7 +24,7 @@ def system():
 
 @pytest.fixture(scope="module")
 def fpid(system):
-    return build_problem(system, ControllerKind.FPID, facts=True, horizon=H)
+    return build_problem(system, FPID, facts=True, horizon=H)
 
 
 def _pop(p, n, seed=0):
@@ -33,17 +33,17 @@ def _pop(p, n, seed=0):
 
 
 def test_layout_and_sizes(system):
-    sizes = {ControllerKind.I: 12, ControllerKind.PI: 15, ControllerKind.PID: 18, ControllerKind.FPID: 21}
+    sizes = {I: 12, PI: 15, PID: 18, FPID: 21}
     for kind, d in sizes.items():
         p = build_problem(system, kind, facts=True, horizon=H)
         assert p.dimension == d
         assert p.names[-9:] == ("ipfc1.T", "ipfc1.ka", "ipfc1.kb", "ipfc2.T", "ipfc2.ka",
                                 "ipfc2.kb", "ipfc3.T", "ipfc3.ka", "ipfc3.kb")
-    p = build_problem(system, ControllerKind.FPID, facts=True, horizon=H)
+    p = build_problem(system, FPID, facts=True, horizon=H)
     assert p.names[:4] == ("area1.K1", "area1.K2", "area1.K3", "area1.K4")
     assert np.all(p.lower[:12] == 0) and np.all(p.upper == 2)
     assert np.all(p.lower[12::3] == 0.02)
-    assert build_problem(system, ControllerKind.I, facts=False, horizon=H).dimension == 3
+    assert build_problem(system, I, facts=False, horizon=H).dimension == 3
 
 
 def test_values_match_the_simulator(system, fpid):
@@ -57,7 +57,7 @@ def test_values_match_the_simulator(system, fpid):
 
 
 def test_subset_bounds_and_fixed(system):
-    cs = compile_system(system, controller=ControllerKind.FPID, facts=True)
+    cs = compile_system(system, controller=FPID, facts=True)
     p = TuningProblem(cs, paper_load(LoadKind.STEP), horizon=H,
                       tune=["ipfc1.T", "area1.K1", "area2.K3"],
                       bounds={"area1.K1": (0.5, 1.5)}, fixed={"area3.K4": 0.7})
@@ -109,7 +109,7 @@ def test_candidates_do_not_depend_on_their_neighbours(fpid):
 
 
 def test_robust_mean_and_worst(system):
-    cs = compile_system(system, controller=ControllerKind.I, facts=True)
+    cs = compile_system(system, controller=I, facts=True)
     load = paper_load(LoadKind.STEP)
     plants = [{}, {"area1.unit1.Tg": 0.12, "area2.Tp": 15.0}, {"line12.T": 0.06}]
     nominal = TuningProblem(cs, load, horizon=H)

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-from agclab import ControllerKind, load_builtin
+from agclab import FPID, I, load_builtin
 from agclab.builtin import paper_reported
 from agclab.tuning import DESettings, differential_evolution
 from agclab.tuning.problem import build_problem
@@ -28,12 +28,12 @@ def system():
 
 @pytest.fixture(scope="module")
 def fpid(system):
-    return build_problem(system, ControllerKind.FPID, facts=True)
+    return build_problem(system, FPID, facts=True)
 
 
 @pytest.fixture(scope="module")
 def integral(system):
-    return build_problem(system, ControllerKind.I, facts=True)
+    return build_problem(system, I, facts=True)
 
 
 def paper_fpid_vector(problem):

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agclab import ControllerKind, load_builtin
+from agclab import I, load_builtin
 from agclab.tuning import DESettings, Optimizer, PSOSettings, RunResult, TuningError
 from agclab.tuning.compare import compare_dirs, compare_values
 from agclab.tuning.problem import build_problem
@@ -29,7 +29,7 @@ SETTINGS = DESettings(pop_size=8, generations=4)
 
 @pytest.fixture(scope="module")
 def problem():
-    return build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon=H)
+    return build_problem(load_builtin("seed-paper"), I, facts=True, horizon=H)
 
 
 def strip(records):
@@ -122,7 +122,7 @@ def test_unparsable_lines_are_ignored(problem, tmp_path):
 _KILL_SCRIPT = textwrap.dedent(
     """
     import sys, time
-    from agclab import ControllerKind, load_builtin
+    from agclab import I, load_builtin
     from agclab.tuning import DESettings, Optimizer
     from agclab.tuning.problem import build_problem
     from agclab.tuning.study import Reporter, run_study
@@ -138,7 +138,7 @@ _KILL_SCRIPT = textwrap.dedent(
             if self.done == 2:
                 time.sleep(600)
 
-    p = build_problem(load_builtin("seed-paper"), ControllerKind.I, facts=True, horizon={H})
+    p = build_problem(load_builtin("seed-paper"), I, facts=True, horizon={H})
     run_study(p, Optimizer.DE, DESettings(pop_size=8, generations=40), runs=6, seed=4,
               out=sys.argv[1], workers=2, lockstep=1, reporter=Stall())
     """

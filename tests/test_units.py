@@ -171,7 +171,7 @@ def test_bad_units_on_the_command_line(capsys):
 
 
 def test_bases_of_every_signal_of_the_built_in_studies():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=True)
     su = signal_units(cs)
     assert list(su) == list(cs.signal_names) + ["PL1", "PL2", "PL3"]
     assert su["df2"].quantity is Quantity.FREQUENCY and su["df2"].scale(Units.MW) == 1.0
@@ -179,7 +179,7 @@ def test_bases_of_every_signal_of_the_built_in_studies():
     assert {su[n].base_mw for n in su if not n.startswith("df")} == {2000.0}
     assert su["ipfc3"].label(Units.PU) == "pu" and su["ipfc3"].label(Units.MW) == "MW"
     res = ag.load_builtin("seed-paper-res")
-    cs = ag.compile_system(res, ag.ControllerKind.I, facts=True)
+    cs = ag.compile_system(res, ag.I, facts=True)
     su = signal_units(cs)
     names = [s.name for s in res.storage] + [s.name for s in res.sources]
     assert names and all(su[n].quantity is Quantity.POWER for n in names)
@@ -191,7 +191,7 @@ def tr(tmp_path_factory):
     f = tmp_path_factory.mktemp("u") / "unequal.toml"
     f.write_text(TOML.format(output=""))
     system = ag.load_system(f)
-    cs = ag.compile_system(system, ag.ControllerKind.I)
+    cs = ag.compile_system(system, ag.I)
     return ag.simulate_trajectories(cs, np.array([[0.3, 0.4], [0.2, 0.2]]), ag.step_load([0.1, 0.05]),
                                     horizon=2.0)
 

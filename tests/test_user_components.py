@@ -84,7 +84,7 @@ def test_antiwindup_pi_is_the_pi_without_a_limit_and_keeps_its_limit():
     spec.loader.exec_module(mod)
     sysm = ag.load_builtin("seed-paper")
     load = ag.paper_load(ag.LoadKind.STEP)
-    pi = ag.compile_system(sysm, ag.ControllerKind.PI, facts=True)
+    pi = ag.compile_system(sysm, ag.PI, facts=True)
     x = pi.layout.vector([float(v) for v in PARAMS.split(",")])
     wide = ag.compile_system(sysm, ag.ControllerSpec(mod.AntiWindupPI, options={"umax": 1e9}), facts=True)
     assert wide.layout.names == pi.layout.names
@@ -258,7 +258,7 @@ def test_a_derived_coefficient_that_is_a_number_or_an_expression_compiles():
 
 @pytest.mark.parametrize("bad", [None, "0.08", b"0.08", 1 + 1j, {"a": 1}])
 def test_a_plant_override_that_is_not_a_number_is_refused(bad):
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.I, facts=False)
     name = next(k for k in cs.plant_defaults if k.endswith(".Tg"))
     with pytest.raises(ag.errors.ParameterError, match=rf"plant parameter '{name}' is .*; give a number or an array of 1 numbers"):
         cs.coefficients(cs.layout.default, plant={name: bad})
@@ -294,7 +294,7 @@ def test_an_input_the_role_does_not_give_is_refused():
 
     # the built-in roles declare exactly what the compiler gives them
     assert Storage.inputs == ("df", "ace") and ag.components.Source.inputs == ("w", "df")
-    system = ag.model.storage_in_every_area(ag.load_builtin("seed-paper-res"), ag.model.StorageKind.BESS)
-    cs = ag.compile_system(system, ag.ControllerKind.I, facts=False)
+    system = ag.model.storage_in_every_area(ag.load_builtin("seed-paper-res"), ag.BESS)
+    cs = ag.compile_system(system, ag.I, facts=False)
     roles = {b.component.role.value: set(b.inputs) for b in cs.blocks}
     assert roles["storage"] == {"df", "ace"} and roles["source"] == {"w", "df"}

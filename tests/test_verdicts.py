@@ -34,6 +34,7 @@ import numpy as np
 import pytest
 
 import agclab as ag
+from agclab import PID
 from agclab.verdict import (Basis, LoopVerdict, Verdict, VerdictCriterion, eigen_verdicts, infeasibility,
                             is_linear, loop_verdicts, quiet_time, trajectory_verdicts)
 
@@ -70,7 +71,7 @@ EIG_CASES = [("i", False), ("i", True), ("pi", False), ("pi", True), ("pid", Fal
 
 @pytest.mark.parametrize("kind,ipfc", EIG_CASES, ids=[f"{k}{'+ipfc' if f else ''}" for k, f in EIG_CASES])
 def test_eigen_verdicts_against_independent_eigenvalues(kind, ipfc):
-    cs = ag.compile_system(SEED, ag.ControllerKind.parse(kind), facts=ipfc)
+    cs = ag.compile_system(SEED, ag.controller_class(kind), facts=ipfc)
     assert is_linear(cs)
     rng = np.random.default_rng(7)
     # three strata -- the controller gains (K*) in the lowest 30 % of the box, in the box,
@@ -115,7 +116,7 @@ def test_eigen_verdicts_with_storage_against_the_simulated_growth(kind, ipfc):
     ``growing`` or diverged), one below -0.05 1/s has decayed by e^-12 from a response of at
     most ~1 pu (``settled``, range < 1e-4)."""
     system = ag.storage_in_every_area(SEED, "bess")
-    cs = ag.compile_system(system, ag.ControllerKind.parse(kind), facts=ipfc)
+    cs = ag.compile_system(system, ag.controller_class(kind), facts=ipfc)
     assert is_linear(cs) and cs.storage
     lo, up = np.asarray(cs.layout.lower), np.asarray(cs.layout.upper)
     keep = np.array([not (n.startswith("area") and n.split(".")[-1].startswith("K")) for n in cs.layout.names])
@@ -141,7 +142,7 @@ def test_eigen_verdicts_with_storage_against_the_simulated_growth(kind, ipfc):
 def test_growing_but_finite_linear_loops_are_unstable():
     """The issue's finding: of 400 random PI candidates (no IPFC) those that do not diverge
     within 50 s are mostly growing; the verdict follows the eigenvalues, not the status."""
-    cs = ag.compile_system(SEED, ag.ControllerKind.PI, facts=False)
+    cs = ag.compile_system(SEED, ag.PI, facts=False)
     X = np.random.default_rng(0).uniform(cs.layout.lower, cs.layout.upper, (400, cs.layout.size))
     res = ag.simulate_population(cs, X, STEP)
     v = loop_verdicts(cs, X, STEP, status=res.status)
@@ -192,7 +193,7 @@ def test_fpid_verdicts_from_the_free_response():
     its own last 20 s could not show it); a 10 s horizon gives the same verdict."""
     from tests.test_reference_solve_ivp import PAPER_FPID_IPFC
 
-    cs = ag.compile_system(SEED, ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(SEED, ag.FPID, facts=True)
     assert not is_linear(cs)
     x = np.asarray(PAPER_FPID_IPFC, dtype=float)[None, :]
     tr = ag.simulate_trajectories(cs, x, STEP)
@@ -205,7 +206,7 @@ def test_fpid_verdicts_from_the_free_response():
     # without IPFC, from the layout's default gains: K1 x 20 (the saturated ACE input) is a
     # limit cycle of constant range (0.88 measured in both windows), K3 x 0.1 still decays
     # at the end of its free response; neither is called stable
-    plain = ag.compile_system(SEED, ag.ControllerKind.FPID, facts=False)
+    plain = ag.compile_system(SEED, ag.FPID, facts=False)
     names = list(plain.layout.names)
     X = np.tile(np.asarray(plain.layout.default, dtype=float), (2, 1))
     for a in range(3):
@@ -254,7 +255,7 @@ def _simulate_json(*args):
 
 
 def test_simulate_json_reports_the_eigenvalue_verdict():
-    cs = ag.compile_system(SEED, ag.ControllerKind.PI, facts=False)
+    cs = ag.compile_system(SEED, ag.PI, facts=False)
     X = np.random.default_rng(0).uniform(cs.layout.lower, cs.layout.upper, (400, cs.layout.size))
     res = ag.simulate_population(cs, X, STEP)
     v = eigen_verdicts(cs, X)
@@ -308,14 +309,14 @@ def test_a_users_declared_default_is_the_one_that_runs(tmp_path):
     set_ = controller_spec(f"{f}:MyPID", N=50.0, derivative="filtered")
     assert set_.component().values()["N"] == 50.0 and set_.component().derivative is DerivativeMode.FILTERED
     assert set_.given == {"N", "derivative"}
-    # the built-ins keep their defaults (and the study identity's repr)
-    pid = ControllerSpec(ag.ControllerKind.PID)
+    # the built-ins keep their defaults
+    pid = ControllerSpec(ag.PID)
     assert pid.component().values()["N"] == 100.0 and pid.derivative is DerivativeMode.FILTERED
-    assert repr(pid) == ("ControllerSpec(kind=<ControllerKind.PID: 'pid'>, derivative=<DerivativeMode.FILTERED: "
+    assert repr(pid) == ("ControllerSpec(kind='pid', derivative=<DerivativeMode.FILTERED: "
                          "'filtered'>, N=100.0, saturate=True, tune_mf=False)")
     # and the filtered user PID at its own N = 50 is the built-in PID at N = 50, to the bit
     user = ag.compile_system(SEED, set_, facts=False)
-    ref = ag.compile_system(SEED, ControllerSpec(ag.ControllerKind.PID, N=50.0), facts=False)
+    ref = ag.compile_system(SEED, ControllerSpec(ag.PID, N=50.0), facts=False)
     x = np.tile(ref.layout.default, (1, 1))
     from agclab.linear import linearize
 
@@ -327,7 +328,7 @@ def test_graded_penalties_order_unstable_candidates_and_are_never_reported():
     from agclab.tuning.base import INFEASIBLE
     from agclab.tuning.problem import TuningProblem
 
-    cs = ag.compile_system(SEED, ag.ControllerKind.PI, facts=False)
+    cs = ag.compile_system(SEED, ag.PI, facts=False)
     X = np.random.default_rng(3).uniform(cs.layout.lower, cs.layout.upper, (60, cs.layout.size))
     g = infeasibility(cs, X)
     sa = np.array([v.spectral_abscissa for v in eigen_verdicts(cs, X)])
@@ -370,7 +371,7 @@ def test_rank_based_optimisers_find_a_stable_pi_ipfc_best(opt, seed, tmp_path):
     from agclab.tuning.problem import TuningProblem
     from agclab.tuning.study import run_study
 
-    cs = ag.compile_system(SEED, ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(SEED, ag.PI, facts=True)
     prob = TuningProblem(cs, STEP)
     s = settings_for(opt, pop_size=30, max_evaluations=1500)
     res = run_study(prob, settings=s, runs=1, seed=seed, out=tmp_path / "o", workers=1)
@@ -413,7 +414,7 @@ def test_effort_is_the_control_beyond_the_steady_state(study, kind):
     trapezoid's error on the jump of (u - PL)^2 at the step (u = 0, PL = 0.1 pu at t = 0+)
     is about h/2 (0.1^2 + 0.01^2 + 0.2^2) = 2.5e-4 absolute, the rest O(h^2): 1e-3 relative."""
     system = ag.load_builtin(study)
-    cs = ag.compile_system(system, ag.ControllerKind.parse(kind), facts=False)  # with its sources
+    cs = ag.compile_system(system, ag.controller_class(kind), facts=False)  # with its sources
     assert bool(cs.sources) == (study == "seed-paper-res")
     x = np.asarray(cs.layout.default, dtype=float)
     load = ag.step_load([0.1, 0.01, 0.2][:system.n_areas])
@@ -450,7 +451,7 @@ def test_the_pareto_knee_restores_frequency(tmp_path):
     s = _simulate_json("--controller", "fpid", "--ipfc", "--params-file", str(out / "best.json"))
     end = {k: v for k, v in s["signals"].items()}
     assert s["stable"] is True
-    cs = ag.compile_system(SEED, ag.ControllerKind.FPID, facts=True)
+    cs = ag.compile_system(SEED, ag.FPID, facts=True)
     x = cs.layout.vector(json.loads((out / "best.json").read_text()))
     tr = ag.simulate_trajectories(cs, x[None, :], STEP)
     for a in range(3):
@@ -472,7 +473,7 @@ def test_a_first_compile_is_announced_once(tmp_path, monkeypatch):
     said: list[str] = []
     monkeypatch.setattr(sim, "compile_notice", said.append)
     one = system_from_dict({"name": "one-area-notice", "areas": [{"unit": "nonreheat"}], "lines": []})
-    cs = ag.compile_system(one, ag.ControllerKind.I, facts=False)
+    cs = ag.compile_system(one, ag.I, facts=False)
     x = np.asarray(cs.layout.default)[None, :]
     load = ag.step_load([0.01])
     ag.simulate_trajectories(cs, x, load, horizon=1.0)
@@ -482,7 +483,7 @@ def test_a_first_compile_is_announced_once(tmp_path, monkeypatch):
             "from agclab.config import system_from_dict\n"
             "said = []; sim.compile_notice = said.append\n"
             "one = system_from_dict({'name': 'one-area-notice', 'areas': [{'unit': 'nonreheat'}], 'lines': []})\n"
-            "cs = ag.compile_system(one, ag.ControllerKind.I, facts=False)\n"
+            "cs = ag.compile_system(one, ag.I, facts=False)\n"
             "ag.simulate_trajectories(cs, np.asarray(cs.layout.default)[None, :], ag.step_load([0.01]), horizon=1.0)\n"
             "print(said)\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
@@ -495,7 +496,7 @@ def test_simulate_json_for_nonlinear_loops():
     """The done-when of issue 18 through the command line: an FPID loop in a limit cycle
     (K1 x 20 of the layout's defaults) prints "stable": false, "oscillating"; the layout's
     default FPID gains settle and print true; both decided from the free response."""
-    cs = ag.compile_system(SEED, ag.ControllerKind.FPID, facts=False)
+    cs = ag.compile_system(SEED, ag.FPID, facts=False)
     names = list(cs.layout.names)
     x = np.asarray(cs.layout.default, dtype=float)
     cyc = x.copy()

@@ -477,7 +477,7 @@ def compile_system(system: System, controller: "ControllerSpec | Sequence | None
     Parameters
     ----------
     system : System
-    controller : ControllerSpec, ControllerKind or Controller class, or one per area, optional
+    controller : ControllerSpec or Controller class, or one per area, optional
         Default: each area's own controller from the configuration (``[areas.controller]``),
         FPID where it names none.
     facts : bool or sequence of device names

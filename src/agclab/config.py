@@ -98,7 +98,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
-from .model import UNIT_DEFAULTS, Area, FactsDevice, FactsKind, System, TieLine, Unit, UnitKind
+from .model import UNIT_DEFAULTS, Area, FactsDevice, System, TieLine, Unit
 
 __all__ = ["load_system", "system_from_dict", "load_tuning", "tuning_from_dict", "load_output_units",
            "output_units_from_dict"]
@@ -351,8 +351,9 @@ def _wrap(fn, fld: str | None, src: str | None):
         raise ConfigError(e.detail, source=src, field=fld + inner) from None
 
 
-def _kind(d: dict, key: str, role, default, fld: str, src: str | None, enum=None):
-    """A component kind from a config: a built-in name (the enum member) or a class."""
+def _kind(d: dict, key: str, role, default, fld: str, src: str | None) -> type:
+    """A component kind from a config: the class a registry name (``"reheat"``, a plugin's,
+    ``"file.py:Class"`` relative to the config's folder) names."""
     from .components.registry import resolve
     from .errors import ComponentError
 
@@ -362,11 +363,6 @@ def _kind(d: dict, key: str, role, default, fld: str, src: str | None, enum=None
     if not isinstance(text, str) or not text:
         raise ConfigError(f"expected a name such as {default!r} or 'file.py:ClassName', got {text!r}",
                           source=src, field=f"{fld}.{key}")
-    if enum is not None:
-        try:
-            return enum(text)
-        except ValueError:
-            pass
     where, colon, cls = text.rpartition(":")
     if colon and (where.endswith(".py") or "/" in where) and src and not Path(where).is_absolute():
         base = Path(src).parent
@@ -400,7 +396,7 @@ def _unit(d: dict, fld: str, src: str | None, errs: _Errors, kind_key: str = "ki
 
     n0 = len(errs)
     if kind is None:
-        kind = _kind(d, kind_key, Role.UNIT, "reheat", fld, src, UnitKind)
+        kind = _kind(d, kind_key, Role.UNIT, "reheat", fld, src)
         allowed = set(unit_class(kind).declared_parameters())
         _check_keys(d, allowed | {kind_key, *_UNIT_EXTRA}, fld, src, errs,
                     what=f" for kind {_kind_text(d, kind_key, 'reheat')!r}")
@@ -480,13 +476,13 @@ def _controller(d: Any, fld: str, src: str | None, errs: _Errors):
     """A ControllerSpec from ``[areas.controller]``: ``kind`` and the component's options;
     :data:`_BAD` when an error was collected."""
     from .components.base import Role
-    from .controllers import ControllerKind, ControllerSpec, DerivativeMode
+    from .components.registry import is_builtin
+    from .controllers import ControllerSpec, DerivativeMode
     from .errors import OptionError
 
     if not isinstance(d, dict):
         raise ConfigError(f"expected a table, got {d!r}", source=src, field=fld)
-    kind = _kind(d, "kind", Role.CONTROLLER, "fpid", fld, src, ControllerKind)
-    cls = kind.component_class if isinstance(kind, ControllerKind) else kind
+    cls = kind = _kind(d, "kind", Role.CONTROLLER, "fpid", fld, src)
     params = cls.declared_parameters()
     opts = cls.declared_options()
     allowed = {"kind"} | set(params) | set(opts)
@@ -505,7 +501,8 @@ def _controller(d: Any, fld: str, src: str | None, errs: _Errors):
             val = errs.attempt(_wrap, lambda k=k, v=v: opts[k].parse(v, k), fld, src)
         if val is _BAD:
             continue
-        if k in ("derivative", "N", "saturate", "tune_mf", "flc") and isinstance(kind, ControllerKind):
+        # a built-in's FPID-era options are the spec's fields; a user's class takes its own
+        if k in ("derivative", "N", "saturate", "tune_mf", "flc") and is_builtin(cls):
             spec_kw[k] = DerivativeMode(val) if k == "derivative" else val
         else:
             other[k] = val
@@ -655,7 +652,7 @@ def _area(ad: Any, i: int, fld: str, src: str | None, errs: _Errors) -> Area | o
         _check_keys(ad, own, fld, src, errs, what=" for an area with [[areas.units]]",
                     also=_ALL_UNIT_PARAMS | {"unit", *_UNIT_EXTRA})
     else:
-        kind = errs.attempt(_kind, ad, "unit", Role.UNIT, "reheat", fld, src, UnitKind)
+        kind = errs.attempt(_kind, ad, "unit", Role.UNIT, "reheat", fld, src)
         if kind is not _BAD:   # (else the unit's keys cannot be told from unknown ones)
             unit_params = set(unit_class(kind).declared_parameters())
             inline = set(ad) & (unit_params | {"unit", *_UNIT_EXTRA})
@@ -760,7 +757,7 @@ def _facts(fd: Any, k: int, names: list, pairs: dict, labels: dict, src: str | N
     fld = labels["facts", k] = _entry("facts", k)
     if not isinstance(fd, dict):
         raise ConfigError(f"expected a table, got {fd!r}", source=src, field=fld)
-    kind = _kind(fd, "kind", Role.FACTS, "ipfc", fld, src, FactsKind)
+    cls = kind = _kind(fd, "kind", Role.FACTS, "ipfc", fld, src)
     dname = fd.get("name", f"{kind_label(kind).split(':')[-1].lower()}{k + 1}")
     ok_name = isinstance(dname, str) and dname and "." not in dname
     fld = labels["facts", k] = _entry("facts", k, dname if ok_name else None)
@@ -768,7 +765,6 @@ def _facts(fd: Any, k: int, names: list, pairs: dict, labels: dict, src: str | N
     if not ok_name:
         errs.add(ConfigError(f"expected a non-empty name without dots, got {dname!r}", source=src,
                              field=f"{fld}.name"))
-    cls = kind.component_class if isinstance(kind, FactsKind) else kind
     extra = set(cls.declared_parameters()) - {"T", "ka", "kb", "gain"}
     _check_keys(fd, _FACTS | extra, fld, src, errs, what=f" for kind {_kind_text(fd, 'kind', 'ipfc')!r}")
     kw = {"name": dname, "kind": kind}
@@ -799,7 +795,7 @@ def _facts(fd: Any, k: int, names: list, pairs: dict, labels: dict, src: str | N
     return _wrap(lambda: FactsDevice(**kw), fld, src)
 
 
-def _device_common(d: Any, k: int, what: str, role, default_kind: str, enum, names, counts, labels, src, errs):
+def _device_common(d: Any, k: int, what: str, role, default_kind: str, names, counts, labels, src, errs):
     """kind, area index and name of a ``[[storage]]`` / ``[[sources]]`` entry (the area
     :data:`_BAD` when its reference is wrong, the error collected)."""
     from .model import kind_label
@@ -807,9 +803,8 @@ def _device_common(d: Any, k: int, what: str, role, default_kind: str, enum, nam
     fld = labels[what, k] = _entry(what, k)
     if not isinstance(d, dict):
         raise ConfigError(f"expected a table, got {d!r}", source=src, field=fld)
-    kind = _kind(d, "kind", role, default_kind, fld, src, enum)
-    cls = kind.component_class if isinstance(kind, enum) else kind
-    base = kind.value if isinstance(kind, enum) else kind_label(cls).split(":")[-1].lower()
+    cls = kind = _kind(d, "kind", role, default_kind, fld, src)
+    base = kind_label(cls).split(":")[-1].lower()
     counts[base] = counts.get(base, 0) + 1
     dname = d.get("name", f"{base}{counts[base]}")
     ok_name = isinstance(dname, str) and dname and "." not in dname
@@ -829,9 +824,6 @@ def _device_common(d: Any, k: int, what: str, role, default_kind: str, enum, nam
 
 def _storage(raw: Any, areas, names, labels, src, errs: _Errors) -> tuple:
     """The ``[[storage]]`` tables as StorageDevice objects (:data:`_BAD` for those in error)."""
-    from .components.base import Role
-    from .model import StorageDevice, StorageKind
-
     if not isinstance(raw, list):
         errs.add(ConfigError("expected an array of [[storage]] tables", source=src, field="storage"))
         return ()
@@ -843,10 +835,10 @@ def _storage(raw: Any, areas, names, labels, src, errs: _Errors) -> tuple:
 
 def _one_storage(d, k, names, counts, labels, src, errs):
     from .components.base import Role
-    from .model import StorageDevice, StorageKind
+    from .model import StorageDevice
 
     n0 = len(errs)
-    fld, kind, cls, area, dname = _device_common(d, k, "storage", Role.STORAGE, "rfb", StorageKind,
+    fld, kind, cls, area, dname = _device_common(d, k, "storage", Role.STORAGE, "rfb",
                                                  names, counts, labels, src, errs)
     allowed = set(cls.declared_parameters()) | set(cls.declared_options())
     _check_keys(d, _DEVICE | allowed, fld, src, errs, what=f" for kind {_kind_text(d, 'kind', 'rfb')!r}")
@@ -873,10 +865,10 @@ def _sources(raw: Any, areas, names, labels, src, errs: _Errors) -> tuple:
 
 def _one_source(d, k, areas, names, counts, labels, src, errs):
     from .components.base import Role
-    from .model import RenewableSource, SourceKind
+    from .model import RenewableSource
 
     n0 = len(errs)
-    fld, kind, cls, area, dname = _device_common(d, k, "sources", Role.SOURCE, "wind", SourceKind,
+    fld, kind, cls, area, dname = _device_common(d, k, "sources", Role.SOURCE, "wind",
                                                  names, counts, labels, src, errs)
     decl = cls.declared_parameters()
     _check_keys(d, _DEVICE | set(decl) | {"series", "MW"}, fld, src, errs,

@@ -1,9 +1,10 @@
 """Secondary (AGC) controllers: what each one is, its parameters and default bounds.
 
 Each controller is a component in its own file (:mod:`agclab.components.controllers`)
-with its parameters, states and equations; this module holds the enum of the built-in
-ones and :class:`ControllerSpec`, a controller and its options as the rest of agclab
-passes it around (spec section 2).
+with its parameters, states and equations; this module holds :class:`ControllerSpec`, a
+controller class and its options as the rest of agclab passes it around (spec section 2).
+A controller's kind is its component class (``FPID``, ``PI``, or a user's own), resolved
+from a name once, at the config/CLI edge, by :mod:`agclab.components.registry`.
 Every controller acts on the area control error ACE_i with negative feedback,
 ``u_i = -(controller output)``:
 
@@ -26,54 +27,23 @@ The catalogue controllers (FOPID, TID, PIDN, FPID3) are documented in docs/catal
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
 from typing import Any, Mapping
 
+from .components.base import Component, Role
 from .components.controllers.derivative import DerivativeMode
-from .errors import OptionError
+from .components.controllers.fpid import FPID
+from .components.registry import resolve, spec_of
+from .errors import ComponentError, OptionError
 
-__all__ = ["ControllerKind", "DerivativeMode", "ControllerSpec", "controller_parameters", "controller_spec",
+__all__ = ["DerivativeMode", "ControllerSpec", "controller_parameters", "controller_spec",
+           "controller_class",
            "area_controllers"]
 
-
-class ControllerKind(Enum):
-    """Which secondary controller an area uses."""
-
-    NONE = "none"
-    I = "i"  # noqa: E741 - the controller's name
-    PI = "pi"
-    PID = "pid"
-    FPID = "fpid"
-    FOPID = "fopid"
-    TID = "tid"
-    PIDN = "pidn"
-    FPID3 = "fpid3"
-
-    @classmethod
-    def parse(cls, text: str) -> "ControllerKind":
-        """Parse a CLI/config string (case-insensitive)."""
-        try:
-            return cls(str(text).strip().lower())
-        except ValueError:
-            allowed = ", ".join(k.value for k in cls)
-            raise OptionError(f"unknown controller {text!r}; allowed: {allowed}") from None
-
-    @property
-    def component_class(self) -> type:
-        """The component class of this controller."""
-        from .components.base import Role
-        from .components.registry import builtin
-
-        return builtin(Role.CONTROLLER, self.value)
-
-
-#: built-in controllers whose derivative of ACE is exact by default (the FLC's input e2)
-_EXACT_DERIVATIVE = (ControllerKind.FPID, ControllerKind.FPID3)
 
 #: the spec's own fields that are options of the components that declare them
 _SPEC_FIELDS = ("derivative", "N", "saturate", "tune_mf")
 #: what an unset field reads as on a component that does not declare it
-_LEGACY_DEFAULTS = {"N": 100.0, "saturate": True, "tune_mf": False}
+_LEGACY_DEFAULTS = {"derivative": DerivativeMode.FILTERED, "N": 100.0, "saturate": True, "tune_mf": False}
 
 
 @dataclass(frozen=True, repr=False)
@@ -82,9 +52,11 @@ class ControllerSpec:
 
     Parameters
     ----------
-    kind : ControllerKind or a Controller component class
-        A built-in controller, or a class of a user's own
-        (:class:`agclab.components.Controller`).
+    kind : type
+        The controller's component class: a built-in
+        (:mod:`agclab.components.controllers`: ``FPID``, ``PI``, ...) or a class of a
+        user's own (:class:`agclab.components.Controller`); :func:`controller_spec`
+        takes a registry name.
     derivative : DerivativeMode, optional
         PID default FILTERED (N = 100 rad/s); FPID default EXACT (spec section 2).
     N : float, optional
@@ -107,7 +79,7 @@ class ControllerSpec:
     are passed to the component only when set; :attr:`given` names the ones that were set.
     """
 
-    kind: Any = ControllerKind.FPID
+    kind: type = FPID
     derivative: DerivativeMode | None = None
     N: float | None = None
     saturate: bool | None = None
@@ -118,36 +90,36 @@ class ControllerSpec:
     given: frozenset = field(default=frozenset(), init=False, compare=False)
 
     def __post_init__(self):
-        from .components.base import Component, Role
-        from .components.registry import resolve
-
-        if isinstance(self.kind, type) and issubclass(self.kind, Component):
+        if not (isinstance(self.kind, type) and issubclass(self.kind, Component)):
+            raise OptionError(f"kind must be a Controller component class (agclab.components.controllers.PI, "
+                              f"a class of your own; a name goes through controller_spec), got {self.kind!r}")
+        try:
             resolve(Role.CONTROLLER, self.kind)  # a controller class with equations
-        elif not isinstance(self.kind, ControllerKind):
-            raise OptionError(f"kind must be a ControllerKind or a Controller component class, got {self.kind!r}")
+        except ComponentError as e:
+            raise OptionError(str(e)) from None
         # A field the caller left unset takes the component's own declared default, so a
         # user's ``N = Param(20.0, ...)`` stands; a component that declares no such name
         # gets the spec's historical default (which only the study identity reads).
         given = frozenset(f for f in _SPEC_FIELDS if getattr(self, f) is not None)
         object.__setattr__(self, "given", given)
-        cls = self.component_class
+        cls = self.kind
         decl = {**cls.declared_parameters(), **cls.declared_options()}
         for f in _SPEC_FIELDS:
             if f in given:
                 continue
             if f in decl:
                 value = decl[f].default
-            elif f == "derivative":
-                value = DerivativeMode.EXACT if self.kind in _EXACT_DERIVATIVE else DerivativeMode.FILTERED
             else:
                 value = _LEGACY_DEFAULTS[f]
             object.__setattr__(self, f, value)
         if not (self.N > 0):
             raise OptionError(f"derivative filter N must be > 0 rad/s, got {self.N!r}")
         if self.tune_mf and not self.is_fuzzy:
-            raise OptionError("tune_mf applies to the fuzzy controllers (fpid, fpid3) only")
+            raise OptionError(f"tune_mf applies to the fuzzy controllers (those with an FLC option: "
+                              f"fpid, fpid3), not to {self.name}")
         if self.flc is not None and not self.is_fuzzy:
-            raise OptionError("flc (a fuzzy rule base) applies to the fuzzy controllers (fpid, fpid3) only")
+            raise OptionError(f"flc (a fuzzy rule base) applies to the fuzzy controllers (those with an FLC "
+                              f"option: fpid, fpid3), not to {self.name}")
         opts = self.options
         if isinstance(opts, Mapping):
             opts = tuple(sorted(opts.items()))
@@ -155,10 +127,7 @@ class ControllerSpec:
         self.component()  # validate the options now, with the component's own messages
 
     def __repr__(self):
-        # the dataclass form of the original five fields, so that study folders written
-        # before components existed keep their problem hash; the newer fields only when set
-        kind = self.kind if isinstance(self.kind, ControllerKind) else f"<class {self.name!r}>"
-        s = (f"ControllerSpec(kind={kind!r}, derivative={self.derivative!r}, N={self.N!r}, "
+        s = (f"ControllerSpec(kind={self.name!r}, derivative={self.derivative!r}, N={self.N!r}, "
              f"saturate={self.saturate!r}, tune_mf={self.tune_mf!r}")
         if self.flc is not None:
             s += f", flc={self.flc!r}"
@@ -168,25 +137,22 @@ class ControllerSpec:
 
     @property
     def is_fuzzy(self) -> bool:
-        """Whether the controller has an FLC (options ``flc`` and ``tune_mf``)."""
-        return self.kind in (ControllerKind.FPID, ControllerKind.FPID3)
+        """Whether the controller has an FLC (it declares the options ``flc`` and ``tune_mf``)."""
+        return "flc" in self.kind.declared_options()
 
     @property
     def name(self) -> str:
-        """The controller's name: the built-in's (``"pi"``) or ``module:Class``."""
-        if isinstance(self.kind, ControllerKind):
-            return self.kind.value
-        from .components.registry import spec_of
-
+        """The controller's registry name: the built-in's (``"pi"``), a plugin's, or ``module:Class``."""
         return spec_of(self.kind)
 
     @property
     def component_class(self) -> type:
-        return self.kind.component_class if isinstance(self.kind, ControllerKind) else self.kind
+        """The controller's component class (its :attr:`kind`)."""
+        return self.kind
 
     def component(self):
         """The controller component with these options."""
-        cls = self.component_class
+        cls = self.kind
         decl = set(cls.declared_parameters()) | set(cls.declared_options())
         # only what the caller set: the component's declarations give the rest
         kw: dict[str, Any] = {f: getattr(self, f) for f in _SPEC_FIELDS if f in self.given and f in decl}
@@ -201,23 +167,31 @@ class ControllerSpec:
             raise OptionError(f"controller {self.name}: {e}") from None
 
 
-def controller_spec(kind, **options) -> ControllerSpec:
-    """A :class:`ControllerSpec` from a name (``"pi"``, ``"file.py:Class"``, a plugin name),
-    an enum member or a class; ``options`` are the spec's fields or the component's own."""
-    from .components.base import Role
-    from .components.registry import resolve
+def controller_class(kind) -> type:
+    """The controller class a kind names: a registry name (``"pi"``, ``"file.py:Class"``, a
+    plugin's name) or a Controller class (checked).
 
+    Raises
+    ------
+    OptionError
+        An unknown name (the message lists the allowed ones) or a class of another role.
+    """
+    try:
+        return resolve(Role.CONTROLLER, kind)
+    except ComponentError as e:
+        raise OptionError(str(e)) from None
+
+
+def controller_spec(kind, **options) -> ControllerSpec:
+    """A :class:`ControllerSpec` from a name (``"pi"``, ``"file.py:Class"``, a plugin name)
+    or a class; ``options`` are the spec's fields or the component's own."""
     if isinstance(kind, ControllerSpec):
         return kind
-    if isinstance(kind, str):
-        try:
-            kind = ControllerKind(kind.strip().lower())
-        except ValueError:
-            kind = resolve(Role.CONTROLLER, kind)
+    cls = controller_class(kind)
     fields_ = {k: options.pop(k) for k in ("derivative", "N", "saturate", "tune_mf", "flc") if k in options}
     if isinstance(fields_.get("derivative"), str):
         fields_["derivative"] = DerivativeMode(fields_["derivative"])
-    return ControllerSpec(kind, options=options, **fields_)
+    return ControllerSpec(cls, options=options, **fields_)
 
 
 def controller_parameters(spec: ControllerSpec) -> tuple[tuple[str, float, float, float], ...]:
@@ -234,33 +208,32 @@ def controller_parameters(spec: ControllerSpec) -> tuple[tuple[str, float, float
 def area_controllers(system, controller=None, rules=None) -> tuple[ControllerSpec, ...]:
     """The controller of every area of ``system`` (what :func:`agclab.compile_system` takes).
 
-    ``controller``: one ControllerSpec / ControllerKind / Controller class for every area,
+    ``controller``: one ControllerSpec or Controller class for every area,
     or one per area; None: each area's own (``[areas.controller]`` in TOML), FPID where an
     area names none.  ``rules``: an FPID rule table with the paper's membership functions
     (a shortcut for ``ControllerSpec(FPID, flc=...)``).
     """
     import numpy as np
 
-    from .components.base import Component
     from .errors import ConfigError
 
     n_areas = system.n_areas
     if controller is None:
-        specs = tuple(a.controller if a.controller is not None else ControllerSpec(ControllerKind.FPID)
+        specs = tuple(a.controller if a.controller is not None else ControllerSpec(FPID)
                       for a in system.areas)
     else:
-        if isinstance(controller, ControllerKind) or (isinstance(controller, type) and issubclass(controller, Component)):
+        if isinstance(controller, type):
             controller = ControllerSpec(controller)
         if isinstance(controller, ControllerSpec):
             specs = (controller,) * n_areas
         else:
-            specs = tuple(ControllerSpec(c) if isinstance(c, (ControllerKind, type)) else c for c in controller)
+            specs = tuple(ControllerSpec(c) if isinstance(c, type) else c for c in controller)
             if len(specs) != n_areas:
                 raise ConfigError(f"{len(specs)} controllers given for {n_areas} areas")
             for k, s in enumerate(specs):
                 if not isinstance(s, ControllerSpec):
-                    raise ConfigError(f"controller {k + 1}: expected a ControllerKind, ControllerSpec or a "
-                                      f"Controller class, got {s!r}")
+                    raise ConfigError(f"controller {k + 1}: expected a ControllerSpec or a Controller class "
+                                      f"(agclab.components.controllers.PI, ...), got {s!r}")
     if rules is not None:
         from dataclasses import replace
 
@@ -270,5 +243,5 @@ def area_controllers(system, controller=None, rules=None) -> tuple[ControllerSpe
         if not np.array_equal(r, np.array(PAPER_RULES)):
             s5 = MembershipSet.symmetric5(0.5)
             flc = FLC(s5, s5, s5, tuple(map(tuple, r.tolist())))
-            specs = tuple(replace(s, flc=flc) if s.kind is ControllerKind.FPID else s for s in specs)
+            specs = tuple(replace(s, flc=flc) if s.kind is FPID else s for s in specs)
     return specs

@@ -31,7 +31,8 @@ def compare_facts(system=None, controller="pid", devices: Sequence[str] | None =
     ----------
     system : System, optional
         Default: the built-in ``two-area-facts``.
-    controller : str, ControllerKind or ControllerSpec
+    controller : str, Controller class or ControllerSpec
+        A registry name (``"pid"``), a class or a spec.
     devices : device names (default: every device of the system)
     runs : independent DE runs per configuration (seeds ``seed .. seed + runs - 1``)
     settings : DESettings (default: the paper's DE/rand/1/bin, NP 50, 100 generations)
@@ -43,16 +44,16 @@ def compare_facts(system=None, controller="pid", devices: Sequence[str] | None =
         "params", "metrics", "runs": [objectives]}...]}``, sorted as given (no device first).
     """
     from .builtin import load_builtin
-    from .controllers import ControllerKind, ControllerSpec
+    from .controllers import ControllerSpec, controller_spec
+    from .model import kind_label
     from .metrics import trajectory_metrics
     from .simulate import simulate_trajectories
     from .tuning import DESettings, differential_evolution
     from .tuning.problem import build_problem
 
     system = system or load_builtin("two-area-facts")
-    if isinstance(controller, str):
-        controller = ControllerKind.parse(controller)
-    spec = controller if isinstance(controller, ControllerSpec) else ControllerSpec(controller)
+    spec = controller if isinstance(controller, ControllerSpec) else (
+        ControllerSpec(controller) if isinstance(controller, type) else controller_spec(controller))
     names = [d.name for d in system.facts] if devices is None else list(devices)
     settings = settings or DESettings()
     configs = ([None] if include_none else []) + names
@@ -69,14 +70,14 @@ def compare_facts(system=None, controller="pid", devices: Sequence[str] | None =
                 best = run
         x = prob.full(np.array(best.x))[0]
         entry = {"device": dev or "none",
-                 "kind": "none" if dev is None else next(d.kind.value for d in system.facts if d.name == dev),
+                 "kind": "none" if dev is None else next(kind_label(d.kind) for d in system.facts if d.name == dev),
                  "objective": float(best.objective) if np.isfinite(best.objective) else None,
                  "params": prob.compiled.layout.as_dict(x), "runs": vals}
         if np.isfinite(best.objective):
             tr = simulate_trajectories(prob.compiled, x, prob.load, horizon=horizon, dt=dt, stride=5)
             entry["metrics"] = {s: m.as_dict() for s, m in trajectory_metrics(tr, 0).items()}
         results.append(entry)
-    return {"system": system.name, "controller": spec.kind.value, "runs": runs,
+    return {"system": system.name, "controller": spec.name, "runs": runs,
             "settings": {"pop_size": settings.pop_size, "generations": settings.generations,
                          "F": settings.F, "CR": settings.CR, "seed": seed},
             "load": getattr(results and prob.load, "label", "load"), "results": results}

@@ -19,46 +19,33 @@ from dataclasses import dataclass, field, fields, replace
 from enum import Enum
 from typing import Any
 
-from .errors import ConfigError
+from .components.base import Role
+from .components.facts.ipfc import IPFC
+from .components.registry import builtin, builtin_names, resolve, spec_of
+from .components.sources.wind import Wind
+from .components.storage.rfb import RFB
+from .components.units.reheat import Reheat
+from .errors import ComponentError, ConfigError
 
 __all__ = [
-    "UnitKind",
     "Unit",
     "Area",
     "TieLine",
-    "FactsKind",
     "FactsDevice",
-    "StorageKind",
     "StorageDevice",
-    "SourceKind",
     "RenewableSource",
     "System",
     "UNIT_DEFAULTS",
+    "kind_class",
+    "kind_label",
     "storage_in_every_area",
     "with_storage_options",
 ]
 
 
-class UnitKind(Enum):
-    """Kind of generating unit inside an area (the built-in unit components)."""
-
-    REHEAT = "reheat"          #: reheat thermal (governor, turbine, reheater)
-    NONREHEAT = "nonreheat"    #: non-reheat thermal (governor, turbine)
-    HYDRO = "hydro"            #: hydro with transient droop compensation and penstock
-    GAS = "gas"                #: gas turbine (valve positioner, governor, fuel, compressor)
-
-    @property
-    def component_class(self) -> type:
-        """The unit's component class (:mod:`agclab.components.units`)."""
-        from .components.base import Role
-        from .components.registry import builtin
-
-        return builtin(Role.UNIT, self.value)
-
-
-def _unit_defaults() -> dict[UnitKind, dict[str, float]]:
-    return {k: {n: float(p.default) for n, p in k.component_class.declared_parameters().items()}
-            for k in UnitKind}
+def _unit_defaults() -> dict[type, dict[str, float]]:
+    classes = (builtin(Role.UNIT, n) for n in builtin_names(Role.UNIT))
+    return {c: {n: float(p.default) for n, p in c.declared_parameters().items()} for c in classes}
 
 
 #: Default parameters per unit kind (the literature's standard values), read from the unit
@@ -67,28 +54,35 @@ def _unit_defaults() -> dict[UnitKind, dict[str, float]]:
 #: time, T2 droop time, Tw water starting time; gas (Saikia/Ramesh) valve positioner
 #: 1/(c + b s), governor (1 + X s)/(1 + Y s), fuel system (1 - Tcr s)/(1 + Tf s), compressor
 #: discharge 1/(1 + Tcd s).
-UNIT_DEFAULTS: dict[UnitKind, dict[str, float]] = _unit_defaults()
+UNIT_DEFAULTS: dict[type, dict[str, float]] = _unit_defaults()
 
 #: Parameters that must be strictly positive although they are not time constants.
 _POSITIVE = {"R", "Kp", "B", "Pr", "participation"}
 
 
-def unit_class(kind) -> type:
-    """The component class of a unit kind (a UnitKind, a name or a GeneratingUnit class)."""
-    from .components.base import Role
-    from .components.registry import resolve
+def kind_class(role: Role, kind, fld: str = "kind") -> type:
+    """The component class of a kind of ``role``: a class (checked) or a registry name
+    (``"reheat"``, a plugin's name, ``"file.py:Class"``).
 
-    if isinstance(kind, UnitKind):
-        return kind.component_class
-    return resolve(Role.UNIT, kind)
+    Raises
+    ------
+    ConfigError
+        On ``fld``: an unknown name (the message lists the allowed ones), a class of
+        another role or one without equations.
+    """
+    try:
+        return resolve(role, kind)
+    except ComponentError as e:
+        raise ConfigError(str(e), field=fld) from None
+
+
+def unit_class(kind) -> type:
+    """The component class of a unit kind (a GeneratingUnit class or a registry name)."""
+    return kind_class(Role.UNIT, kind)
 
 
 def kind_label(kind) -> str:
-    """A kind's name in messages (``reheat``, or the class's registry name)."""
-    if isinstance(kind, Enum):
-        return kind.value
-    from .components.registry import spec_of
-
+    """A kind's name in messages and JSON (its registry name: ``reheat``, or ``module:Class``)."""
     return spec_of(kind)
 
 
@@ -129,8 +123,10 @@ class Unit:
 
     Parameters
     ----------
-    kind : UnitKind
-        Which turbine/governor model.
+    kind : type
+        Which turbine/governor model: a GeneratingUnit component class
+        (:mod:`agclab.components.units`: ``Reheat``, ``NonReheat``, ``Hydro``, ``Gas``, or a
+        user's own); a registry name (``"hydro"``) is resolved to its class.
     params : dict
         The kind's parameters (see :data:`UNIT_DEFAULTS`); missing ones take the defaults.
         ``R`` is the unit's droop in Hz/pu.
@@ -144,19 +140,15 @@ class Unit:
         dead-band model, ``None`` for none.
     """
 
-    kind: Any = UnitKind.REHEAT
+    kind: type = Reheat
     params: dict = field(default_factory=dict)
     participation: float = 1.0
     grc: float | None = None
     deadband: float | None = None
 
     def __post_init__(self):
-        from .errors import ComponentError
-
-        try:
-            cls = unit_class(self.kind)
-        except ComponentError as e:
-            raise ConfigError(str(e), field="kind") from None
+        cls = unit_class(self.kind)
+        object.__setattr__(self, "kind", cls)
         decl = cls.declared_parameters()
         unknown = set(self.params) - set(decl)
         if unknown:
@@ -306,24 +298,6 @@ class TieLine:
         return TieLineComponent(T=self.T, a=a_ab)
 
 
-class FactsKind(Enum):
-    """FACTS device models (all first order; see docs/facts.md for the equations)."""
-
-    IPFC = "ipfc"
-    TCSC = "tcsc"
-    SSSC = "sssc"
-    TCPS = "tcps"
-    UPFC = "upfc"
-
-    @property
-    def component_class(self) -> type:
-        """The device's component class (:mod:`agclab.components.facts`)."""
-        from .components.base import Role
-        from .components.registry import builtin
-
-        return builtin(Role.FACTS, self.value)
-
-
 @dataclass(frozen=True)
 class FactsDevice:
     """A first-order FACTS device on a tie-line.
@@ -342,7 +316,9 @@ class FactsDevice:
     ----------
     name : str
         Label used in decision-vector names (``"ipfc1"`` -> ``ipfc1.T``).
-    kind : FactsKind
+    kind : type
+        A Facts component class (:mod:`agclab.components.facts`: ``IPFC``, ``TCSC``,
+        ``SSSC``, ``TCPS``, ``UPFC``, or a user's own); a registry name is resolved.
     line : int
         Index of the line in :attr:`System.lines`.
     src : int
@@ -355,7 +331,7 @@ class FactsDevice:
     """
 
     name: str
-    kind: Any = FactsKind.IPFC
+    kind: type = IPFC
     line: int = 0
     src: int = 0
     T: float = 0.5
@@ -366,15 +342,7 @@ class FactsDevice:
     params: tuple = field(default=(), repr=False)
 
     def __post_init__(self):
-        from .components.base import Role
-        from .components.registry import resolve
-        from .errors import ComponentError
-
-        if not isinstance(self.kind, FactsKind):
-            try:
-                resolve(Role.FACTS, self.kind)
-            except ComponentError as e:
-                raise ConfigError(str(e), field="kind") from None
+        object.__setattr__(self, "kind", kind_class(Role.FACTS, self.kind))
         check_positive(self.T, "T")
         check_finite(self.ka, "ka")
         has_kb = "kb" in self.component_class.declared_parameters()
@@ -393,10 +361,8 @@ class FactsDevice:
 
     @property
     def component_class(self) -> type:
-        from .components.base import Role
-        from .components.registry import resolve
-
-        return self.kind.component_class if isinstance(self.kind, FactsKind) else resolve(Role.FACTS, self.kind)
+        """The device's component class (its :attr:`kind`)."""
+        return self.kind
 
     def component(self, line_T: float):
         """The device's component; ``line_T`` is its line's T (a phase shifter's default gain)."""
@@ -409,44 +375,6 @@ class FactsDevice:
             vals["gain"] = line_T
         vals.update(dict(self.params))
         return cls(**{k: v for k, v in vals.items() if k in decl})
-
-
-class StorageKind(Enum):
-    """Energy storage models (first order; see docs/catalogue.md)."""
-
-    BESS = "bess"    #: battery energy storage
-    SMES = "smes"    #: superconducting magnetic energy storage
-    RFB = "rfb"      #: redox-flow battery
-    CES = "ces"      #: capacitive (super-capacitor) energy storage
-
-    @property
-    def component_class(self) -> type:
-        """The device's component class (:mod:`agclab.components.storage`)."""
-        from .components.base import Role
-        from .components.registry import builtin
-
-        return builtin(Role.STORAGE, self.value)
-
-
-class SourceKind(Enum):
-    """Renewable source models (first order; see docs/catalogue.md)."""
-
-    WIND = "wind"    #: wind turbine generator
-    PV = "pv"        #: photovoltaic plant
-
-    @property
-    def component_class(self) -> type:
-        """The source's component class (:mod:`agclab.components.sources`)."""
-        from .components.base import Role
-        from .components.registry import builtin
-
-        return builtin(Role.SOURCE, self.value)
-
-
-def _device_class(kind, role, enum_cls) -> type:
-    from .components.registry import resolve
-
-    return kind.component_class if isinstance(kind, enum_cls) else resolve(role, kind)
 
 
 def _device_component(cls, params: tuple, what: str):
@@ -476,7 +404,10 @@ class StorageDevice:
     name : str
         Label of its parameters in the decision vector (``"rfb1"`` -> ``rfb1.K``,
         ``rfb1.T``) and of the signal of the power it exchanges.
-    kind : StorageKind, or a Storage component class / ``file.py:Class``
+    kind : type
+        A Storage component class (:mod:`agclab.components.storage`: ``BESS``, ``SMES``,
+        ``RFB``, ``CES``, or a user's own); a registry name (``"rfb"``, ``"file.py:Class"``)
+        is resolved.
     area : int
         Index of its area (0-based).
     params : dict or (name, value) pairs
@@ -486,29 +417,21 @@ class StorageDevice:
     """
 
     name: str
-    kind: Any = StorageKind.RFB
+    kind: type = RFB
     area: int = 0
     params: tuple = ()
 
     def __post_init__(self):
-        from .components.base import Role
-        from .errors import ComponentError
-
         if not isinstance(self.name, str) or not self.name or "." in self.name:
             raise ConfigError(f"expected a non-empty name without dots, got {self.name!r}", field="name")
-        if not isinstance(self.kind, StorageKind):
-            try:
-                _device_class(self.kind, Role.STORAGE, StorageKind)
-            except ComponentError as e:
-                raise ConfigError(str(e), field="kind") from None
+        object.__setattr__(self, "kind", kind_class(Role.STORAGE, self.kind))
         object.__setattr__(self, "params", _pairs(self.params))
         self.component()  # validates every value against the component's declarations
 
     @property
     def component_class(self) -> type:
-        from .components.base import Role
-
-        return _device_class(self.kind, Role.STORAGE, StorageKind)
+        """The device's component class (its :attr:`kind`)."""
+        return self.kind
 
     def component(self):
         """The device's component (its parameters and options set)."""
@@ -523,7 +446,9 @@ class RenewableSource:
     ----------
     name : str
         Label of its plant parameters (``wind1.penetration``) and of its power signal.
-    kind : SourceKind, or a Source component class / ``file.py:Class``
+    kind : type
+        A Source component class (:mod:`agclab.components.sources`: ``Wind``, ``PV``, or a
+        user's own); a registry name is resolved.
     area : int
         Index of its area (0-based).
     params : dict or (name, value) pairs
@@ -535,23 +460,17 @@ class RenewableSource:
     """
 
     name: str
-    kind: Any = SourceKind.WIND
+    kind: type = Wind
     area: int = 0
     params: tuple = ()
     series: Any = None
 
     def __post_init__(self):
-        from .components.base import Role
-        from .errors import ComponentError
         from .renewables import OUSeries, TableSeries
 
         if not isinstance(self.name, str) or not self.name or "." in self.name:
             raise ConfigError(f"expected a non-empty name without dots, got {self.name!r}", field="name")
-        if not isinstance(self.kind, SourceKind):
-            try:
-                _device_class(self.kind, Role.SOURCE, SourceKind)
-            except ComponentError as e:
-                raise ConfigError(str(e), field="kind") from None
+        object.__setattr__(self, "kind", kind_class(Role.SOURCE, self.kind))
         object.__setattr__(self, "params", _pairs(self.params))
         self.component()
         if self.series is None:
@@ -563,9 +482,8 @@ class RenewableSource:
 
     @property
     def component_class(self) -> type:
-        from .components.base import Role
-
-        return _device_class(self.kind, Role.SOURCE, SourceKind)
+        """The source's component class (its :attr:`kind`)."""
+        return self.kind
 
     def component(self):
         """The source's component (its parameters set)."""
@@ -736,11 +654,9 @@ def storage_in_every_area(system: System, kind, **params) -> System:
     kind's default parameters unless ``params`` gives others (``K``, ``T``, ``Pmax``,
     ``input``).  What ``--storage KIND`` does on the command line.
     """
-    from .components.base import Role
-
-    cls = _device_class(kind, Role.STORAGE, StorageKind)
-    base = kind.value if isinstance(kind, StorageKind) else kind_label(cls).split(":")[-1].lower()
-    devs = tuple(StorageDevice(f"{base}{i + 1}", kind, i, params) for i in range(system.n_areas))
+    cls = kind_class(Role.STORAGE, kind)
+    base = kind_label(cls).split(":")[-1].lower()
+    devs = tuple(StorageDevice(f"{base}{i + 1}", cls, i, params) for i in range(system.n_areas))
     return system.replace(storage=devs)
 
 

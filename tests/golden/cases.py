@@ -20,6 +20,7 @@ import numpy as np
 
 import agclab as ag
 from agclab.config import system_from_dict
+from agclab.model import kind_label
 
 #: Candidates per population (plus the layout's default vector as candidate 0).
 POP = 48
@@ -69,7 +70,7 @@ def _res():
 
 def _seed_storage(kind: str):
     """The seed plant with one ``kind`` device (its defaults) in every area."""
-    return lambda: ag.storage_in_every_area(_seed(), ag.StorageKind(kind))
+    return lambda: ag.storage_in_every_area(_seed(), kind)
 
 
 def _hydro_only():
@@ -82,14 +83,14 @@ def _hydro_only():
         "facts": [{"name": "sssc1", "kind": "sssc", "line": [1, 2], "src": 1}]})
 
 
-CK, CS, DM = ag.ControllerKind, ag.ControllerSpec, ag.DerivativeMode
+CS, DM = ag.ControllerSpec, ag.DerivativeMode
 
 
 @dataclass(frozen=True)
 class Case:
     name: str
     system: Callable[[], "ag.System"]
-    controller: object          # ControllerKind, ControllerSpec or one per area
+    controller: object          # a Controller class, a ControllerSpec or one per area
     facts: object = False
     load: str = "step"          # step | random | ramp
     plant_spread: float = 0.0   # > 0: per-candidate plant parameters drawn within +-spread
@@ -146,40 +147,40 @@ def hash_name(name: str) -> int:
 
 CASES: tuple[Case, ...] = (
     # the seed study: every controller, with and without its IPFCs
-    *(Case(f"seed-{k.value}-{'ipfc' if f else 'plain'}", _seed, k, f, linear=k is not CK.FPID)
-      for k in (CK.NONE, CK.I, CK.PI, CK.PID, CK.FPID) for f in (False, True)),
-    Case("seed-pid-exact-ipfc", _seed, CS(CK.PID, derivative=DM.EXACT), True, linear=True),
-    Case("seed-pid-n50-ipfc", _seed, CS(CK.PID, N=50.0), True),
-    Case("seed-fpid-filtered-ipfc", _seed, CS(CK.FPID, derivative=DM.FILTERED), True),
-    Case("seed-fpid-nosat-ipfc", _seed, CS(CK.FPID, saturate=False), True),
-    Case("seed-fpid-tunemf-ipfc", _seed, CS(CK.FPID, tune_mf=True), True),
-    Case("seed-fpid-ipfc-random", _seed, CK.FPID, True, load="random"),
-    Case("seed-pid-ipfc-ramp", _seed, CK.PID, True, load="ramp"),
-    Case("seed-fpid-ipfc-plants", _seed, CK.FPID, True, plant_spread=0.3),
-    Case("seed-pi-ipfc-plants", _seed, CK.PI, True, plant_spread=0.3, linear=True),
+    *(Case(f"seed-{kind_label(k)}-{'ipfc' if f else 'plain'}", _seed, k, f, linear=k is not ag.FPID)
+      for k in (ag.NoControl, ag.I, ag.PI, ag.PID, ag.FPID) for f in (False, True)),
+    Case("seed-pid-exact-ipfc", _seed, CS(ag.PID, derivative=DM.EXACT), True, linear=True),
+    Case("seed-pid-n50-ipfc", _seed, CS(ag.PID, N=50.0), True),
+    Case("seed-fpid-filtered-ipfc", _seed, CS(ag.FPID, derivative=DM.FILTERED), True),
+    Case("seed-fpid-nosat-ipfc", _seed, CS(ag.FPID, saturate=False), True),
+    Case("seed-fpid-tunemf-ipfc", _seed, CS(ag.FPID, tune_mf=True), True),
+    Case("seed-fpid-ipfc-random", _seed, ag.FPID, True, load="random"),
+    Case("seed-pid-ipfc-ramp", _seed, ag.PID, True, load="ramp"),
+    Case("seed-fpid-ipfc-plants", _seed, ag.FPID, True, plant_spread=0.3),
+    Case("seed-pi-ipfc-plants", _seed, ag.PI, True, plant_spread=0.3, linear=True),
     # a controller per area
-    Case("seed-mixed-ipfc", _seed, (CS(CK.FPID), CS(CK.PI), CS(CK.PID)), True),
-    Case("seed-mixed2-plain", _seed, (CS(CK.I), CS(CK.NONE), CS(CK.FPID, tune_mf=True)), False),
+    Case("seed-mixed-ipfc", _seed, (CS(ag.FPID), CS(ag.PI), CS(ag.PID)), True),
+    Case("seed-mixed2-plain", _seed, (CS(ag.I), CS(ag.NoControl), CS(ag.FPID, tune_mf=True)), False),
     # the two-area FACTS study: each device alone, and all five
-    *(Case(f"two-{dev}", _two, CK.PI, (dev,), linear=True)
+    *(Case(f"two-{dev}", _two, ag.PI, (dev,), linear=True)
       for dev in ("ipfc1", "tcsc1", "sssc1", "tcps1", "upfc1")),
-    Case("two-all-fpid", _two, CK.FPID, True),
+    Case("two-all-fpid", _two, ag.FPID, True),
     # every unit kind, unequal areas, dead band; then GRC and delay on top
-    Case("plants-lin-i", lambda: system_from_dict(_plants_config(False)), CK.I, True, linear=True),
-    Case("plants-lin-pid", lambda: system_from_dict(_plants_config(False)), CK.PID, True),
-    Case("plants-nl-i", lambda: system_from_dict(_plants_config(True)), CK.I, True),
-    Case("plants-nl-fpid", lambda: system_from_dict(_plants_config(True)), CK.FPID, True),
-    Case("plants-nl-pi-plants", lambda: system_from_dict(_plants_config(True)), CK.PI, True,
+    Case("plants-lin-i", lambda: system_from_dict(_plants_config(False)), ag.I, True, linear=True),
+    Case("plants-lin-pid", lambda: system_from_dict(_plants_config(False)), ag.PID, True),
+    Case("plants-nl-i", lambda: system_from_dict(_plants_config(True)), ag.I, True),
+    Case("plants-nl-fpid", lambda: system_from_dict(_plants_config(True)), ag.FPID, True),
+    Case("plants-nl-pi-plants", lambda: system_from_dict(_plants_config(True)), ag.PI, True,
          plant_spread=0.2),
-    Case("hydro-grc-pid", _hydro_only, CK.PID, True),
+    Case("hydro-grc-pid", _hydro_only, ag.PID, True),
     # issue 19: the newer controllers, each storage kind, the wind/PV study; all seven
     # objectives (the cases above keep the five their files were written with)
-    *(Case(f"seed-{k.value}-ipfc", _seed, k, True, linear=lin, n_obj=7, stable_traj=True,
-           traj_only=k in (CK.FOPID, CK.TID))
-      for k, lin in ((CK.FOPID, True), (CK.TID, True), (CK.PIDN, True), (CK.FPID3, False))),
-    *(Case(f"seed-pi-{kind}", _seed_storage(kind), CK.PI, False, linear=True, n_obj=7, stable_traj=True)
+    *(Case(f"seed-{kind_label(k)}-ipfc", _seed, k, True, linear=lin, n_obj=7, stable_traj=True,
+           traj_only=k in (ag.FOPID, ag.TID))
+      for k, lin in ((ag.FOPID, True), (ag.TID, True), (ag.PIDN, True), (ag.FPID3, False))),
+    *(Case(f"seed-pi-{kind}", _seed_storage(kind), ag.PI, False, linear=True, n_obj=7, stable_traj=True)
       for kind in ("bess", "smes", "rfb", "ces")),
-    Case("res-pi-ipfc", _res, CK.PI, True, n_obj=7, stable_traj=True),
+    Case("res-pi-ipfc", _res, ag.PI, True, n_obj=7, stable_traj=True),
 )
 
 

@@ -245,7 +245,7 @@ def seed_paper_cases() -> dict:
 
     sys_ = ag.load_builtin("seed-paper")
     out = {}
-    for label, ctrl in (("i-ipfc", ag.ControllerKind.I), ("fpid-ipfc", ag.ControllerKind.FPID)):
+    for label, ctrl in (("i-ipfc", ag.I), ("fpid-ipfc", ag.FPID)):
         p = build_problem(sys_, ctrl, facts=True, horizon=10.0)
         out[f"de-{label}"] = _run(differential_evolution, p, p.lower, p.upper,
                                   DESettings(pop_size=8, generations=3, max_evaluations=30), 1, names=p.names)

@@ -33,7 +33,7 @@ def _structures():
         yield c.name, c.compile()
     for k in ("pid", "fpid"):
         system = ag.load_builtin("seed-paper").replace(agc_period=2.0)
-        yield f"seed-{k}-ipfc-sampled2", ag.compile_system(system, ag.ControllerKind(k), facts=True)
+        yield f"seed-{k}-ipfc-sampled2", ag.compile_system(system, ag.controller_class(k), facts=True)
 
 
 def source_hashes() -> dict[str, str]:

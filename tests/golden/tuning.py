@@ -25,9 +25,9 @@ def compute_tuning() -> dict:
     out = {}
     de = DESettings(pop_size=12, generations=6)
     pso = PSOSettings(swarm_size=12, generations=6)
-    for label, ctrl, opt, st in (("fpid-ipfc-de", ag.ControllerKind.FPID, Optimizer.DE, de),
-                                 ("pi-ipfc-de", ag.ControllerKind.PI, Optimizer.DE, de),
-                                 ("pid-ipfc-pso", ag.ControllerKind.PID, Optimizer.PSO, pso)):
+    for label, ctrl, opt, st in (("fpid-ipfc-de", ag.FPID, Optimizer.DE, de),
+                                 ("pi-ipfc-de", ag.PI, Optimizer.DE, de),
+                                 ("pid-ipfc-pso", ag.PID, Optimizer.PSO, pso)):
         problem = build_problem(sys_, ctrl, facts=True)
         out[label] = _runs(problem, opt, st)
     return out
@@ -46,7 +46,7 @@ ADAPTER_MODULES = {"nevergrad": "nevergrad", "pymoo": "pymoo", "cma": "cma"}
 
 def adapter_problem():
     """I + IPFC on the seed plant over 5 s: cheap kernels, a short horizon."""
-    return build_problem(ag.load_builtin("seed-paper"), ag.ControllerKind.I, facts=True, horizon=5.0)
+    return build_problem(ag.load_builtin("seed-paper"), ag.I, facts=True, horizon=5.0)
 
 
 def compute_adapter_tuning(labels=None) -> dict:

@@ -9,7 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-from agclab.controllers import ControllerKind
+from agclab.components.controllers.fopid import FOPID
+from agclab.components.controllers.fpid import FPID
+from agclab.components.controllers.pid import PID
+from agclab.components.controllers.tid import TID
 
 __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", "STORAGE_KEYS", "Comparison",
            "COMPARISONS"]
@@ -32,7 +35,7 @@ class Config:
 
     key: str
     label: str
-    controller: ControllerKind
+    controller: type      # the controller's component class
     study: str            # the built-in system
     storage: bool         # the system's storage devices in the loop (and tuned)
     sources: bool         # the system's renewable sources in the loop
@@ -41,15 +44,15 @@ class Config:
 
 
 CONFIGS: tuple[Config, ...] = (
-    Config("pid", "PID + IPFC", ControllerKind.PID, "seed-paper", False, False, Scenario.STEP, "PID"),
-    Config("fpid", "FPID + IPFC", ControllerKind.FPID, "seed-paper", False, False, Scenario.STEP, "FPID"),
-    Config("fopid", "FOPID + IPFC", ControllerKind.FOPID, "seed-paper", False, False, Scenario.STEP, "FOPID"),
-    Config("tid", "TID + IPFC", ControllerKind.TID, "seed-paper", False, False, Scenario.STEP, "TID"),
-    Config("fpid-rfb", "FPID + IPFC + RFB", ControllerKind.FPID, "seed-paper-res", True, False, Scenario.STEP,
+    Config("pid", "PID + IPFC", PID, "seed-paper", False, False, Scenario.STEP, "PID"),
+    Config("fpid", "FPID + IPFC", FPID, "seed-paper", False, False, Scenario.STEP, "FPID"),
+    Config("fopid", "FOPID + IPFC", FOPID, "seed-paper", False, False, Scenario.STEP, "FOPID"),
+    Config("tid", "TID + IPFC", TID, "seed-paper", False, False, Scenario.STEP, "TID"),
+    Config("fpid-rfb", "FPID + IPFC + RFB", FPID, "seed-paper-res", True, False, Scenario.STEP,
            "FPID + RFB\nstep"),
-    Config("fpid-res", "FPID + IPFC, wind and solar", ControllerKind.FPID, "seed-paper-res", False, True,
+    Config("fpid-res", "FPID + IPFC, wind and solar", FPID, "seed-paper-res", False, True,
            Scenario.RES, "FPID\nwind + PV"),
-    Config("fpid-rfb-res", "FPID + IPFC + RFB, wind and solar", ControllerKind.FPID, "seed-paper-res", True, True,
+    Config("fpid-rfb-res", "FPID + IPFC + RFB, wind and solar", FPID, "seed-paper-res", True, True,
            Scenario.RES, "FPID + RFB\nwind + PV"),
 )
 CONFIG_BY_KEY = {c.key: c for c in CONFIGS}

@@ -42,6 +42,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from agclab.errors import OptionError
+from agclab.model import kind_label
 from agclab.catalogue.configs import (COMPARISONS, CONFIG_BY_KEY, CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS,
                                      Comparison, Config, Scenario)
 from agclab.studies.kit import PAPER_BUDGET, Budget, num, resolve_budget
@@ -209,7 +210,7 @@ def _sources_doc(system) -> list[dict]:
     for src in system.sources:
         ser = src.series
         d = dataclasses.asdict(ser) if dataclasses.is_dataclass(ser) else {}
-        out.append({"name": src.name, "kind": getattr(src.kind, "value", str(src.kind)), "area": src.area + 1,
+        out.append({"name": src.name, "kind": kind_label(src.kind), "area": src.area + 1,
                     "params": {k: float(v) for k, v in src.params},
                     "series": {"model": type(ser).__name__,
                                **{k: v for k, v in d.items() if isinstance(v, (int, float, str))}}})
@@ -335,7 +336,7 @@ def run_catalogue(options: CatalogueOptions):
             system = agclab.load_builtin(cfg.study)
             configs[cfg.key] = {
                 "label": cfg.label,
-                "controller": cfg.controller.value,
+                "controller": kind_label(cfg.controller),
                 "study": cfg.study,
                 "scenario": cfg.scenario.value,
                 "storage": [d.name for d in system.storage] if cfg.storage else [],
@@ -384,7 +385,7 @@ def run_catalogue(options: CatalogueOptions):
                                   f"1-{len(step_pu)} at t = 0",
                           "res": _describe_res(res_system)},
             "sources": _sources_doc(res_system),
-            "storage": [{"name": d.name, "kind": getattr(d.kind, "value", str(d.kind)), "area": d.area + 1,
+            "storage": [{"name": d.name, "kind": kind_label(d.kind), "area": d.area + 1,
                          "pmax_pu": float(dict(d.params).get("Pmax", 0.0))} for d in res_system.storage],
             "settling_band": "2 % of max|y| (spec section 6)",
         },

@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..controllers import ControllerKind as _CK
+from ..components.base import Role as _Role
+from ..components.registry import builtin as _builtin
+from ..components.registry import builtin_names as _builtin_names
 from ..errors import OptionError, ParameterError
 from ..loads import LoadKind as _LK
 from ..objectives import Objective as _OB
@@ -31,20 +33,15 @@ def _choices(enum) -> tuple[str, ...]:
     return tuple(m.value for m in enum)
 
 
-#: Command-line spellings, derived from the library's enums (the only place strings live).
-CONTROLLER_CHOICES = _choices(_CK)
-TUNABLE_CONTROLLER_CHOICES = tuple(c for c in CONTROLLER_CHOICES if c != _CK.NONE.value)
+#: Command-line spellings, derived from the component registry and the library's enums
+#: (the only place strings live).
+CONTROLLER_CHOICES = _builtin_names(_Role.CONTROLLER)
+#: the built-in controllers with something to tune (all but ``none``)
+TUNABLE_CONTROLLER_CHOICES = tuple(c for c in CONTROLLER_CHOICES
+                                   if _builtin(_Role.CONTROLLER, c).declared_parameters())
 LOAD_CHOICES = _choices(_LK)
 OBJECTIVE_CHOICES = _choices(_OB)
-
-
-def _storage_choices() -> tuple[str, ...]:
-    from ..model import StorageKind
-
-    return _choices(StorageKind)
-
-
-STORAGE_CHOICES = _storage_choices()
+STORAGE_CHOICES = _builtin_names(_Role.STORAGE)
 
 
 def one_line(text: str) -> str:
@@ -136,18 +133,13 @@ def plant_from_args(args, system):
         if t == "none":
             storage = False
         else:
-            from ..components.base import Role
             from ..components.registry import resolve
             from ..errors import ComponentError
-            from ..model import StorageKind
 
             try:
-                kind = StorageKind(t)
-            except ValueError:
-                try:
-                    kind = resolve(Role.STORAGE, text)
-                except ComponentError as e:
-                    raise OptionError(f"--storage: {e}; or 'none'") from None
+                kind = resolve(_Role.STORAGE, text)
+            except ComponentError as e:
+                raise OptionError(f"--storage: {e}; or 'none'") from None
             system = storage_in_every_area(system, kind)
     inp, pmax = getattr(args, "storage_input", None), getattr(args, "storage_pmax", None)
     if inp is not None or pmax is not None:

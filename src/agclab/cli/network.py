@@ -159,10 +159,10 @@ def _run_one(args, rm, spec, cs, x, step, step_area):
     network's trajectories, the NetworkRun).  Raises NetworkError when ANDES's TDS fails.
     ``cs`` is the continuous reduced loop (its linear tie mode); the simulated one has the
     network's AGC cycle unless ``--reduced-agc continuous``."""
-    from ..controllers import ControllerKind
+    from ..components.controllers.none import NoControl
     from ..network.agc import metrics, oscillation_hz, run_network, run_reduced, tie_mode
 
-    control = spec.kind is not ControllerKind.NONE
+    control = spec.kind is not NoControl
     names = [a.name for a in rm.system.areas]
     t_red = time.perf_counter()
     red = run_reduced(_reduced_cs(args, rm, spec, cs), x, rm, step, step_area, args.horizon)

@@ -20,7 +20,7 @@ __all__ = ["add_simulate_parser", "simulate_command", "cmd_simulate"]
 def simulate_command(args) -> dict[str, Any]:
     """Run ``agclab simulate``; return the JSON document (also used by tests)."""
     from ..compiled import compile_system
-    from ..controllers import ControllerKind, DerivativeMode
+    from ..controllers import DerivativeMode
     from ..metrics import SettlingBand, trajectory_metrics
     from ..simulate import simulate_trajectories
 

@@ -160,7 +160,6 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
 
 def problem_from_args(args):
     """The :class:`TuningProblem` an ``agclab tune`` command line describes."""
-    from agclab.controllers import ControllerKind
     from agclab.loads import LoadKind
     from agclab.objectives import Objective
     from agclab.tuning.problem import build_problem
@@ -171,7 +170,7 @@ def problem_from_args(args):
     if opts and not controller.is_fuzzy:
         raise OptionError("--tune-mf applies to --controller fpid or fpid3 only")
     system, storage, sources = plant_from_args(args, system)
-    if (controller is not None and controller.kind is ControllerKind.NONE and not args.ipfc
+    if (controller is not None and not controller.kind.declared_parameters() and not args.ipfc
             and not (storage and system.storage)):
         raise OptionError("--controller none has nothing to tune; choose a controller or add --ipfc "
                           "(or storage devices)")

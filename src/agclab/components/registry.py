@@ -27,8 +27,9 @@ from pathlib import Path
 from ..errors import ComponentError
 from .base import Component, Role
 
-__all__ = ["ENTRY_POINT_GROUP", "builtin", "builtin_names", "plugin_names", "resolve",
-           "names", "spec_of"]
+__all__ = ["ENTRY_POINT_GROUP", "builtin", "builtin_names", "builtin_classes", "builtin_class_names",
+           "builtin_attribute", "is_builtin", "plugin_names",
+           "resolve", "names", "spec_of"]
 
 #: The entry-point group installed packages use to register components.
 ENTRY_POINT_GROUP = "agclab.components"
@@ -100,7 +101,36 @@ def builtin(role: Role, name: str) -> type:
 
 
 def builtin_names(role: Role) -> tuple[str, ...]:
+    """The built-in names of ``role``, in the registry's order (what CLI choices list)."""
     return tuple(_BUILTIN[role])
+
+
+def builtin_classes(role: Role) -> tuple[type, ...]:
+    """The built-in classes of ``role``, in the registry's order."""
+    return tuple(builtin(role, n) for n in _BUILTIN[role])
+
+
+def builtin_class_names(role: Role) -> tuple[str, ...]:
+    """The class names of the built-ins of ``role`` (``"FPID"``), read from the registry's
+    lines without importing them: what the role's package and :mod:`agclab` export."""
+    return tuple(t.rpartition(":")[2] for t in _BUILTIN[role].values())
+
+
+def builtin_attribute(roles, module: str, name: str) -> type:
+    """A package's attribute ``name`` looked up among the built-in classes of ``roles``
+    (the package's ``__getattr__``): so that a built-in is one file plus one line of
+    the registry, with no list of imports to extend."""
+    for role in roles:
+        for n, target in _BUILTIN[role].items():
+            if target.rpartition(":")[2] == name:
+                return builtin(role, n)
+    raise AttributeError(f"module {module!r} has no attribute {name!r}")
+
+
+def is_builtin(cls: type) -> bool:
+    """Whether ``cls`` is one of agclab's built-in components (a line of the registry)."""
+    target = f"{getattr(cls, '__module__', '')}:{getattr(cls, '__qualname__', '')}"
+    return any(target == t for table in _BUILTIN.values() for t in table.values())
 
 
 def _entry_points():
@@ -224,11 +254,15 @@ def resolve(role: Role, kind) -> type:
 
 
 def spec_of(cls: type) -> str:
-    """The name a class is known by (its built-in or plugin name, else ``module:Class``)."""
+    """The name a class is known by: its built-in name (however it was resolved: a
+    built-in asked for as ``agclab.components.units.reheat:Reheat`` is still
+    ``reheat``), else the name it was first resolved by (a plugin's, ``file.py:Class``),
+    else ``module:Class``."""
+    target = f"{cls.__module__}:{cls.__qualname__}"
+    for table in _BUILTIN.values():
+        for n, t in table.items():
+            if t == target:
+                return n
     if cls in _LABELS:
         return _LABELS[cls]
-    for role, table in _BUILTIN.items():
-        for n, target in table.items():
-            if target == f"{cls.__module__}:{cls.__qualname__}":
-                return n
-    return f"{cls.__module__}:{cls.__qualname__}"
+    return target

@@ -491,7 +491,8 @@ def reduce_case(ss, case: str = "case", tie_model: str = DEFAULT_TIE_MODEL) -> R
     comes from; both are computed and kept in :attr:`ReducedModel.corridors`."""
     from dataclasses import replace
 
-    from ..model import Area, System, TieLine, Unit, UnitKind
+    from ..components.units.reheat import Reheat
+    from ..model import Area, System, TieLine, Unit
 
     if tie_model not in TIE_MODELS:
         raise NetworkError(f"--tie-model {tie_model!r}: expected one of {', '.join(TIE_MODELS)}")
@@ -532,7 +533,7 @@ def reduce_case(ss, case: str = "case", tie_model: str = DEFAULT_TIE_MODEL) -> R
             if kr > 1.0:
                 notes.append(f"{g.kind.value} {g.idx}: T2/T3 = {kr:.3g} > 1 (a lead), clipped to Kr = 1")
                 kr = 1.0
-            units.append(Unit(UnitKind.REHEAT, {"Tg": 0.9 * g.T1, "Tt": 0.1 * g.T1, "Kr": kr, "Tr": tr, "R": R},
+            units.append(Unit(Reheat, {"Tg": 0.9 * g.T1, "Tt": 0.1 * g.T1, "Kr": kr, "Tr": tr, "R": R},
                               participation=g.Sn / s_gov))
         # participation factors must sum to 1 exactly (within 1e-9)
         beta = sum(1.0 / u.params["R"] for u in units) + d

@@ -123,11 +123,14 @@ class Structures:
         self.mode = mode
         self._cs: dict[tuple[str, bool], Any] = {}
 
-    def _kind(self, controller: str):
-        from agclab.controllers import ControllerKind
+    def _kind(self, controller: str) -> type:
+        """The component class of one of the study's controllers (i, pi, pid, fpid, none)."""
+        from agclab.components.base import Role
+        from agclab.components.registry import builtin
 
-        return {"i": ControllerKind.I, "pi": ControllerKind.PI, "pid": ControllerKind.PID,
-                "fpid": ControllerKind.FPID, "none": ControllerKind.NONE}[controller]
+        if controller not in ("i", "pi", "pid", "fpid", "none"):
+            raise KeyError(controller)  # not a controller of the paper's study
+        return builtin(Role.CONTROLLER, controller)
 
     def key(self, controller: str, facts: bool) -> tuple[str, bool]:
         if self.mode == "shared":

@@ -163,11 +163,12 @@ class _Structures:
 
     def compiled(self, controller: str, agc_period: float):
         from agclab.compiled import compile_system
-        from agclab.controllers import ControllerKind
+        from agclab.components.base import Role
+        from agclab.components.registry import builtin
 
         k = ("fpid" if controller == "fpid" else "pid", float(agc_period))
         if k not in self._cs:
-            kind = ControllerKind.FPID if k[0] == "fpid" else ControllerKind.PID
+            kind = builtin(Role.CONTROLLER, k[0])
             self._cs[k] = compile_system(self.system.replace(agc_period=k[1]), kind, facts=True)
         return self._cs[k]
 

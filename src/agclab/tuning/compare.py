@@ -210,10 +210,19 @@ def compare_dirs(dir_a, dir_b, *, alpha: float = 0.05) -> Comparison:
     storage and sources in the loop).  That the controllers, the FACTS devices in the loop
     or the optimisers differ is the point of a comparison: ``info`` states it.  A folder
     written before agclab recorded the plant's hash (``plant_sha256``) is compared by its
-    whole system's hash when both studies tune the same controllers and devices.
+    whole system's hash when both studies tune the same controllers and devices.  The
+    hashes of two folders are compared when both are of one identity format: a folder of
+    ``agclab-study/1`` (a repr hash) against one of ``agclab-study/2`` (canonical JSON,
+    :mod:`agclab.tuning.identity`) is compared by its system's name, and ``info`` says so.
     """
+    from pathlib import Path
+
+    from agclab.tuning.identity import IDENTITY_FORMAT
+    from agclab.tuning.records import read_header
+
     A = load_study(dir_a)
     B = load_study(dir_b)
+    fmt_a, fmt_b = (read_header(Path(d) / "study.json").get("format") for d in (dir_a, dir_b))
     for d, S in ((dir_a, A), (dir_b, B)):
         if getattr(S.settings, "n_objectives", 1) > 1:
             raise StudyError(f"{d}: a multi-objective study (its result is the front in pareto.json); "
@@ -227,7 +236,16 @@ def compare_dirs(dir_a, dir_b, *, alpha: float = 0.05) -> Comparison:
     info = []
     same_loop = (sorted(pa.get("controllers") or ()) == sorted(pb.get("controllers") or ())
                  and list(pa.get("devices") or ()) == list(pb.get("devices") or ()))
-    if "plant_sha256" in pa and "plant_sha256" in pb:
+    if fmt_a != fmt_b:
+        # the two hashes are of different texts: equal plants hash differently
+        old_one = dir_a if fmt_a != IDENTITY_FORMAT else dir_b
+        if pa.get("system") != pb.get("system"):
+            warns.append(f"the studies differ in system: {pa.get('system')!r} vs {pb.get('system')!r}")
+        info.append(f"the plants could not be compared by hash ({old_one} was written in study format "
+                    f"{fmt_a if old_one == dir_a else fmt_b}, the other in {fmt_b if old_one == dir_a else fmt_a}; "
+                    f"resuming it rewrites it in the current format); compared by system name: "
+                    f"{pa.get('system')!r} vs {pb.get('system')!r}")
+    elif "plant_sha256" in pa and "plant_sha256" in pb:
         if pa["plant_sha256"] != pb["plant_sha256"]:
             warns.append(f"the studies differ in system (the plant: areas, units, lines, storage or sources): "
                          f"{pa.get('system')!r} ({pa['plant_sha256']}) vs {pb.get('system')!r} "

@@ -544,6 +544,55 @@ class TuningProblem:
         return out
 
     # ------------------------------------------------------------------ description
+    def _identity_keys(self) -> tuple[Any, Any]:
+        """What the two identity hashes hash: (the loop, the plant).
+
+        The loop: the system (its name, areas, lines and FACTS devices), the controllers,
+        the FACTS devices in the loop, the storage and sources in the loop and a sampled
+        AGC cycle.  The plant: the areas (without their controllers), the lines and the
+        storage and sources in the loop; not the system's name, the controllers or the
+        FACTS devices (what a comparison compares).
+        """
+        cs = self.compiled
+        system = cs.system
+        sto = tuple(system.storage[i] for i in getattr(cs, "storage", ()))
+        srcs = tuple(system.sources[i] for i in getattr(cs, "sources", ()))
+        agc = float(getattr(system, "agc_period", 0.0) or 0.0)
+        loop = {"system": {"name": system.name, "areas": system.areas, "lines": system.lines,
+                           "facts": system.facts},
+                "controllers": cs.controllers, "devices": cs.devices, "storage": sto, "sources": srcs,
+                "agc_period": agc}
+        plant = {"areas": system.areas, "lines": system.lines, "storage": sto, "sources": srcs}
+        return loop, plant
+
+    def identity(self) -> dict[str, str]:
+        """The problem's identity in study.json (format ``agclab-study/2``): the sha256 of
+        the canonical JSON of the loop and of the plant (:mod:`agclab.tuning.identity`)."""
+        from agclab.tuning.identity import canonical_sha256
+
+        loop, plant = self._identity_keys()
+        return {"system_sha256": canonical_sha256(loop), "plant_sha256": canonical_sha256(plant)}
+
+    def legacy_identity(self) -> dict[str, str]:
+        """The identity a folder of format ``agclab-study/1`` holds for this problem: the
+        repr hashes of the objects as they printed when the kinds were enums (frozen in
+        :func:`agclab.tuning.identity.legacy_sha256`), to resume and compare such folders."""
+        from agclab.tuning.identity import legacy_sha256
+
+        cs = self.compiled
+        # the key as agclab-study/1 built it: storage and sources only when in the loop,
+        # the AGC cycle only when sampled (a system without them hashed as it always had)
+        key = (cs.system, cs.controllers, cs.devices)
+        sto = [cs.system.storage[i] for i in getattr(cs, "storage", ())]
+        srcs = [cs.system.sources[i] for i in getattr(cs, "sources", ())]
+        if sto or srcs:
+            key = key + (tuple(sto), tuple(srcs))
+        agc = float(getattr(cs.system, "agc_period", 0.0) or 0.0)
+        if agc > 0:
+            key = key + (("agc_period", agc),)
+        plant = (cs.system.areas, cs.system.lines, tuple(sto), tuple(srcs))
+        return {"system_sha256": legacy_sha256(key), "plant_sha256": legacy_sha256(plant)}
+
     def describe(self) -> dict[str, Any]:
         """A JSON-compatible description (identifies the problem in a study folder)."""
         cs = self.compiled
@@ -551,20 +600,10 @@ class TuningProblem:
         h = hashlib.sha256()
         for a in (ld.times, ld.values, ld.slopes):
             h.update(np.ascontiguousarray(a, dtype=float).tobytes())
-        key = (cs.system, cs.controllers, cs.devices)
         sto = [cs.system.storage[i] for i in getattr(cs, "storage", ())]
         srcs = [cs.system.sources[i] for i in getattr(cs, "sources", ())]
-        if sto or srcs:  # (a system without them hashes as it always did)
-            key = key + (tuple(sto), tuple(srcs))
         agc = float(getattr(cs.system, "agc_period", 0.0) or 0.0)
-        if agc > 0:  # a sampled AGC is another problem (continuous: hashed as always)
-            key = key + (("agc_period", agc),)
-        sysh = hashlib.sha256(repr(key).encode()).hexdigest()
-        # the plant alone: the areas (their repr leaves the controllers out) and lines with
-        # the storage and sources in the loop; not the system's name, the controllers or the
-        # FACTS devices (what a comparison compares)
-        plant = (cs.system.areas, cs.system.lines, tuple(sto), tuple(srcs))
-        planth = hashlib.sha256(repr(plant).encode()).hexdigest()
+        ident = self.identity()
         extra = {}
         if agc > 0:
             extra["agc_period"] = agc
@@ -574,8 +613,8 @@ class TuningProblem:
             extra["sources"] = [d.name for d in srcs]
         return {
             "system": getattr(cs.system, "name", "system"),
-            "system_sha256": sysh[:16],
-            "plant_sha256": planth[:16],
+            "system_sha256": ident["system_sha256"],
+            "plant_sha256": ident["plant_sha256"],
             "controllers": sorted({c.name for c in cs.controllers}),
             "devices": [cs.system.facts[d].name for d in cs.devices],
             "names": list(self.names),
@@ -620,7 +659,7 @@ def build_problem(
     ----------
     system : agclab.model.System
         E.g. ``agclab.load_builtin("seed-paper")`` or ``agclab.load_system(path)``.
-    controller : ControllerKind or ControllerSpec (or one per area)
+    controller : Controller class or ControllerSpec (or one per area)
     facts : bool or sequence of device names
         Which FACTS devices are in the loop (and tuned).
     storage, sources : bool or sequence of names

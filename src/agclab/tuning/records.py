@@ -43,11 +43,12 @@ from agclab._io import read_bytes_limited
 from agclab.errors import AgclabError, AgclabWarning
 from agclab.tuning.base import agclab_version
 from agclab.tuning.bounds import tuning_record
+from agclab.tuning.identity import IDENTITY_FORMAT, LEGACY_FORMAT
 from agclab.tuning.pareto import ParetoRunResult
 from agclab.tuning.result import RunResult
 
 __all__ = ["DamagedRecordWarning", "RejectedLine", "scan_runs", "report_rejected", "REJECTED_NAME",
-           "run_seed", "MAX_RUNS_FILE", "StudyError", "STUDY_FORMAT", "STUDY_FILES", "study_fields",
+           "run_seed", "MAX_RUNS_FILE", "StudyError", "STUDY_FORMAT", "STUDY_FORMATS_READ", "STUDY_FILES", "study_fields",
            "study_tuning", "best_json", "run_record", "full_params_of", "run_from_record", "read_runs",
            "read_header"]
 
@@ -217,7 +218,12 @@ def report_rejected(path: str | os.PathLike, rejected: list[RejectedLine],
 # --------------------------------------------------------------------------- the folder
 
 
-STUDY_FORMAT = "agclab-study/1"
+#: The format tag of the study.json this agclab writes: ``agclab-study/2``, whose problem
+#: identity is a hash of canonical JSON (:mod:`agclab.tuning.identity`).
+STUDY_FORMAT = IDENTITY_FORMAT
+#: The format tags a study folder may carry: ``agclab-study/1`` (a repr hash) still resumes
+#: and compares, through :func:`agclab.tuning.identity.legacy_sha256`.
+STUDY_FORMATS_READ = (LEGACY_FORMAT, IDENTITY_FORMAT)
 
 
 class StudyError(AgclabError):

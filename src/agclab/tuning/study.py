@@ -192,7 +192,35 @@ def _bounds_diff(old: Mapping[str, Any], new: Mapping[str, Any]) -> str:
     return "; ".join(out[:4]) + (f"; and {len(out) - 4} more" if len(out) > 4 else "")
 
 
-def _check_header(old: Mapping[str, Any], new: Mapping[str, Any], folder: Path) -> None:
+def _upgrade_header(old: Mapping[str, Any], new: Mapping[str, Any], legacy) -> Mapping[str, Any]:
+    """``old`` as the current format would have written it, when it is an
+    ``agclab-study/1`` header whose repr-hash identity is this problem's (``legacy()``:
+    :meth:`TuningProblem.legacy_identity`); otherwise ``old`` unchanged, so that a
+    changed problem still differs."""
+    from agclab.tuning.identity import LEGACY_FORMAT
+
+    po = old.get("problem")
+    if old.get("format") != LEGACY_FORMAT or legacy is None or not isinstance(po, dict):
+        return old
+    ids = legacy()
+    if po.get("system_sha256") != ids["system_sha256"]:
+        return old
+    if "plant_sha256" in po and po["plant_sha256"] != ids["plant_sha256"]:
+        return old
+    pn = new.get("problem") or {}
+    up = dict(old)
+    up["format"] = new.get("format")
+    up["problem"] = {**po, **{k: pn[k] for k in ("system_sha256", "plant_sha256") if k in pn}}
+    return up
+
+
+def _check_header(old: Mapping[str, Any], new: Mapping[str, Any], folder: Path, legacy=None) -> None:
+    """Raise :class:`StudyError` unless the folder's header ``old`` is the study ``new``.
+
+    ``legacy``: a callable giving the problem's ``agclab-study/1`` identity, with which a
+    folder of that format is matched (:func:`_upgrade_header`)."""
+    old = _upgrade_header(old, new, legacy)
+
     def norm(k, h):
         v = json.loads(json.dumps(h.get(k)))
         if k == "problem" and isinstance(v, dict):
@@ -450,7 +478,7 @@ def run_study(
                     f"{folder}: already holds {len(existing)} finished run(s); "
                     "pass --resume to continue it or choose another --out folder"
                 )
-            _check_header(old, header, folder)
+            _check_header(old, header, folder, getattr(problem, "legacy_identity", None))
         elif existing:
             raise StudyError(f"{folder}: runs.jsonl without study.json; choose another --out folder")
         if resume:

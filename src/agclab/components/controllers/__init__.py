@@ -1,13 +1,12 @@
 """Secondary (AGC) controllers: one component per file."""
 
-from .fopid import FOPID
-from .fpid import FPID
-from .fpid3 import FPID3
-from .i import I
-from .none import NoControl
-from .pi import PI
-from .pid import PID
-from .pidn import PIDN
-from .tid import TID
+from ..base import Role
+from ..registry import builtin_attribute, builtin_class_names
 
-__all__ = ["NoControl", "I", "PI", "PID", "FPID", "FOPID", "TID", "PIDN", "FPID3"]
+#: the built-in classes, by the registry's lines (agclab.components.registry): a new one is
+#: its file plus its registry line, and is exported here by name without an import to add
+__all__ = [*builtin_class_names(Role.CONTROLLER)]
+
+
+def __getattr__(name: str) -> type:
+    return builtin_attribute((Role.CONTROLLER,), __name__, name)

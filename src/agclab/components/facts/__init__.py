@@ -8,10 +8,13 @@ All are the first-order models of the LFC literature (see docs/facts.md):
 in the device's direction along its line.
 """
 
-from .ipfc import IPFC
-from .sssc import SSSC
-from .tcps import TCPS
-from .tcsc import TCSC
-from .upfc import UPFC
+from ..base import Role
+from ..registry import builtin_attribute, builtin_class_names
 
-__all__ = ["IPFC", "TCSC", "SSSC", "TCPS", "UPFC"]
+#: the built-in classes, by the registry's lines (agclab.components.registry): a new one is
+#: its file plus its registry line, and is exported here by name without an import to add
+__all__ = [*builtin_class_names(Role.FACTS)]
+
+
+def __getattr__(name: str) -> type:
+    return builtin_attribute((Role.FACTS,), __name__, name)

@@ -7,10 +7,14 @@ All are the first-order models of the LFC literature (docs/catalogue.md)::
 ``P`` is injected into the area's power balance (discharge positive).
 """
 
-from .bess import BESS
-from .ces import CES
+from ..base import Role
+from ..registry import builtin_attribute, builtin_class_names
 from .common import FirstOrderStorage, StorageInput
-from .rfb import RFB
-from .smes import SMES
 
-__all__ = ["BESS", "SMES", "RFB", "CES", "FirstOrderStorage", "StorageInput"]
+#: the built-in classes, by the registry's lines (agclab.components.registry): a new one is
+#: its file plus its registry line, and is exported here by name without an import to add
+__all__ = [*builtin_class_names(Role.STORAGE), "FirstOrderStorage", "StorageInput"]
+
+
+def __getattr__(name: str) -> type:
+    return builtin_attribute((Role.STORAGE,), __name__, name)

@@ -1,8 +1,12 @@
 """Generating units: one component per file (reheat and non-reheat thermal, hydro, gas)."""
 
-from .gas import Gas
-from .hydro import Hydro
-from .nonreheat import NonReheat
-from .reheat import Reheat
+from ..base import Role
+from ..registry import builtin_attribute, builtin_class_names
 
-__all__ = ["Reheat", "NonReheat", "Hydro", "Gas"]
+#: the built-in classes, by the registry's lines (agclab.components.registry): a new one is
+#: its file plus its registry line, and is exported here by name without an import to add
+__all__ = [*builtin_class_names(Role.UNIT)]
+
+
+def __getattr__(name: str) -> type:
+    return builtin_attribute((Role.UNIT,), __name__, name)

@@ -1,0 +1,167 @@
+"""A tuning problem's identity in its study folder: hashes of canonical JSON.
+
+``study.json`` names the problem it was tuned on by two hashes (``system_sha256``: the
+system, the controllers, the FACTS devices, storage and sources in the loop and the AGC
+cycle; ``plant_sha256``: the plant alone, what ``agclab compare`` compares).  Since study
+format ``agclab-study/2`` (:data:`IDENTITY_FORMAT`) each is the sha256 of canonical JSON
+(:func:`canonical_json`): sorted keys, components by their registry name, enums by value,
+floats as Python writes them (``repr``, the shortest text that reads back to the same
+number), so the identity does not depend on how an object prints.
+
+Folders written before (``agclab-study/1``) hashed the ``repr`` of the same objects while
+the kinds were enums.  :func:`legacy_sha256` is that hash, frozen: it writes the old
+``repr`` text from today's objects (the kinds as the enum members they were) so that such
+a folder still resumes and compares (tests/data/legacy_studies, written at 0112ed4, check
+it byte for byte).  It is read-only history: change nothing in it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import hashlib
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from agclab.components.base import Component, Role
+from agclab.components.registry import spec_of
+from agclab.controllers import ControllerSpec
+
+__all__ = ["IDENTITY_FORMAT", "LEGACY_FORMAT", "canonical", "canonical_json", "canonical_sha256",
+           "legacy_sha256"]
+
+#: The study format whose identity is a hash of canonical JSON.
+IDENTITY_FORMAT = "agclab-study/2"
+#: The study format whose identity was a hash of ``repr`` (read by :func:`legacy_sha256`).
+LEGACY_FORMAT = "agclab-study/1"
+
+#: fields left out of a dataclass's canonical form: an area's controller is hashed as one of
+#: the loop's controllers (and the plant hash leaves the controllers out)
+_SKIP = {"Area": frozenset({"controller"})}
+
+
+def canonical(obj: Any) -> Any:
+    """``obj`` as plain JSON values (dicts, lists, strings, numbers, booleans, None).
+
+    A component class is ``{"component": <registry name>}``; a controller spec is its
+    component's name, parameter values and options (defaults included); a dataclass is
+    ``{"type": <class name>, <field>: ...}`` over its compared fields; an enum is its
+    value; tuples, lists and numpy arrays are lists; a mapping's keys are strings.
+    A float that JSON cannot hold (nan, inf) is its ``repr`` text.
+    """
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, type) and issubclass(obj, Component):
+        return {"component": spec_of(obj)}
+    if isinstance(obj, enum.Enum):
+        return canonical(obj.value)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return v if math.isfinite(v) else repr(v)
+    if isinstance(obj, ControllerSpec):
+        # by what runs, not by the spec's layout: the component's every parameter value and
+        # option (defaults included), so that the identity outlives the spec's fields
+        comp = obj.component()
+        return {"type": "controller", "component": spec_of(obj.kind), "values": canonical(comp.values()),
+                "options": canonical(comp.option_values())}
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        skip = _SKIP.get(type(obj).__name__, frozenset())
+        out = {"type": type(obj).__name__}
+        out.update({f.name: canonical(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                    if f.compare and f.name not in skip})
+        return out
+    if isinstance(obj, dict):
+        return {str(k): canonical(v) for k, v in obj.items()}
+    if isinstance(obj, (tuple, list, np.ndarray)):
+        return [canonical(v) for v in obj]
+    if isinstance(obj, (set, frozenset)):
+        return sorted((canonical(v) for v in obj), key=lambda v: json.dumps(v, sort_keys=True))
+    # an option value of a user's own type: its text (what the older repr hash read too)
+    return {"repr": repr(obj)}
+
+
+def canonical_json(obj: Any) -> str:
+    """The canonical JSON text of ``obj`` (sorted keys, no spaces)."""
+    return json.dumps(canonical(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def canonical_sha256(obj: Any) -> str:
+    """The first 16 hex digits of the sha256 of :func:`canonical_json` (what study.json holds)."""
+    return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- agclab-study/1
+
+#: the kind enums' class names at 0112ed4, by role (their members were the registry's
+#: built-in names in capitals: ``ControllerKind.FPID = "fpid"``)
+_LEGACY_ENUMS = {Role.CONTROLLER: "ControllerKind", Role.UNIT: "UnitKind", Role.FACTS: "FactsKind",
+                 Role.STORAGE: "StorageKind", Role.SOURCE: "SourceKind"}
+#: the built-ins those enums had
+_LEGACY_MEMBERS = {
+    Role.CONTROLLER: ("none", "i", "pi", "pid", "fpid", "fopid", "tid", "pidn", "fpid3"),
+    Role.UNIT: ("reheat", "nonreheat", "hydro", "gas"),
+    Role.FACTS: ("ipfc", "tcsc", "sssc", "tcps", "upfc"),
+    Role.STORAGE: ("bess", "smes", "rfb", "ces"),
+    Role.SOURCE: ("wind", "pv"),
+}
+#: the fields each dataclass's repr showed at 0112ed4, in order
+_LEGACY_FIELDS = {
+    "System": ("name", "areas", "lines", "facts"),
+    "Area": ("name", "Kp", "Tp", "B", "Pr", "units", "delay"),
+    "Unit": ("kind", "params", "participation", "grc", "deadband"),
+    "TieLine": ("a", "b", "T"),
+    "FactsDevice": ("name", "kind", "line", "src", "T", "ka", "kb", "gain"),
+    "StorageDevice": ("name", "kind", "area", "params"),
+    "RenewableSource": ("name", "kind", "area", "params", "series"),
+}
+
+
+def _legacy_kind(cls: type) -> str | None:
+    """A built-in class as the enum member's repr it was (``<UnitKind.REHEAT: 'reheat'>``)."""
+    role = getattr(cls, "role", None)
+    name = spec_of(cls)
+    if role in _LEGACY_MEMBERS and name in _LEGACY_MEMBERS[role]:
+        return f"<{_LEGACY_ENUMS[role]}.{name.upper()}: {name!r}>"
+    return None
+
+
+def _legacy_controller(spec) -> str:
+    # ControllerSpec.__repr__ at 0112ed4: the first five fields, flc and options when set
+    kind = _legacy_kind(spec.kind) or repr(f"<class {spec.name!r}>")
+    s = (f"ControllerSpec(kind={kind}, derivative={spec.derivative!r}, N={spec.N!r}, "
+         f"saturate={spec.saturate!r}, tune_mf={spec.tune_mf!r}")
+    if spec.flc is not None:
+        s += f", flc={spec.flc!r}"
+    if spec.options:
+        s += f", options={dict(spec.options)!r}"
+    return s + ")"
+
+
+def _legacy_repr(obj: Any) -> str:
+    if isinstance(obj, type) and issubclass(obj, Component):
+        return _legacy_kind(obj) or repr(obj)
+    name = type(obj).__name__
+    if name == "ControllerSpec":
+        return _legacy_controller(obj)
+    if name in _LEGACY_FIELDS and dataclasses.is_dataclass(obj):
+        inner = ", ".join(f"{f}={_legacy_repr(getattr(obj, f))}" for f in _LEGACY_FIELDS[name])
+        return f"{name}({inner})"
+    if isinstance(obj, tuple):
+        items = [_legacy_repr(v) for v in obj]
+        return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
+    if isinstance(obj, list):
+        return "[" + ", ".join(_legacy_repr(v) for v in obj) + "]"
+    if isinstance(obj, dict):
+        return "{" + ", ".join(f"{_legacy_repr(k)}: {_legacy_repr(v)}" for k, v in obj.items()) + "}"
+    return repr(obj)
+
+
+def legacy_sha256(obj: Any) -> str:
+    """The identity hash of study format ``agclab-study/1``: the first 16 hex digits of the
+    sha256 of ``repr(obj)`` as it read when the kinds were enums (0112ed4)."""
+    return hashlib.sha256(_legacy_repr(obj).encode()).hexdigest()[:16]

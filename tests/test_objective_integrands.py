@@ -35,7 +35,7 @@ def _increments(cs, obj: Objective) -> set[str]:
 
 
 def test_the_kernels_integrate_what_the_objectives_declare(monkeypatch):
-    for kind in (ag.ControllerKind.PI, ag.ControllerKind.FPID):  # the fused step, the stage loop
+    for kind in (ag.PI, ag.FPID):  # the fused step, the stage loop
         cs = ag.compile_system(ag.load_builtin("seed-paper"), kind, facts=True)
         got = _increments(cs, Objective.ITAE)
         assert got and all(re.fullmatch(r"wt\d? \* tq\d? \* ia(_\d)?", g) for g in got), got

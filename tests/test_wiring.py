@@ -64,7 +64,7 @@ def test_a_new_role_input_is_one_line_of_the_wiring_table(monkeypatch):
 
 
 def test_a_port_an_input_reads_stays_open_and_the_others_become_signals():
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.PI, facts=True)
     g = system_graph(cs)
     read = {b.name for blk in cs.blocks for b in blk.inputs.values() if isinstance(b, Port)}
     assert read and all(n.startswith(("flow:", "dflow:")) for n in read)
@@ -78,6 +78,6 @@ def test_the_signal_vocabulary_names_what_the_trajectory_files_hold():
         "df1", "ace2", "dace3", "Ptie1", "dPtie1", "Pgen1", "u1", "uc1"]
     assert (S.pm(0, 1), S.pt(2, 0), S.flow("line12"), S.dflow("line12"), S.dline("line12")) == (
         "Pm1.2", "Pt3.1", "flow:line12", "dflow:line12", "dline12")
-    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.ControllerKind.PI, facts=True)
+    cs = ag.compile_system(ag.load_builtin("seed-paper"), ag.PI, facts=True)
     assert cs.signal_names[:3] == ("df1", "df2", "df3")
     assert {"ace1", "u3", "uc2", "Ptie1", "Pm1.1", "Pt1.1"} <= set(cs.signal_names)

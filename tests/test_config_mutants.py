@@ -91,17 +91,18 @@ def test_controllers_from_the_config():
     assert cs.controllers[1] == ControllerSpec(FPID)            # an area naming none: FPID
     assert cs.layout.default[cs.layout.names.index("area1.KP")] == 0.5
     spec = load(two(controller={"saturate": False, "tune_mf": True, "a_e1": 0.3, "K2": 1.5})).areas[0].controller
-    assert spec.kind is FPID and (spec.saturate, spec.tune_mf) == (False, True)
-    assert dict(spec.options) == {"a_e1": 0.3, "K2": 1.5} and spec.derivative is DerivativeMode.EXACT
+    assert spec.kind is FPID and (spec.get("saturate"), spec.get("tune_mf")) == (False, True)
+    assert dict(spec.values) == {"a_e1": 0.3, "K2": 1.5} and dict(spec.options) == {"saturate": False, "tune_mf": True}
+    assert spec.get("derivative") is DerivativeMode.EXACT
     spec = load(two(controller={"kind": "i"})).areas[0].controller
     assert spec == ControllerSpec(I)
     spec = load(two(controller={"kind": "pi", "KI": 1}))
-    assert dict(spec.areas[0].controller.options) == {"KI": 1.0}
+    assert dict(spec.areas[0].controller.values) == {"KI": 1.0}
 
 
 def test_fuzzy_rule_bases_from_the_config():
     def flc(d):
-        return load(two(controller={"kind": "fpid", "flc": d})).areas[0].controller.flc
+        return load(two(controller={"kind": "fpid", "flc": d})).areas[0].controller.get("flc")
 
     assert flc({}) == FLC(*(MembershipSet.symmetric5(0.5),) * 3, tuple(map(tuple, PAPER_RULES)))
     u3 = MembershipSet.uniform(3, "triangular")
@@ -147,7 +148,7 @@ def test_user_components_named_relative_to_the_file(tmp_path):
     assert u.kind.__name__ == "Lag" and u.params == {"Ta": 0.3}
     assert s.areas[1].units[0].params == {"Ta": 0.2}
     spec = s.areas[0].controller
-    assert spec.kind.__name__ == "Gain" and dict(spec.options) == {"K": 0.6}
+    assert spec.kind.__name__ == "Gain" and dict(spec.values) == {"K": 0.6}
     dev = s.facts[0]
     assert dev.name == "dev1" and dev.params == (("extra", 3.0),)
     assert dev.component(line_T=0.0866).values()["extra"] == 3.0
@@ -355,7 +356,7 @@ def test_file_messages(tmp_path):
 
 def test_fuzzy_rule_bases_per_input_and_their_errors():
     def flc(d):
-        return load(two(controller={"kind": "fpid", "flc": d})).areas[0].controller.flc
+        return load(two(controller={"kind": "fpid", "flc": d})).areas[0].controller.get("flc")
 
     sets = ((-1.0, -1.0, 0.2), (-1.0, 0.2, 1.0), (0.2, 1.0, 1.0))      # not the uniform three
     other = ((-1.0, -1.0, -0.3), (-1.0, -0.3, 1.0), (-0.3, 1.0, 1.0))

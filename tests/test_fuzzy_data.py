@@ -134,7 +134,7 @@ def test_a_fuzzy_pid_with_three_sets_from_toml(tmp_path):
     p.write_text(text)
     sysm = ag.load_system(p)
     cs = ag.compile_system(sysm, facts=False)
-    assert cs.controllers[0].flc == FLC.uniform(3)
+    assert cs.controllers[0].get("flc") == FLC.uniform(3)
     x = np.array([1.2, 0.6, 1.1, 0.9] * 3)
     load = ag.paper_load(ag.LoadKind.STEP)
     r3 = ag.simulate_population(cs, x, load)

@@ -111,3 +111,34 @@ def test_a_built_in_is_one_file_plus_one_registry_line(tmp_path, monkeypatch):
         assert "area1.KP" in cs.layout.names
     finally:
         sys.modules.pop("agclab_test_awpi", None)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "--study", "seed-paper", "--controller", "pi", "--tune-mf"],
+     "--tune-mf applies to --controller fpid or fpid3 only (a controller that declares tune_mf), not to pi"),
+    (["tune", "--study", "seed-paper", "--controller", "pid", "--tune-mf"], "--tune-mf applies to --controller fpid or"),
+    (["simulate", "--study", "seed-paper", "--controller", "i", "--derivative", "exact"],
+     "--derivative applies to --controller pid, fpid, fopid, tid or fpid3 only"),
+])
+def test_a_flag_of_another_controller_is_refused_in_one_line(capsys, argv, message):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and message in err, err
+
+
+def test_the_fpid_era_fields_are_options_of_the_components_that_declare_them():
+    """No field is filled in by the spec: a value not given is the class's own default, and
+    a name the class does not declare is refused (the verdicts issue's override bug)."""
+    from agclab.controllers import Placement
+
+    spec = ag.ControllerSpec(ag.FPID, saturate=False, N=50.0, options={"K1": 2.0})
+    assert isinstance(spec, Placement)
+    assert spec.values == (("K1", 2.0), ("N", 50.0)) and spec.options == (("saturate", False),)
+    assert spec.get("derivative") is ag.DerivativeMode.EXACT and spec.get("tune_mf") is False
+    assert ag.ControllerSpec(ag.PID, derivative="exact") == ag.ControllerSpec(ag.PID, derivative=ag.DerivativeMode.EXACT)
+    assert ag.ControllerSpec(ag.PID, N=100) == ag.ControllerSpec(ag.PID, N=100.0)
+    with pytest.raises(OptionError, match=r"^pi declares no tune_mf; its parameters: KP, KI; its options: none$"):
+        ag.ControllerSpec(ag.PI, tune_mf=True)
+    with pytest.raises(OptionError, match=r"^controller pid: N: must be > 0, got 0"):
+        ag.ControllerSpec(ag.PID, N=0.0)
+    assert spec.with_values(N=20.0).get("N") == 20.0 and spec.with_values(N=20.0).get("saturate") is False

@@ -543,12 +543,23 @@ def test_signal_index_and_rules(mixed):
 
 
 # ----------------------------------------------------------------------------- the seed loop
+#: what the reference model takes for a controller that declares no such option
+_REF_DEFAULTS = {"derivative": DerivativeMode.FILTERED, "N": 100.0, "saturate": True, "tune_mf": False}
+
+
+def _opt(spec, name):
+    """The controller's value of ``name`` (given or declared default), or the reference
+    model's default where the controller has no such parameter or option."""
+    decl = {**spec.kind.declared_parameters(), **spec.kind.declared_options()}
+    return spec.get(name) if name in decl else _REF_DEFAULTS[name]
+
+
 def _seed_case(spec, ipfc):
     from tests import test_reference_solve_ivp as R
 
     cs = compile_system(ag.load_builtin("seed-paper"), spec, facts=ipfc)
     kind = R._CODES[spec.kind]
-    filtered = spec.derivative is DerivativeMode.FILTERED
+    filtered = _opt(spec, "derivative") is DerivativeMode.FILTERED
     return cs, kind, filtered, R
 
 
@@ -595,9 +606,9 @@ def test_seed_loop_rhs_against_the_solve_ivp_reference(case):
         G[:, :ng] = x[:3 * ng].reshape(3, ng) if ng else 0.0
         IP = x[3 * ng:3 * ng + 9].reshape(3, 3) if ipfc else np.ones((3, 3))
         MF = np.full((3, 3), 0.5)
-        if spec.tune_mf:
+        if _opt(spec, "tune_mf"):
             MF = x[3 * ng + 9 * ipfc:].reshape(3, 3)
-        assert lay.size == 3 * ng + 9 * ipfc + (9 if spec.tune_mf else 0)
+        assert lay.size == 3 * ng + 9 * ipfc + (9 if _opt(spec, "tune_mf") else 0)
         for _ in range(30):
             xs = rng.normal(size=cs.n_states) * 10.0 ** rng.uniform(-4, 0.5)
             pl = rng.normal(size=3) * 0.05
@@ -605,7 +616,8 @@ def test_seed_loop_rhs_against_the_solve_ivp_reference(case):
             y[idx] = xs
             dy = np.zeros(R.N_Y)
             sig = np.zeros(len(ref_sig))
-            R.ref_model.py_func(0.0, y, kind, G, ipfc, IP, spec.N, filtered, spec.saturate, MF, pl, dy, sig)
+            R.ref_model.py_func(0.0, y, kind, G, ipfc, IP, _opt(spec, "N"), filtered, _opt(spec, "saturate"), MF, pl,
+                                dy, sig)
             dx, sg = f(C[:, j], xs, pl)
             rel = 1e-12
             for i, name in enumerate(cs.state_names):

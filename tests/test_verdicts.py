@@ -305,15 +305,15 @@ def test_a_users_declared_default_is_the_one_that_runs(tmp_path):
     spec = controller_spec(f"{f}:MyPID")
     comp = spec.component()
     assert comp.values()["N"] == 20.0 and comp.derivative is DerivativeMode.EXACT
-    assert spec.N == 20.0 and spec.derivative is DerivativeMode.EXACT and spec.given == frozenset()
+    assert spec.get("N") == 20.0 and spec.get("derivative") is DerivativeMode.EXACT and spec.given() == {}
     set_ = controller_spec(f"{f}:MyPID", N=50.0, derivative="filtered")
     assert set_.component().values()["N"] == 50.0 and set_.component().derivative is DerivativeMode.FILTERED
-    assert set_.given == {"N", "derivative"}
+    assert set_.given() == {"N": 50.0, "derivative": DerivativeMode.FILTERED}
     # the built-ins keep their defaults
     pid = ControllerSpec(ag.PID)
-    assert pid.component().values()["N"] == 100.0 and pid.derivative is DerivativeMode.FILTERED
-    assert repr(pid) == ("ControllerSpec(kind='pid', derivative=<DerivativeMode.FILTERED: "
-                         "'filtered'>, N=100.0, saturate=True, tune_mf=False)")
+    assert pid.component().values()["N"] == 100.0 and pid.get("derivative") is DerivativeMode.FILTERED
+    assert repr(pid) == "ControllerSpec(pid)"
+    assert repr(ControllerSpec(ag.PID, N=50.0)) == "ControllerSpec(pid, N=50.0)"
     # and the filtered user PID at its own N = 50 is the built-in PID at N = 50, to the bit
     user = ag.compile_system(SEED, set_, facts=False)
     ref = ag.compile_system(SEED, ControllerSpec(ag.PID, N=50.0), facts=False)

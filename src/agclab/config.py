@@ -476,8 +476,7 @@ def _controller(d: Any, fld: str, src: str | None, errs: _Errors):
     """A ControllerSpec from ``[areas.controller]``: ``kind`` and the component's options;
     :data:`_BAD` when an error was collected."""
     from .components.base import Role
-    from .components.registry import is_builtin
-    from .controllers import ControllerSpec, DerivativeMode
+    from .controllers import ControllerSpec
     from .errors import OptionError
 
     if not isinstance(d, dict):
@@ -488,8 +487,7 @@ def _controller(d: Any, fld: str, src: str | None, errs: _Errors):
     allowed = {"kind"} | set(params) | set(opts)
     n0 = len(errs)
     _check_keys(d, allowed, fld, src, errs, what=f" for kind {_kind_text(d, 'kind', 'fpid')!r}")
-    spec_kw: dict[str, Any] = {}
-    other: dict[str, Any] = {}
+    named: dict[str, Any] = {}
     for k, v in d.items():
         if k == "kind" or k not in allowed:
             continue
@@ -501,15 +499,11 @@ def _controller(d: Any, fld: str, src: str | None, errs: _Errors):
             val = errs.attempt(_wrap, lambda k=k, v=v: opts[k].parse(v, k), fld, src)
         if val is _BAD:
             continue
-        # a built-in's FPID-era options are the spec's fields; a user's class takes its own
-        if k in ("derivative", "N", "saturate", "tune_mf", "flc") and is_builtin(cls):
-            spec_kw[k] = DerivativeMode(val) if k == "derivative" else val
-        else:
-            other[k] = val
+        named[k] = val
     if len(errs) > n0:
         return _BAD
     try:
-        return ControllerSpec(kind, options=other, **spec_kw)
+        return ControllerSpec(kind, options=named)
     except OptionError as e:
         raise ConfigError(str(e), source=src, field=fld) from None
 

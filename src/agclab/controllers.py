@@ -1,8 +1,11 @@
 """Secondary (AGC) controllers: what each one is, its parameters and default bounds.
 
 Each controller is a component in its own file (:mod:`agclab.components.controllers`)
-with its parameters, states and equations; this module holds :class:`ControllerSpec`, a
-controller class and its options as the rest of agclab passes it around (spec section 2).
+with its parameters, states and equations; this module holds :class:`Placement`, a
+component class with the parameter values and options given to it by name, and
+:class:`ControllerSpec`, a controller's placement as the rest of agclab passes it around
+(spec section 2).  The FPID's ``derivative``, ``N``, ``saturate``, ``tune_mf`` and ``flc``
+are options and parameters of the components that declare them, like any other.
 A controller's kind is its component class (``FPID``, ``PI``, or a user's own), resolved
 from a name once, at the config/CLI edge, by :mod:`agclab.components.registry`.
 Every controller acts on the area control error ACE_i with negative feedback,
@@ -26,7 +29,7 @@ The catalogue controllers (FOPID, TID, PIDN, FPID3) are documented in docs/catal
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 from .components.base import Component, Role
@@ -35,20 +38,123 @@ from .components.controllers.fpid import FPID
 from .components.registry import resolve, spec_of
 from .errors import ComponentError, OptionError
 
-__all__ = ["DerivativeMode", "ControllerSpec", "controller_parameters", "controller_spec",
+__all__ = ["DerivativeMode", "ControllerSpec", "Placement", "controller_parameters", "controller_spec",
            "controller_class",
            "area_controllers"]
 
 
-#: the spec's own fields that are options of the components that declare them
-_SPEC_FIELDS = ("derivative", "N", "saturate", "tune_mf")
-#: what an unset field reads as on a component that does not declare it
-_LEGACY_DEFAULTS = {"derivative": DerivativeMode.FILTERED, "N": 100.0, "saturate": True, "tune_mf": False}
+def _pairs(named: Any, what: str) -> tuple[tuple[str, Any], ...]:
+    """``named`` (a mapping or (name, value) pairs) as pairs sorted by name."""
+    items = named.items() if isinstance(named, Mapping) else tuple(named)
+    try:
+        out = tuple(sorted(((str(k), v) for k, v in items), key=lambda kv: kv[0]))
+    except (TypeError, ValueError):
+        raise OptionError(f"{what}: expected a mapping of names to values, got {named!r}") from None
+    return out
 
 
-@dataclass(frozen=True, repr=False)
-class ControllerSpec:
-    """A controller with its options (the same in every area that uses it).
+@dataclass(frozen=True)
+class Placement:
+    """A component class with the values of some of its parameters and options.
+
+    What the caller gave, by name; the component's declarations give the rest (a user's
+    ``N = Param(20.0, ...)`` stays 20 unless a value is given), so nothing is filled in
+    here.  Where the component sits (an area, a line, a device's name) is its role's.
+
+    Parameters
+    ----------
+    cls : type
+        The component class.
+    values : tuple of (str, float)
+        Values of declared parameters, sorted by name.
+    options : tuple of (str, object)
+        Values of declared options (``derivative``, ``saturate``, ``flc``, ...), sorted by name.
+
+    Raises
+    ------
+    OptionError
+        A name the class does not declare (the message lists those it does), or a value
+        its declaration refuses.
+    """
+
+    cls: type
+    values: tuple[tuple[str, Any], ...] = ()
+    options: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self):
+        if not (isinstance(self.cls, type) and issubclass(self.cls, Component)):
+            raise OptionError(f"expected a component class, got {self.cls!r}")
+        object.__setattr__(self, "values", _pairs(self.values, "values"))
+        object.__setattr__(self, "options", _pairs(self.options, "options"))
+        params, opts = self.cls.declared_parameters(), self.cls.declared_options()
+        wrong = [n for n, _ in self.values if n not in params] + [n for n, _ in self.options if n not in opts]
+        if wrong:
+            raise OptionError(f"{spec_of(self.cls)} declares no {'/'.join(wrong)}; its parameters: "
+                              f"{', '.join(params) or 'none'}; its options: {', '.join(opts) or 'none'}")
+        from .errors import ConfigError
+
+        # each value as its declaration reads it ("filtered" -> DerivativeMode.FILTERED, 1 -> 1.0),
+        # so that equal placements compare equal
+        try:
+            object.__setattr__(self, "values", tuple((n, params[n].check(v, n)) for n, v in self.values))
+            object.__setattr__(self, "options", tuple((n, opts[n].parse(v, n)) for n, v in self.options))
+        except ConfigError as e:
+            raise OptionError(f"{self.cls.role.value} {self.name}: {e}") from None
+        self.component()  # the component's own checks of its values together
+
+    @classmethod
+    def of(cls, component_cls: type, named: Mapping[str, Any]):
+        """A placement from values by name, each a parameter or an option of the class as
+        it declares it."""
+        if not (isinstance(component_cls, type) and issubclass(component_cls, Component)):
+            raise OptionError(f"expected a component class, got {component_cls!r}")
+        params = component_cls.declared_parameters()
+        return cls(component_cls, {k: v for k, v in named.items() if k in params},
+                   {k: v for k, v in named.items() if k not in params})
+
+    @property
+    def name(self) -> str:
+        """The class's registry name: the built-in's (``"pi"``), a plugin's, or ``module:Class``."""
+        return spec_of(self.cls)
+
+    def component(self):
+        """The component with these values and options."""
+        from .errors import ConfigError
+
+        try:
+            return self.cls(**dict(self.values), **dict(self.options))
+        except ConfigError as e:
+            raise OptionError(f"{self.cls.role.value} {self.name}: {e}") from None
+
+    def get(self, name: str) -> Any:
+        """The value the component runs with: given, or the declared default."""
+        comp = self.component()
+        vals = comp.values()
+        if name in vals:
+            return vals[name]
+        opts = comp.option_values()
+        if name in opts:
+            return opts[name]
+        raise OptionError(f"{self.name} declares no {name!r}")
+
+    def given(self) -> dict[str, Any]:
+        """The values and options given, by name."""
+        return {**dict(self.values), **dict(self.options)}
+
+    def with_values(self, **named: Any):
+        """This placement with more values or options by name (replacing those given)."""
+        return type(self).of(self.cls, {**self.given(), **named})
+
+
+@dataclass(frozen=True, init=False)
+class ControllerSpec(Placement):
+    """A controller placement: its class with its gains and options (the same in every
+    area that uses it).
+
+    ``ControllerSpec(FPID, saturate=False, N=50.0)``: every keyword is a parameter or an
+    option the class declares (``derivative``, ``N``, ``saturate``, ``tune_mf``, ``flc`` for
+    the fuzzy ones; ``{"KP": 0.5}`` as ``options=`` too); what is not given is the class's
+    own default.
 
     Parameters
     ----------
@@ -57,114 +163,49 @@ class ControllerSpec:
         (:mod:`agclab.components.controllers`: ``FPID``, ``PI``, ...) or a class of a
         user's own (:class:`agclab.components.Controller`); :func:`controller_spec`
         takes a registry name.
-    derivative : DerivativeMode, optional
-        PID default FILTERED (N = 100 rad/s); FPID default EXACT (spec section 2).
-    N : float, optional
-        Derivative filter bandwidth, rad/s.
-    saturate : bool, optional
-        FPID only: clip the FLC inputs to [-1, 1] (default True).
-    tune_mf : bool, optional
-        FPID only: make the membership-function peaks decision variables
-        (symmetric peaks at (-1, -a, 0, a, 1), one ``a`` for each of e1, e2, y).
-    flc : agclab.components.FLC, optional
-        FPID only: the fuzzy rule base and membership functions (default the paper's).
     options : mapping, optional
-        Further parameter values and options of the component by name (for a user's
-        controller, or default gains such as ``{"KP": 0.5}``).
-
-    Notes
-    -----
-    ``derivative``, ``N``, ``saturate`` and ``tune_mf`` left as None read as the
-    component's own declared defaults (a user's ``N = Param(20.0, ...)`` stays 20) and
-    are passed to the component only when set; :attr:`given` names the ones that were set.
+        Values by name, as the keywords.
+    **named
+        Values of the class's parameters and options by name.
     """
 
-    kind: type = FPID
-    derivative: DerivativeMode | None = None
-    N: float | None = None
-    saturate: bool | None = None
-    tune_mf: bool | None = None
-    flc: Any = None
-    options: Any = field(default=())
-    #: the fields the caller set (the others were filled from the component's declaration)
-    given: frozenset = field(default=frozenset(), init=False, compare=False)
-
-    def __post_init__(self):
-        if not (isinstance(self.kind, type) and issubclass(self.kind, Component)):
+    def __init__(self, kind: type = FPID, options: Mapping[str, Any] | None = None, **named: Any):
+        if not (isinstance(kind, type) and issubclass(kind, Component)):
             raise OptionError(f"kind must be a Controller component class (agclab.components.controllers.PI, "
-                              f"a class of your own; a name goes through controller_spec), got {self.kind!r}")
+                              f"a class of your own; a name goes through controller_spec), got {kind!r}")
         try:
-            resolve(Role.CONTROLLER, self.kind)  # a controller class with equations
+            resolve(Role.CONTROLLER, kind)  # a controller class with equations
         except ComponentError as e:
             raise OptionError(str(e)) from None
-        # A field the caller left unset takes the component's own declared default, so a
-        # user's ``N = Param(20.0, ...)`` stands; a component that declares no such name
-        # gets the spec's historical default (which only the study identity reads).
-        given = frozenset(f for f in _SPEC_FIELDS if getattr(self, f) is not None)
-        object.__setattr__(self, "given", given)
-        cls = self.kind
-        decl = {**cls.declared_parameters(), **cls.declared_options()}
-        for f in _SPEC_FIELDS:
-            if f in given:
-                continue
-            if f in decl:
-                value = decl[f].default
-            else:
-                value = _LEGACY_DEFAULTS[f]
-            object.__setattr__(self, f, value)
-        if not (self.N > 0):
-            raise OptionError(f"derivative filter N must be > 0 rad/s, got {self.N!r}")
-        if self.tune_mf and not self.is_fuzzy:
-            raise OptionError(f"tune_mf applies to the fuzzy controllers (those with an FLC option: "
-                              f"fpid, fpid3), not to {self.name}")
-        if self.flc is not None and not self.is_fuzzy:
-            raise OptionError(f"flc (a fuzzy rule base) applies to the fuzzy controllers (those with an FLC "
-                              f"option: fpid, fpid3), not to {self.name}")
-        opts = self.options
-        if isinstance(opts, Mapping):
-            opts = tuple(sorted(opts.items()))
-        object.__setattr__(self, "options", tuple(opts))
-        self.component()  # validate the options now, with the component's own messages
+        given = {**dict(_pairs(options or (), "options")), **named}
+        params = kind.declared_parameters()
+        object.__setattr__(self, "cls", kind)
+        object.__setattr__(self, "values", {k: v for k, v in given.items() if k in params})
+        object.__setattr__(self, "options", {k: v for k, v in given.items() if k not in params})
+        self.__post_init__()
+
+    @classmethod
+    def of(cls, component_cls: type, named: Mapping[str, Any]) -> "ControllerSpec":
+        return cls(component_cls, options=named)
 
     def __repr__(self):
-        s = (f"ControllerSpec(kind={self.name!r}, derivative={self.derivative!r}, N={self.N!r}, "
-             f"saturate={self.saturate!r}, tune_mf={self.tune_mf!r}")
-        if self.flc is not None:
-            s += f", flc={self.flc!r}"
-        if self.options:
-            s += f", options={dict(self.options)!r}"
-        return s + ")"
+        inner = "".join(f", {k}={v!r}" for k, v in sorted(self.given().items()))
+        return f"ControllerSpec({self.name}{inner})"
 
     @property
-    def is_fuzzy(self) -> bool:
-        """Whether the controller has an FLC (it declares the options ``flc`` and ``tune_mf``)."""
-        return "flc" in self.kind.declared_options()
-
-    @property
-    def name(self) -> str:
-        """The controller's registry name: the built-in's (``"pi"``), a plugin's, or ``module:Class``."""
-        return spec_of(self.kind)
+    def kind(self) -> type:
+        """The controller's component class."""
+        return self.cls
 
     @property
     def component_class(self) -> type:
         """The controller's component class (its :attr:`kind`)."""
-        return self.kind
+        return self.cls
 
-    def component(self):
-        """The controller component with these options."""
-        cls = self.kind
-        decl = set(cls.declared_parameters()) | set(cls.declared_options())
-        # only what the caller set: the component's declarations give the rest
-        kw: dict[str, Any] = {f: getattr(self, f) for f in _SPEC_FIELDS if f in self.given and f in decl}
-        if self.flc is not None:
-            kw["flc"] = self.flc
-        kw.update(dict(self.options))
-        from .errors import ConfigError
-
-        try:
-            return cls(**kw)
-        except ConfigError as e:
-            raise OptionError(f"controller {self.name}: {e}") from None
+    @property
+    def is_fuzzy(self) -> bool:
+        """Whether the controller has an FLC (it declares the options ``flc`` and ``tune_mf``)."""
+        return "flc" in self.cls.declared_options()
 
 
 def controller_class(kind) -> type:
@@ -184,14 +225,10 @@ def controller_class(kind) -> type:
 
 def controller_spec(kind, **options) -> ControllerSpec:
     """A :class:`ControllerSpec` from a name (``"pi"``, ``"file.py:Class"``, a plugin name)
-    or a class; ``options`` are the spec's fields or the component's own."""
+    or a class; ``options`` are the component's parameters and options by name."""
     if isinstance(kind, ControllerSpec):
         return kind
-    cls = controller_class(kind)
-    fields_ = {k: options.pop(k) for k in ("derivative", "N", "saturate", "tune_mf", "flc") if k in options}
-    if isinstance(fields_.get("derivative"), str):
-        fields_["derivative"] = DerivativeMode(fields_["derivative"])
-    return ControllerSpec(cls, options=options, **fields_)
+    return ControllerSpec(controller_class(kind), options=options)
 
 
 def controller_parameters(spec: ControllerSpec) -> tuple[tuple[str, float, float, float], ...]:
@@ -235,13 +272,11 @@ def area_controllers(system, controller=None, rules=None) -> tuple[ControllerSpe
                     raise ConfigError(f"controller {k + 1}: expected a ControllerSpec or a Controller class "
                                       f"(agclab.components.controllers.PI, ...), got {s!r}")
     if rules is not None:
-        from dataclasses import replace
-
         from .components.fuzzy import FLC, PAPER_RULES, MembershipSet
 
         r = np.asarray(rules, dtype=np.int64)
         if not np.array_equal(r, np.array(PAPER_RULES)):
             s5 = MembershipSet.symmetric5(0.5)
             flc = FLC(s5, s5, s5, tuple(map(tuple, r.tolist())))
-            specs = tuple(replace(s, flc=flc) if s.kind is FPID else s for s in specs)
+            specs = tuple(s.with_values(flc=flc) if s.kind is FPID else s for s in specs)
     return specs

@@ -208,7 +208,22 @@ def controllers_from_args(args, system, **options):
             raise OptionError(f"{', '.join('--' + k.replace('_', '-') for k in options)} need(s) --controller "
                               "(the areas' own controllers take their options from the TOML file)")
         return None
-    return controller_spec(text, **options)
+    from ..controllers import controller_class
+
+    cls = controller_class(text)
+    declared = {**cls.declared_parameters(), **cls.declared_options()}
+    for name in options:
+        if name not in declared:  # a flag of another controller: say which ones take it
+            takers = [n for n in CONTROLLER_CHOICES if name in {**_builtin(_Role.CONTROLLER, n).declared_parameters(),
+                                                               **_builtin(_Role.CONTROLLER, n).declared_options()}]
+            who = f"{', '.join(takers[:-1])} or {takers[-1]}" if len(takers) > 1 else "".join(takers) or "none"
+            raise OptionError(f"{_FLAGS.get(name, name)} applies to --controller {who} only "
+                              f"(a controller that declares {name}), not to {text}")
+    return controller_spec(cls, **options)
+
+
+#: the command line's flag of each controller option it sets
+_FLAGS = {"derivative": "--derivative", "N": "--N", "saturate": "--no-saturation", "tune_mf": "--tune-mf"}
 
 
 def display_label(label: str) -> str:

@@ -53,9 +53,7 @@ def simulate_command(args) -> dict[str, Any]:
         opts["saturate"] = False
     if args.tune_mf:
         opts["tune_mf"] = True
-    spec = controllers_from_args(args, system, **opts)
-    if args.tune_mf and not spec.is_fuzzy:
-        raise OptionError("--tune-mf applies to --controller fpid or fpid3 only")
+    spec = controllers_from_args(args, system, **opts)  # (a flag of another controller is refused there)
     system, storage, sources = plant_from_args(args, system)
     cs = compile_system(system, spec, facts=bool(args.ipfc), storage=storage, sources=sources)
     label = controller_label(spec, system)

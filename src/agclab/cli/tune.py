@@ -166,9 +166,7 @@ def problem_from_args(args):
 
     system = system_from_args(args)
     opts = {"tune_mf": True} if getattr(args, "tune_mf", False) else {}
-    controller = controllers_from_args(args, system, **opts)
-    if opts and not controller.is_fuzzy:
-        raise OptionError("--tune-mf applies to --controller fpid or fpid3 only")
+    controller = controllers_from_args(args, system, **opts)  # (--tune-mf on another controller is refused there)
     system, storage, sources = plant_from_args(args, system)
     if (controller is not None and not controller.kind.declared_parameters() and not args.ipfc
             and not (storage and system.storage)):

@@ -27,7 +27,8 @@ from typing import Any
 import numpy as np
 
 from agclab.components.base import Component, Role
-from agclab.components.registry import spec_of
+from agclab.components.controllers.derivative import DerivativeMode
+from agclab.components.registry import is_builtin, spec_of
 from agclab.controllers import ControllerSpec
 
 __all__ = ["IDENTITY_FORMAT", "LEGACY_FORMAT", "canonical", "canonical_json", "canonical_sha256",
@@ -130,15 +131,39 @@ def _legacy_kind(cls: type) -> str | None:
     return None
 
 
+#: the FPID-era fields ControllerSpec had at 0112ed4, and what they read as on a
+#: controller that does not declare them
+_LEGACY_SPEC_FIELDS = ("derivative", "N", "saturate", "tune_mf")
+_LEGACY_DEFAULTS = {"derivative": DerivativeMode.FILTERED, "N": 100.0, "saturate": True, "tune_mf": False}
+
+
 def _legacy_controller(spec) -> str:
-    # ControllerSpec.__repr__ at 0112ed4: the first five fields, flc and options when set
-    kind = _legacy_kind(spec.kind) or repr(f"<class {spec.name!r}>")
-    s = (f"ControllerSpec(kind={kind}, derivative={spec.derivative!r}, N={spec.N!r}, "
-         f"saturate={spec.saturate!r}, tune_mf={spec.tune_mf!r}")
-    if spec.flc is not None:
-        s += f", flc={spec.flc!r}"
-    if spec.options:
-        s += f", options={dict(spec.options)!r}"
+    # ControllerSpec.__repr__ at 0112ed4: kind, the four FPID-era fields, flc and options
+    # when set.  A built-in's fields held what was given, else its declared default, else
+    # _LEGACY_DEFAULTS; a user's class (from a config) had every key in options and the
+    # fields at its declared defaults.
+    cls = spec.kind
+    given = spec.given()
+    builtin = is_builtin(cls)
+    decl = {**cls.declared_parameters(), **cls.declared_options()}
+    fields = {}
+    for f in _LEGACY_SPEC_FIELDS:
+        if builtin and f in given:
+            fields[f] = given[f]
+        elif f in decl:
+            fields[f] = decl[f].default
+        else:
+            fields[f] = _LEGACY_DEFAULTS[f]
+    own = _LEGACY_SPEC_FIELDS + ("flc",) if builtin else ()
+    flc = given.get("flc") if builtin else None
+    options = {k: v for k, v in sorted(given.items()) if k not in own}
+    kind = _legacy_kind(cls) or repr(f"<class {spec.name!r}>")
+    s = (f"ControllerSpec(kind={kind}, derivative={fields['derivative']!r}, N={fields['N']!r}, "
+         f"saturate={fields['saturate']!r}, tune_mf={fields['tune_mf']!r}")
+    if flc is not None:
+        s += f", flc={flc!r}"
+    if options:
+        s += f", options={options!r}"
     return s + ")"
 
 

@@ -25,14 +25,13 @@ per-candidate plant parameters, into the coefficient matrix (n_coef, P) the kern
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
 from .components import signals as S
-from .components.base import Component, ParamKind, Role, Section, State
+from .components.base import Component, ParamKind, Role, Section
 from .components.wiring import WIRING, Site, area_defaults
 from .components.fuzzy import PAPER_RULES
 from .controllers import ControllerSpec, area_controllers

@@ -12,7 +12,7 @@ apart by line style (area 1 solid, area 2 dashed, area 3 dotted).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 

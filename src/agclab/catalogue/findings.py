@@ -80,7 +80,7 @@ def _rank_finding(res: Mapping[str, Any], cid: str) -> dict:
     if c.get("note"):
         text += f"Undecided: {c['note']}."
     elif holds is None:
-        text += f"No run of either configuration found a stable candidate: undecided."
+        text += "No run of either configuration found a stable candidate: undecided."
     elif holds:
         text += f"{la} beats {lb} (significant at alpha = {c['alpha']:g} after Holm's correction)."
     elif c["better"] == "b":

@@ -4,7 +4,6 @@ results.json (in the style of ``agclab reproduce``, :mod:`agclab.report`)."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 

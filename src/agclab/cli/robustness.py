@@ -6,7 +6,6 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 
 from ..errors import OptionError
 from .common import (LOAD_CHOICES, OBJECTIVE_CHOICES, add_controller_arg, add_facts_arg, add_params_args,

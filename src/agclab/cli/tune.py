@@ -161,7 +161,6 @@ def add_compare_parser(subparsers) -> argparse.ArgumentParser:
 def problem_from_args(args):
     """The :class:`TuningProblem` an ``agclab tune`` command line describes."""
     from agclab.loads import LoadKind
-    from agclab.objectives import Objective
     from agclab.tuning.problem import build_problem
 
     system = system_from_args(args)

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..components import signals
 from ..errors import NetworkError
-from .case import GovernorKind, ReducedModel, corridor_inflow_b, corridor_outflow, open_case, reduce_case
+from .case import ReducedModel, corridor_inflow_b, corridor_outflow, open_case, reduce_case
 
 __all__ = ["LoadStep", "AreaMetrics", "Trajectories", "NetworkRun", "run_network", "run_reduced", "metrics",
            "oscillation_hz", "controller_values", "tie_mode"]

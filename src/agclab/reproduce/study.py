@@ -232,7 +232,6 @@ def _itae_definitions(tr) -> dict:
         return float(np.trapezoid(t * y, t))
     def iae(y):
         return float(np.trapezoid(y, t))
-    ace = sum(np.abs(tr[signals.ace(i)][:, 0]) for i in range(3))
     df = sum(np.abs(tr[signals.df(i)][:, 0]) for i in range(3))
     tie = sum(np.abs(tr[s][:, 0]) for s in ("P12", "P23", "P13"))
     d = {

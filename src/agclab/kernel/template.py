@@ -129,6 +129,24 @@ _FACT = np.array([float(np.prod(np.arange(1, k + 1))) for k in range(40)])
 '''
 
 
+def _kernel_head(name: str, sig_tail: str, B: int, doc: str) -> list[str]:
+    """The first lines of a kernel: the decorator, the signature every kernel shares (plus
+    the sampled AGC's ``sig_tail``), its docstring and the step constants."""
+    return [
+        "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
+        f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, "
+        f"stout{sig_tail}):",
+        f'    """{doc}; see agclab.codegen."""',
+        *(["    stack_align64()"] if ALIGN_STACK else []),
+        f"    B = {B}",
+        "    P = coef.shape[1]",
+        "    n_coef = coef.shape[0]",
+        "    n_seg = TS.shape[0]",
+        "    half = 0.5 * h",
+        "    h6 = h / 6.0",
+    ]
+
+
 def generate_source(cs, dt: float) -> str:
     """Python source of the kernels of ``cs`` at time step ``dt`` (delays in whole steps).
 
@@ -230,17 +248,7 @@ def generate_source(cs, dt: float) -> str:
 
     def function(name, stage, rec, sparse=False):
         return [
-        "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
-        f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, "
-        f"stout{sig_tail}):",
-        '    """Advance P candidates (columns of coef) block by block; see agclab.codegen."""',
-        *(["    stack_align64()"] if ALIGN_STACK else []),
-        f"    B = {em.B}",
-        "    P = coef.shape[1]",
-        "    n_coef = coef.shape[0]",
-        "    n_seg = TS.shape[0]",
-        "    half = 0.5 * h",
-        "    h6 = h / 6.0",
+        *_kernel_head(name, sig_tail, em.B, "Advance P candidates (columns of coef) block by block"),
         "    recording = stride > 0",
         "    n_rec = (n_steps // stride + 1) if recording else 0",
         "    for blk in range((P + B - 1) // B):",
@@ -354,17 +362,7 @@ def generate_source(cs, dt: float) -> str:
         lane_rows = em.size
         sub = SUB_BLOCK
         return [
-        "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)",
-        f"def {name}(coef, TS, LV, LM, h, n_steps, thr, obj, bound, df_limit, check_every, stride, REC, Jout, "
-        f"stout{sig_tail}):",
-        '    """Objectives and status of P candidates (columns of coef); see agclab.codegen."""',
-        *(["    stack_align64()"] if ALIGN_STACK else []),
-        f"    B = {em.B}",
-        "    P = coef.shape[1]",
-        "    n_coef = coef.shape[0]",
-        "    n_seg = TS.shape[0]",
-        "    half = 0.5 * h",
-        "    h6 = h / 6.0",
+        *_kernel_head(name, sig_tail, em.B, "Objectives and status of P candidates (columns of coef)"),
         "    nblk = (P + B - 1) // B",
         f"    WA = {_work_alloc(f'nblk * {lane_rows * em.B}', f'(nblk, {lane_rows * em.B})')}",
         "    STA = np.zeros((nblk, B), dtype=np.int8)",

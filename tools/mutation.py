@@ -79,6 +79,15 @@ DEVICE_FILES = ["src/agclab/components/storage/*.py", "src/agclab/components/sou
 DEVICE_TESTS = ["tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",
                 "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
 
+#: the fast tests of the benchmark statistics and the two-study comparison (no kernel, no study)
+BENCHMARK_TESTS = ["tests/test_benchmark_stats.py",
+                   "tests/test_benchmark_optimizers.py::test_agclabs_holm_is_the_step_down",
+                   "tests/test_optimizer_protocol.py::test_holm_worked_example",
+                   "tests/test_tuning_study.py::test_compare_values",
+                   "tests/test_tuning_bounds.py::test_mann_whitney_at_three_runs_is_never_significant",
+                   "tests/test_tuning_bounds.py::test_an_exact_test_that_cannot_reach_alpha_says_so",
+                   "tests/test_verdicts.py::test_benchmark_percentiles_never_print_a_stand_in_for_infinity"]
+
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "metrics": (["src/agclab/metrics.py"], ["tests/test_metrics.py"]),
@@ -108,8 +117,9 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
                        "test_series_csv_label_and_line_numbers", "test_table_series_refusals",
                        "test_ou_seed_and_mean_refusals", "test_stored_values_and_edges")]),
     "pareto": (["src/agclab/tuning/pareto.py"], ["tests/test_pareto.py"]),
-    "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"],
-                  ["tests/test_benchmark_optimizers.py"]),
+    # the kernel-free tests of the statistics (test_benchmark_optimizers.py's report tests run a
+    # whole benchmark, 5 optimisers x 3 runs, in a module fixture: minutes per mutant)
+    "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"], BENCHMARK_TESTS),
     "adapters": (["src/agclab/tuning/adapters/*.py"], ["tests/test_adapters.py"]),
 }
 

@@ -88,6 +88,13 @@ BENCHMARK_TESTS = ["tests/test_benchmark_stats.py",
                    "tests/test_tuning_bounds.py::test_an_exact_test_that_cannot_reach_alpha_says_so",
                    "tests/test_verdicts.py::test_benchmark_percentiles_never_print_a_stand_in_for_infinity"]
 
+#: the tests of pareto.py that run no study: dominance, the archive, the knee, the records
+PARETO_TESTS = ["tests/test_pareto_archive.py"] + [f"tests/test_pareto.py::{t}" for t in (
+    "test_non_dominated_is_the_definition", "test_non_dominated_agrees_with_pymoo_and_spans_blocks",
+    "test_archive_is_the_front_of_everything_evaluated", "test_knee_is_the_farthest_point_below_the_chord_or_plane",
+    "test_knee_closed_form_and_edge_cases",
+    "test_a_users_multi_objective_optimiser_gets_the_archive_and_the_exact_budget")]
+
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "metrics": (["src/agclab/metrics.py"], ["tests/test_metrics.py"]),
@@ -116,7 +123,9 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
                        "test_ou_refusals_name_the_field", "test_ou_fields_are_stored_as_floats_and_sigma_zero_is_allowed",
                        "test_series_csv_label_and_line_numbers", "test_table_series_refusals",
                        "test_ou_seed_and_mean_refusals", "test_stored_values_and_edges")]),
-    "pareto": (["src/agclab/tuning/pareto.py"], ["tests/test_pareto.py"]),
+    # the kernel-free tests (test_pareto.py's study tests take 10-160 s per mutant: lockstep,
+    # processes, Dask, five algorithms)
+    "pareto": (["src/agclab/tuning/pareto.py"], PARETO_TESTS),
     # the kernel-free tests of the statistics (test_benchmark_optimizers.py's report tests run a
     # whole benchmark, 5 optimisers x 3 runs, in a module fixture: minutes per mutant)
     "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"], BENCHMARK_TESTS),

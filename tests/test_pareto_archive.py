@@ -186,3 +186,56 @@ def test_pareto_record_names_the_objectives_and_adds_the_full_vector_where_it_di
     reordered = SimpleNamespace(objective_names=("itae", "effort"),
                                 full_params=lambda x: {"a.Ki": float(x[1]), "a.Kp": float(x[0])})
     assert all("full_params" in p for p in pareto_record(0, r, reordered)["front"])   # the order counts
+
+
+def test_batches_and_archives_larger_than_two_blocks():
+    """More than 2 x 256 rows on either side of a merge: 600 points on the line f1 + f2 = 1
+    (none dominates another) all enter; a point below them all then removes every one
+    (the archive is compared in blocks: a mutant that stops after the first block, or
+    loops over the columns, keeps rows 256 or 512 onwards); 600 points it dominates are
+    then all refused."""
+    t = np.arange(600) / 600.0
+    a = ParetoArchive(2)
+    a.add(np.c_[t, t], np.c_[t, 1.0 - t], 600)
+    assert a.F.shape == (600, 2) and a.order == list(range(600))
+    a.add(np.array([[9.0, 9.0]]), np.array([[-1.0, -1.0]]), 601)
+    assert a.order == [600] and a.F.tolist() == [[-1.0, -1.0]] and a.X.tolist() == [[9.0, 9.0]]
+    a.add(np.c_[t, t], np.c_[t, 1.0 - t], 1201)
+    assert a.order == [600] and a.hist_size == [600, 1, 1]
+
+
+def test_a_front_of_one_point():
+    """front_order of one row is [0] (a mutant returned no order for it, emptying a
+    one-point front); the run's result keeps that point."""
+    assert front_order([[3.0, 1.0]]).tolist() == [0]
+    a = ParetoArchive(2)
+    a.add(np.array([[0.5]]), np.array([[3.0, 1.0]]), 1)
+    r = a.result(**_common(("a.Ki",)))
+    assert r.F == ((3.0, 1.0),) and r.X == ((0.5,),) and knee_index(r.F) == 0
+
+
+def test_the_knee_does_not_depend_on_where_the_front_lies():
+    """(0, 64), (28, 34), (64, 0) normalise to (0, 1), (0.4375, 0.53125), (1, 0): sums 1,
+    0.96875, 1, so the knee is the middle point; shifted by 2^52 every coordinate is still
+    exact and so is F - z, so the knee is the same (a mutant normalising F + z instead of
+    F - z rounds the shifted sums and picks the first point)."""
+    F = np.array([[0.0, 64.0], [28.0, 34.0], [64.0, 0.0]])
+    shifted = F + 2.0 ** 52
+    assert np.array_equal(shifted - 2.0 ** 52, F)
+    assert knee_index(F) == 1 and knee_index(shifted) == 1
+
+
+def test_an_empty_batch_leaves_the_median_nan_without_a_warning():
+    """The progress median of an empty batch is nan, not numpy's 'Mean of empty slice'
+    warning (a mutant took the median of the empty column)."""
+    import warnings
+
+    a = ParetoArchive(2)
+    a.add(np.array([[0.1]]), np.array([[1.0, 2.0]]), 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a.add(np.zeros((0, 1)), np.zeros((0, 2)), 1)
+        a.add(np.array([[0.2], [0.3]]), np.array([[np.inf, 1.0], [np.inf, 0.0]]), 3)
+    assert a.median == math.inf
+    a.add(np.zeros((0, 1)), np.zeros((0, 2)), 3)
+    assert math.isnan(a.median)

@@ -95,6 +95,22 @@ PARETO_TESTS = ["tests/test_pareto_archive.py"] + [f"tests/test_pareto.py::{t}" 
     "test_knee_closed_form_and_edge_cases",
     "test_a_users_multi_objective_optimiser_gets_the_archive_and_the_exact_budget")]
 
+#: the adapters' tests that run on plain functions (no kernel), without pymoo's AGEMOEA (16 s)
+ADAPTER_TESTS = ([f"tests/test_adapters.py::test_every_listed_pymoo_algorithm_runs_to_the_exact_budget[{a}]"
+                  for a in ("GA", "DE", "PSO", "CMAES", "ES", "SRES", "ISRES", "G3PCX", "NSGA2", "NSGA3",
+                            "UNSGA3", "SMSEMOA", "SPEA2")]
+                 + [f"tests/test_adapters.py::{t}" for t in (
+                     "test_cma_restarts_when_it_stops_early", "test_nevergrad_sequential_optimisers_get_batches_of_one",
+                     "test_unknown_names_exit_2_with_the_valid_ones")]
+                 + [f"tests/test_adapters_optimise.py::{t}" for t in (
+                     "test_every_pymoo_algorithm_is_in_the_single_objective_sweep",
+                     "test_single_objective_optimiser_minimises_the_shifted_sphere[cma]",
+                     "test_single_objective_optimiser_minimises_the_shifted_sphere[nevergrad:TwoPointsDE]",
+                     "test_single_objective_optimiser_minimises_the_shifted_sphere[pymoo:GA]",
+                     "test_a_run_of_seed_0_repeats[cma]", "test_a_run_of_seed_0_repeats[nevergrad:TwoPointsDE]",
+                     "test_a_run_of_seed_0_repeats[pymoo:GA]",
+                     "test_multi_objective_algorithm_approaches_the_bi_sphere_front[NSGA2]")])
+
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "metrics": (["src/agclab/metrics.py"], ["tests/test_metrics.py"]),
@@ -129,7 +145,9 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     # the kernel-free tests of the statistics (test_benchmark_optimizers.py's report tests run a
     # whole benchmark, 5 optimisers x 3 runs, in a module fixture: minutes per mutant)
     "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"], BENCHMARK_TESTS),
-    "adapters": (["src/agclab/tuning/adapters/*.py"], ["tests/test_adapters.py"]),
+    # test_adapters.py's CLI, lockstep and Dask tests tune seed-paper (minutes per mutant);
+    # these minimise the sphere and check the budgets, seeds and refusals (not AGEMOEA: 16 s)
+    "adapters": (["src/agclab/tuning/adapters/*.py"], ADAPTER_TESTS),
 }
 
 #: targets whose tests are first reduced to those that need no compiled kernel and start no

@@ -76,7 +76,7 @@ CATALOGUE_FILES = ["src/agclab/components/controllers/oustaloup.py", "src/agclab
 CATALOGUE_TESTS = ["tests/test_catalogue_states.py", "tests/test_catalogue_controllers.py", "tests/test_catalogue_defaults.py",
                    "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
 DEVICE_FILES = ["src/agclab/components/storage/*.py", "src/agclab/components/sources/*.py"]
-DEVICE_TESTS = ["tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",
+DEVICE_TESTS = ["tests/test_device_equations.py", "tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",
                 "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
 
 #: the fast tests of the benchmark statistics and the two-study comparison (no kernel, no study)

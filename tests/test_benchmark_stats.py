@@ -204,6 +204,9 @@ def test_benchmark_optimizers_runs_one_study_per_optimiser_with_the_same_seed_an
     assert (head["problem"], head["budget"], head["seed"], head["runs"]) == (_Problem().describe(), 100, 7, 3)
     assert [o["label"] for o in head["optimizers"]] == ["de", "pymoo:GA"]
     assert head["optimizers"][0]["settings"] == opts[0].to_dict()
+    from agclab.tuning.base import agclab_version
+
+    assert head["version"] == agclab_version() == R["version"]
     assert R["seed"] == 7 and R["problem"] == _Problem().describe() and R["alpha"] == 0.1
     info = R["run_info"]
     assert (info["workers"], info["dask"], info["lockstep"], info["command"]) == (2, None, 3, "agclab x")
@@ -560,3 +563,68 @@ def test_compare_dirs_refuses_a_multi_objective_study(monkeypatch):
             _compare(monkeypatch, A, B)
         assert str(e.value) == (f"{who}: a multi-objective study (its result is the front in pareto.json); "
                                 "compare takes two single-objective studies")
+
+
+def test_the_environment_record_names_python_the_platform_and_each_librarys_version(monkeypatch):
+    """results.json's environment: Python's and the platform's strings, agclab's version,
+    and for each of numpy, scipy, numba, nevergrad, pymoo and cma the imported module's
+    ``__version__``, else the installed distribution's version, else nothing."""
+    import platform
+    import sys
+    import types
+    from importlib.metadata import PackageNotFoundError, version
+
+    from agclab.tuning.base import agclab_version
+    from agclab.tuning.benchmark import _environment
+
+    def installed(name):
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return None
+
+    monkeypatch.setitem(sys.modules, "numba", types.SimpleNamespace(__version__="9.9.9"))   # imported: its own
+    monkeypatch.setitem(sys.modules, "scipy", types.SimpleNamespace())                       # no __version__
+    monkeypatch.delitem(sys.modules, "cma", raising=False)                                   # not imported
+    env = _environment()
+    want = {"python": platform.python_version(), "platform": platform.platform(), "agclab": agclab_version(),
+            "numpy": np.__version__, "numba": "9.9.9"}
+    for mod in ("scipy", "nevergrad", "pymoo", "cma"):
+        if installed(mod) is not None:
+            want[mod] = installed(mod)
+    assert env == want
+    assert list(env)[:3] == ["python", "platform", "agclab"]
+    import importlib.metadata
+
+    def missing(name):
+        raise PackageNotFoundError(name)
+
+    monkeypatch.setattr(importlib.metadata, "version", missing)
+    monkeypatch.delitem(sys.modules, "pymoo", raising=False)
+    env = _environment()
+    assert "pymoo" not in env and "cma" not in env and "scipy" not in env and env["numba"] == "9.9.9"
+
+
+def test_compare_dirs_edge_cases_of_the_loop_and_the_labels(monkeypatch):
+    """Settings without ``n_objectives`` (an older or a user's family) are single-objective;
+    the same devices on both sides are the same loop (no info line; a missing plant hash
+    then falls back to the system hash); a side without controllers or devices is "none"
+    in the info and empty in its label, several are joined by "+" and ", "."""
+    A = _fake_study([1.0], plant_sha256=None, system_sha256="S1", devices=["ipfc"])
+    B = _fake_study([2.0], system_sha256="S2", devices=["ipfc"])
+    A.settings = SimpleNamespace()
+    c = _compare(monkeypatch, A, B)
+    assert c.warnings == ("the studies differ in system: 'S1' vs 'S2'",) and c.info == ()
+    A = _fake_study([1.0], controllers=["pid"], devices=["ipfc", "tcsc"])
+    B = _fake_study([2.0], controllers=None, devices=None)
+    c = _compare(monkeypatch, A, B)
+    assert c.info == ("the controllers differ: pid vs none (what this comparison compares)",
+                      "the FACTS devices in the loop differ: ipfc, tcsc vs none (what this comparison compares)")
+    assert (c.label_a, c.label_b) == ("A (de, pid)", "B (de, )")
+    c = _compare(monkeypatch, B, _fake_study([2.0], controllers=["i", "pi"]))
+    assert c.info[0] == "the controllers differ: none vs i+pi (what this comparison compares)"
+    assert (c.label_a, c.label_b) == ("A (de, )", "B (de, i+pi)")
+
+
+def test_slug_strips_dashes_only():
+    assert slug(":XNES:") == "XNES" and slug("x:X") == "x-X"

@@ -615,6 +615,7 @@ def test_compare_dirs_edge_cases_of_the_loop_and_the_labels(monkeypatch):
     A.settings = SimpleNamespace()
     c = _compare(monkeypatch, A, B)
     assert c.warnings == ("the studies differ in system: 'S1' vs 'S2'",) and c.info == ()
+    assert c.alpha == 0.05                                    # the default
     A = _fake_study([1.0], controllers=["pid"], devices=["ipfc", "tcsc"])
     B = _fake_study([2.0], controllers=None, devices=None)
     c = _compare(monkeypatch, A, B)

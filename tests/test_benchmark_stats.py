@@ -629,3 +629,67 @@ def test_compare_dirs_edge_cases_of_the_loop_and_the_labels(monkeypatch):
 
 def test_slug_strips_dashes_only():
     assert slug(":XNES:") == "XNES" and slug("x:X") == "x-X"
+
+
+def test_benchmark_defaults_problem_dask_and_the_run_info(tmp_path, monkeypatch):
+    """Without runs, seed and command: 30 runs of seed 0 and an empty command; the problem
+    and the Dask address reach run_study as given; the wall times are each study's and
+    the whole call's (between 0 and the call's duration); the folder's format is checked
+    like the rest of its header; finished_at is an ISO-8601 UTC time."""
+    import re
+    import time as _time
+
+    import agclab.tuning.benchmark as bm
+
+    problem = _Problem()
+    seen = []
+
+    def fake_run_study(p, *, settings, runs, seed, out, resume, workers, dask, lockstep, reporter):
+        seen.append((p, runs, seed, dask))
+        return _study(settings.label, [1.0, 2.0, 3.0])
+
+    monkeypatch.setattr(bm, "run_study", fake_run_study)
+    t0 = _time.perf_counter()
+    R = benchmark_optimizers(problem, [_settings("de"), _settings("pso")], out=tmp_path / "b", dask="tcp://x:1")
+    took = _time.perf_counter() - t0
+    assert seen == [(problem, 30, 0, "tcp://x:1")] * 2
+    info = R["run_info"]
+    assert info["command"] == "" and info["dask"] == "tcp://x:1"
+    assert 0.0 <= info["wall_s"] <= took
+    assert all(isinstance(v, float) and 0.0 <= v <= info["wall_s"] for v in info["study_wall_s"].values())
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ", info["finished_at"])
+    head_p = tmp_path / "b" / "benchmark.json"
+    head = json.loads(head_p.read_text())
+    head["format"] = "agclab-benchmark-optimizers/0"
+    head_p.write_text(json.dumps(head))
+    with pytest.raises(StudyError) as e:
+        benchmark_optimizers(problem, [_settings("de"), _settings("pso")], out=tmp_path / "b", resume=True)
+    assert "(differs in format);" in str(e.value)
+
+
+def test_analyse_at_two_runs_alpha_on_the_boundary_and_the_better_second():
+    """Friedman runs from 2 runs (k = 3); a p-value equal to alpha is not significant
+    (alpha is passed to each pairwise test too: at alpha = 0.001 five runs cannot decide,
+    and the pair's note says so); when the second of a pair is better it is named."""
+    R = analyse([_study(l, v) for l, v in (("de", [1.0, 2.0]), ("pso", [3.0, 5.0]), ("cma", [4.0, 6.0]))],
+                budget=100)
+    fr = stats.friedmanchisquare([1.0, 2.0], [3.0, 5.0], [4.0, 6.0])
+    assert R["friedman"]["statistic"] == float(fr.statistic) and R["friedman"]["p_value"] == float(fr.pvalue)
+    five = [("pso", [11.0, 12.0, 13.0, 14.0, 15.0]), ("de", [1.0, 2.0, 3.0, 4.0, 5.0]),
+            ("cma", [21.0, 22.0, 23.0, 24.0, 25.0])]
+    R = analyse([_study(l, v) for l, v in five], budget=100)
+    p01 = R["pairwise"][0]
+    assert (p01["a"], p01["b"], p01["significant"], p01["better"]) == ("pso", "de", True, "de")
+    fp, kp, ph = R["friedman"]["p_value"], R["kruskal"]["p_value"], p01["p_holm"]
+    for alpha, key in ((fp, "friedman"), (kp, "kruskal")):
+        assert analyse([_study(l, v) for l, v in five], budget=100, alpha=alpha)[key]["significant"] is False
+    assert analyse([_study(l, v) for l, v in five], budget=100, alpha=ph)["pairwise"][0]["significant"] is False
+    strict = analyse([_study(l, v) for l, v in five], budget=100, alpha=0.001)
+    assert strict["pairwise"][0]["note"] == (f"too few runs (n = 5) for this test: its smallest possible p is "
+                                             f"{2 / 252:.3g}, not below alpha = 0.001")
+
+
+def test_holm_caps_a_product_above_one_and_compare_values_default_labels():
+    assert list(holm([0.6, 0.9])) == [1.0, 1.0]          # 2 x 0.6 = 1.2, capped
+    c = compare_values([1.0, 2.0], [3.0, 4.0])
+    assert (c.label_a, c.label_b, c.alpha, c.objective, c.warnings, c.info) == ("A", "B", 0.05, None, (), ())

@@ -96,7 +96,8 @@ PARETO_TESTS = ["tests/test_pareto_archive.py"] + [f"tests/test_pareto.py::{t}" 
     "test_a_users_multi_objective_optimiser_gets_the_archive_and_the_exact_budget")]
 
 #: the adapters' tests that run on plain functions (no kernel), without pymoo's AGEMOEA (16 s)
-ADAPTER_TESTS = ([f"tests/test_adapters.py::test_every_listed_pymoo_algorithm_runs_to_the_exact_budget[{a}]"
+ADAPTER_TESTS = (["tests/test_adapter_settings.py"]
+                 + [f"tests/test_adapters.py::test_every_listed_pymoo_algorithm_runs_to_the_exact_budget[{a}]"
                   for a in ("GA", "DE", "PSO", "CMAES", "ES", "SRES", "ISRES", "G3PCX", "NSGA2", "NSGA3",
                             "UNSGA3", "SMSEMOA", "SPEA2")]
                  + [f"tests/test_adapters.py::{t}" for t in (

@@ -1,0 +1,52 @@
+"""Run test files on chosen mutants of a finished ``tools/mutation.py`` run, one forked
+pytest per mutant (how docs/testing.md's "killed by tests added after the run" were tried).
+
+Usage (from the repository root)::
+
+    python tools/mutation_check.py build/mutation/pareto NAMES.txt tests/test_pareto_archive.py
+
+``NAMES.txt`` holds one mutmut mutant name a line (``agclab.tuning.pareto.x_dominates__mutmut_2``;
+the names are in the run's ``survivors.txt``).  Each mutant is selected with mutmut's
+``MUTANT_UNDER_TEST`` and the run's ``mutants/src`` first on the import path; the tests are
+the work tree's (pass absolute paths or paths relative to the repository root).  Prints
+``NAME: killed`` (the tests failed), ``NAME: survived`` or ``NAME: rc=N``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) < 3:
+        print(__doc__)
+        return 2
+    run, names_file, *tests = argv
+    tests = [str(Path(t.split("::")[0]).resolve()) + ("::" + t.split("::", 1)[1] if "::" in t else "")
+             for t in tests]
+    rootdir = str(Path(tests[0].split("::")[0]).parent.parent)
+    names = [line.strip() for line in Path(names_file).read_text().splitlines() if line.strip()]
+    sys.path.insert(0, str(Path(run).resolve() / "mutants" / "src"))
+    os.chdir(run)
+    import pytest
+
+    import agclab.tuning  # noqa: F401  (imported once, before the forks)
+
+    for n in names:
+        pid = os.fork()
+        if pid == 0:
+            os.environ["MUTANT_UNDER_TEST"] = n
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 1)
+            os.dup2(devnull, 2)
+            os._exit(int(pytest.main(["-x", "-q", "-p", "no:cacheprovider", "--rootdir", rootdir, *tests])))
+        _, status = os.waitpid(pid, 0)
+        rc = os.waitstatus_to_exitcode(status)
+        print(f"{n}: {'survived' if rc == 0 else 'killed' if rc == 1 else f'rc={rc}'}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -76,8 +76,41 @@ CATALOGUE_FILES = ["src/agclab/components/controllers/oustaloup.py", "src/agclab
 CATALOGUE_TESTS = ["tests/test_catalogue_states.py", "tests/test_catalogue_controllers.py", "tests/test_catalogue_defaults.py",
                    "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
 DEVICE_FILES = ["src/agclab/components/storage/*.py", "src/agclab/components/sources/*.py"]
-DEVICE_TESTS = ["tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",
+DEVICE_TESTS = ["tests/test_device_equations.py", "tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",
                 "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
+
+#: the fast tests of the benchmark statistics and the two-study comparison (no kernel, no study)
+BENCHMARK_TESTS = ["tests/test_benchmark_stats.py",
+                   "tests/test_benchmark_optimizers.py::test_agclabs_holm_is_the_step_down",
+                   "tests/test_optimizer_protocol.py::test_holm_worked_example",
+                   "tests/test_tuning_study.py::test_compare_values",
+                   "tests/test_tuning_bounds.py::test_mann_whitney_at_three_runs_is_never_significant",
+                   "tests/test_tuning_bounds.py::test_an_exact_test_that_cannot_reach_alpha_says_so",
+                   "tests/test_verdicts.py::test_benchmark_percentiles_never_print_a_stand_in_for_infinity"]
+
+#: the tests of pareto.py that run no study: dominance, the archive, the knee, the records
+PARETO_TESTS = ["tests/test_pareto_archive.py"] + [f"tests/test_pareto.py::{t}" for t in (
+    "test_non_dominated_is_the_definition", "test_non_dominated_agrees_with_pymoo_and_spans_blocks",
+    "test_archive_is_the_front_of_everything_evaluated", "test_knee_is_the_farthest_point_below_the_chord_or_plane",
+    "test_knee_closed_form_and_edge_cases",
+    "test_a_users_multi_objective_optimiser_gets_the_archive_and_the_exact_budget")]
+
+#: the adapters' tests that run on plain functions (no kernel), without pymoo's AGEMOEA (16 s)
+ADAPTER_TESTS = (["tests/test_adapter_settings.py"]
+                 + [f"tests/test_adapters.py::test_every_listed_pymoo_algorithm_runs_to_the_exact_budget[{a}]"
+                  for a in ("GA", "DE", "PSO", "CMAES", "ES", "SRES", "ISRES", "G3PCX", "NSGA2", "NSGA3",
+                            "UNSGA3", "SMSEMOA", "SPEA2")]
+                 + [f"tests/test_adapters.py::{t}" for t in (
+                     "test_cma_restarts_when_it_stops_early", "test_nevergrad_sequential_optimisers_get_batches_of_one",
+                     "test_unknown_names_exit_2_with_the_valid_ones")]
+                 + [f"tests/test_adapters_optimise.py::{t}" for t in (
+                     "test_every_pymoo_algorithm_is_in_the_single_objective_sweep",
+                     "test_single_objective_optimiser_minimises_the_shifted_sphere[cma]",
+                     "test_single_objective_optimiser_minimises_the_shifted_sphere[nevergrad:TwoPointsDE]",
+                     "test_single_objective_optimiser_minimises_the_shifted_sphere[pymoo:GA]",
+                     "test_a_run_of_seed_0_repeats[cma]", "test_a_run_of_seed_0_repeats[nevergrad:TwoPointsDE]",
+                     "test_a_run_of_seed_0_repeats[pymoo:GA]",
+                     "test_multi_objective_algorithm_approaches_the_bi_sphere_front[NSGA2]")])
 
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
@@ -107,10 +140,15 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
                        "test_ou_refusals_name_the_field", "test_ou_fields_are_stored_as_floats_and_sigma_zero_is_allowed",
                        "test_series_csv_label_and_line_numbers", "test_table_series_refusals",
                        "test_ou_seed_and_mean_refusals", "test_stored_values_and_edges")]),
-    "pareto": (["src/agclab/tuning/pareto.py"], ["tests/test_pareto.py"]),
-    "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"],
-                  ["tests/test_benchmark_optimizers.py"]),
-    "adapters": (["src/agclab/tuning/adapters/*.py"], ["tests/test_adapters.py"]),
+    # the kernel-free tests (test_pareto.py's study tests take 10-160 s per mutant: lockstep,
+    # processes, Dask, five algorithms)
+    "pareto": (["src/agclab/tuning/pareto.py"], PARETO_TESTS),
+    # the kernel-free tests of the statistics (test_benchmark_optimizers.py's report tests run a
+    # whole benchmark, 5 optimisers x 3 runs, in a module fixture: minutes per mutant)
+    "benchmark": (["src/agclab/tuning/benchmark.py", "src/agclab/tuning/compare.py"], BENCHMARK_TESTS),
+    # test_adapters.py's CLI, lockstep and Dask tests tune seed-paper (minutes per mutant);
+    # these minimise the sphere and check the budgets, seeds and refusals (not AGEMOEA: 16 s)
+    "adapters": (["src/agclab/tuning/adapters/*.py"], ADAPTER_TESTS),
 }
 
 #: targets whose tests are first reduced to those that need no compiled kernel and start no

@@ -499,7 +499,13 @@ def _fake_study(objectives, optimizer="de", n_objectives=1, **problem):
 def _compare(monkeypatch, A, B, **kw):
     import agclab.tuning.compare as cm
 
+    import agclab.tuning.records as rec
+    from agclab.tuning.identity import IDENTITY_FORMAT
+
     monkeypatch.setattr(cm, "load_study", lambda d: {"a": A, "b": B}[str(d)])
+    # both folders of today's identity format (their plants compared by hash; the
+    # cross-format case is tests/test_study_identity.py's)
+    monkeypatch.setattr(rec, "read_header", lambda path: {"format": IDENTITY_FORMAT})
     return compare_dirs("a", "b", **kw)
 
 

@@ -14,16 +14,20 @@ the work tree's (pass absolute paths or paths relative to the repository root). 
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 from pathlib import Path
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) < 3:
-        print(__doc__)
-        return 2
-    run, names_file, *tests = argv
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0] + " " + __doc__.splitlines()[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", help="the folder of a finished run (build/mutation/<target>)")
+    ap.add_argument("names", help="a file of mutant names, one a line (from the run's survivors.txt)")
+    ap.add_argument("tests", nargs="+", help="test files or node ids to run on each mutant")
+    a = ap.parse_args(argv)
+    run, names_file, tests = a.run, a.names, a.tests
     tests = [str(Path(t.split("::")[0]).resolve()) + ("::" + t.split("::", 1)[1] if "::" in t else "")
              for t in tests]
     rootdir = str(Path(tests[0].split("::")[0]).parent.parent)

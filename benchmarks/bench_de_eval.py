@@ -27,7 +27,11 @@ from pathlib import Path
 
 CHILD = r'''
 import json, sys, time
-from agclab import controller_class, load_builtin
+from agclab import load_builtin
+try:
+    from agclab import controller_class
+except ImportError:  # a checkout from before kinds were classes (issue 23): the enum took the name
+    from agclab import ControllerKind as controller_class
 from agclab.tuning import DESettings, differential_evolution
 from agclab.tuning.problem import build_problem
 p = build_problem(load_builtin("seed-paper"), controller_class(sys.argv[1]), facts=True).with_threads(1)

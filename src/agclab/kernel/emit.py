@@ -126,19 +126,24 @@ class Emitter:
         self.n_tmp = 0
         self.refs: dict[int, int] = {}
 
-    def count(self, roots) -> None:
-        """Reference counts over the resolved graph (a node used twice gets a local)."""
+    def count(self, roots) -> list:
+        """Reference counts over the resolved graph (a node used twice gets a local);
+        returns the nodes reached from ``roots``, each once, in the order of the walk
+        (depth first, the last child first)."""
         done: set[int] = set()
+        reached = []
         stack = list(roots)
         while stack:
             e = stack.pop()
             if id(e) in done:
                 continue
             done.add(id(e))
+            reached.append(e)
             for c in self._children(e):
                 self.refs[id(c)] = self.refs.get(id(c), 0) + 1
                 if id(c) not in done:
                     stack.append(c)
+        return reached
 
     def _children(self, e):
         if e.op == "signal":
@@ -292,11 +297,11 @@ def emit_rhs(em: Emitter, S: list[str], K: list[str], out: list[str], ind: str,
     integrands = {Integrand.ABS_ACE: ia, Integrand.SQ_ACE: iq, Integrand.FREQ_TIE: if_, Integrand.EFFORT: iu}
     roots = list(g.derivs) + list(integrands.values()) + [E.Expr("signal", (), s) for s in sig_names]
     roots_k = [d.args[1] if (lawson and d.op == "decay") else d for d in g.derivs]
-    em.count(roots + roots_k)
+    reached = em.count(roots + roots_k)
     for i, d in enumerate(roots_k):
         em.name(d, K[i])
     # define the shared values in the order they were written (each after what it needs)
-    shared = [n for n in _reachable(em, roots + roots_k)
+    shared = [n for n in reached
               if not _leaf(n) and (id(n) in em.names or em.refs.get(id(n), 0) > 1)]
     for n in sorted(shared, key=lambda n: n.seq):
         em.code(n)
@@ -323,20 +328,6 @@ def _effort_terms(cs) -> list:
             if src.area == a:  # its injection covers part of the load
                 d = d + E.Expr("signal", (), src.name)
         out.append(d)
-    return out
-
-
-def _reachable(em: Emitter, roots):
-    seen: set[int] = set()
-    out = []
-    stack = list(roots)
-    while stack:
-        e = stack.pop()
-        if id(e) in seen:
-            continue
-        seen.add(id(e))
-        out.append(e)
-        stack.extend(em._children(e))
     return out
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ..components import expr as E
 from ..objectives import Objective
-from .emit import Emitter, _leaf, _reachable, emit_rhs
+from .emit import Emitter, _leaf, emit_rhs
 from .lanes import DecayField as F
 from .lanes import RunColumn as R
 from .lanes import Status
@@ -96,8 +96,7 @@ def emit_signal_pass(em: Emitter, ind: str) -> list[str]:
     # compile and then find dead)
     em.begin(S, out, ind, "", "0")
     roots = [E.Expr("signal", (), s) for s in em.cs.signal_names]
-    em.count(roots)
-    shared = [e for e in _reachable(em, roots) if not _leaf(e) and em.refs.get(id(e), 0) > 1]
+    shared = [e for e in em.count(roots) if not _leaf(e) and em.refs.get(id(e), 0) > 1]
     for e in sorted(shared, key=lambda e: e.seq):
         em.code(e)
     sg = {s: em.code(E.Expr("signal", (), s)) for s in em.cs.signal_names}
@@ -313,8 +312,7 @@ def emit_sample(em: Emitter, ind: str) -> tuple[list[str], list[str]]:
     L = lambda s_: out.append(ind + s_)  # noqa: E731
     em.begin([em.w(em.oX + i) for i in range(cs.n_states)], out, ind, tag="_h", stage="0")
     roots = [e for _, e in g.held_inputs] + [e for _, e in g.held_outputs]
-    em.count(roots)
-    reached = _reachable(em, roots)
+    reached = em.count(roots)
     # a live input reading a held output (a unit with a feedthrough) reads the value held so far
     outs = {nm for nm, _ in g.held_outputs}
     for nm in sorted({n.value for n in reached if n.op == "input" and n.value in outs}):

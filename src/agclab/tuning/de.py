@@ -80,7 +80,7 @@ from agclab.tuning.base import (
     apply_bounds,
 )
 from agclab.tuning.driver import PopulationSearch, drive, population_steps, variable_names
-from agclab.tuning.optimizer import GenerationSettings
+from agclab.tuning.optimizer import GenerationSettings, _is_int
 from agclab.tuning.result import Optimizer, RunResult
 
 __all__ = [
@@ -204,10 +204,6 @@ class DESettings(GenerationSettings):
               names: Sequence[str] | None = None, callback: ProgressCallback | None = None):
         """:func:`de_steps` with these settings (the :class:`OptimizerSettings` protocol)."""
         return de_steps(lower, upper, self, seed=seed, names=names, callback=callback)
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
 
 
 def _finite(v: Any) -> bool:

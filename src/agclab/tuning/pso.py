@@ -55,9 +55,9 @@ from agclab.tuning.base import (
     accepts_thresholds as _accepts_thresholds,
     apply_bounds,
 )
-from agclab.tuning.de import _finite, _is_int
+from agclab.tuning.de import _finite
 from agclab.tuning.driver import PopulationSearch, drive, population_steps
-from agclab.tuning.optimizer import GenerationSettings
+from agclab.tuning.optimizer import GenerationSettings, _is_int
 from agclab.tuning.result import Optimizer, RunResult
 
 __all__ = [

@@ -15,66 +15,40 @@ from __future__ import annotations
 __all__ = ["df", "ace", "dace", "ptie", "dptie", "pgen", "u", "uc", "pm", "pt", "flow", "dflow", "dline"]
 
 
-def df(area: int) -> str:
-    """Frequency deviation of an area (Hz): ``df1``."""
-    return f"df{area + 1}"
+def _named(name: str, doc: str, fmt):
+    """A signal-name function ``name`` with docstring ``doc``: ``fmt`` gives the text."""
+    fmt.__name__ = fmt.__qualname__ = name
+    fmt.__doc__ = doc
+    return fmt
 
 
-def ace(area: int) -> str:
-    """Area control error (pu): ``ace1``."""
-    return f"ace{area + 1}"
+def _per_area(name: str, prefix: str, doc: str):
+    """``name(area) -> "<prefix><area + 1>"``."""
+    return _named(name, doc, lambda area: f"{prefix}{area + 1}")
 
 
-def dace(area: int) -> str:
-    """The exact time derivative of the ACE (pu/s): ``dace1``."""
-    return f"dace{area + 1}"
+def _per_unit(name: str, prefix: str, doc: str):
+    """``name(area, unit) -> "<prefix><area + 1>.<unit + 1>"``."""
+    return _named(name, doc, lambda area, unit: f"{prefix}{area + 1}.{unit + 1}")
 
 
-def ptie(area: int) -> str:
-    """Net tie-line outflow of an area (pu; the sum of its lines' flows): ``Ptie1``."""
-    return f"Ptie{area + 1}"
+def _per_line(name: str, prefix: str, doc: str):
+    """``name(line) -> "<prefix><line>"`` for a line's label (``line12``)."""
+    return _named(name, doc, lambda line: f"{prefix}{line}")
 
 
-def dptie(area: int) -> str:
-    """Time derivative of :func:`ptie` (pu/s): ``dPtie1``."""
-    return f"dPtie{area + 1}"
-
-
-def pgen(area: int) -> str:
-    """Sum of the powers entering an area's balance (units, storage, sources; pu): ``Pgen1``."""
-    return f"Pgen{area + 1}"
-
-
-def u(area: int) -> str:
-    """The AGC signal the units of an area get (after a communication delay, if any): ``u1``."""
-    return f"u{area + 1}"
-
-
-def uc(area: int) -> str:
-    """The controller's output of an area (before the delay): ``uc1``."""
-    return f"uc{area + 1}"
-
-
-def pm(area: int, unit: int) -> str:
-    """Mechanical power of a unit (pu): ``Pm1.1``."""
-    return f"Pm{area + 1}.{unit + 1}"
-
-
-def pt(area: int, unit: int) -> str:
-    """The quantity a unit's generation rate constraint limits (pu): ``Pt1.1``."""
-    return f"Pt{area + 1}.{unit + 1}"
-
-
-def flow(line: str) -> str:
-    """The port the FACTS devices on a line add their flow to (an open sum the line reads)."""
-    return f"flow:{line}"
-
-
-def dflow(line: str) -> str:
-    """The port of the derivative of :func:`flow`."""
-    return f"dflow:{line}"
-
-
-def dline(line: str) -> str:
-    """Time derivative of a line's flow (pu/s): ``dline12``."""
-    return f"d{line}"
+df = _per_area("df", "df", "Frequency deviation of an area (Hz): ``df1``.")
+ace = _per_area("ace", "ace", "Area control error (pu): ``ace1``.")
+dace = _per_area("dace", "dace", "The exact time derivative of the ACE (pu/s): ``dace1``.")
+ptie = _per_area("ptie", "Ptie", "Net tie-line outflow of an area (pu; the sum of its lines' flows): ``Ptie1``.")
+dptie = _per_area("dptie", "dPtie", "Time derivative of :func:`ptie` (pu/s): ``dPtie1``.")
+pgen = _per_area("pgen", "Pgen",
+                 "Sum of the powers entering an area's balance (units, storage, sources; pu): ``Pgen1``.")
+u = _per_area("u", "u", "The AGC signal the units of an area get (after a communication delay, if any): ``u1``.")
+uc = _per_area("uc", "uc", "The controller's output of an area (before the delay): ``uc1``.")
+pm = _per_unit("pm", "Pm", "Mechanical power of a unit (pu): ``Pm1.1``.")
+pt = _per_unit("pt", "Pt", "The quantity a unit's generation rate constraint limits (pu): ``Pt1.1``.")
+flow = _per_line("flow", "flow:",
+                 "The port the FACTS devices on a line add their flow to (an open sum the line reads).")
+dflow = _per_line("dflow", "dflow:", "The port of the derivative of :func:`flow`.")
+dline = _per_line("dline", "d", "Time derivative of a line's flow (pu/s): ``dline12``.")

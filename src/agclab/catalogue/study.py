@@ -45,7 +45,7 @@ from agclab.errors import OptionError
 from agclab.model import kind_label
 from agclab.catalogue.configs import (COMPARISONS, CONFIG_BY_KEY, CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS,
                                      Comparison, Config, Scenario)
-from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, num, resolve_budget
+from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, flag_if_changed, num, resolve_budget
 
 __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", "STORAGE_KEYS", "Comparison",
            "COMPARISONS", "CatalogueOptions", "run_catalogue", "SCHEMA_ID", "QUICK", "FULL", "problem_of"]
@@ -280,8 +280,8 @@ def run_catalogue(options: CatalogueOptions):
     document without ``report``, and the trajectories of the bests for the figures)."""
     import agclab
     from agclab.objectives import Objective
-    from agclab.studies.kit import (Progress, abort, config_seed, default_workers, environment, finish, open_out, tune,
-                                    tuned_doc, utc)
+    from agclab.studies.kit import (Progress, config_seed, default_workers, environment, finish, open_out, tune,
+                                    tuned_doc, tuning_stage, utc)
     from agclab.tuning import DESettings, Optimizer
     from agclab.tuning.study import cpu_count
 
@@ -307,7 +307,7 @@ def run_catalogue(options: CatalogueOptions):
     tuning_wall: dict[str, float] = {}
     compile_s = 0.0
     resumed = 0
-    try:
+    with tuning_stage(warmer, prog, "responses"):
         for cfg in CONFIGS:
             t0 = time.perf_counter()
             problem = tuned_problems[cfg.key]
@@ -335,12 +335,6 @@ def run_catalogue(options: CatalogueOptions):
                 **tuned_doc(problem, de, sr, cseed, cfg.key, _summary(sr), sr.full_params[sr.best_position]),
                 "n_states": int(cs.n_states),
             }
-    except BaseException:
-        abort(warmer, prog)
-        raise
-    if warmer is not None:
-        warmer.join()
-    prog.stage_name("responses")
 
     t0 = time.perf_counter()
     traces: dict[str, Any] = {}
@@ -399,17 +393,5 @@ def run_catalogue(options: CatalogueOptions):
 
 
 def _argv_of(o: CatalogueOptions) -> list[str]:
-    a = ["--quick"] if o.quick else []
-    a += ["--runs", str(o.runs), "--pop", str(o.pop), "--generations", str(o.generations), "--seed", str(o.seed)]
-    if o.horizon != 50.0:
-        a += ["--horizon", f"{o.horizon:g}"]
-    if o.dt != 0.01:
-        a += ["--dt", f"{o.dt:g}"]
-    if o.alpha != 0.05:
-        a += ["--alpha", f"{o.alpha:g}"]
-    if o.tuning:
-        from agclab.tuning.bounds import request_args
-
-        a += request_args(o.tuning)
-    a += ["--out", str(o.out)]
-    return a
+    return o.argv([*flag_if_changed("--horizon", o.horizon, 50.0), *flag_if_changed("--dt", o.dt, 0.01),
+                   *flag_if_changed("--alpha", o.alpha, 0.05)])

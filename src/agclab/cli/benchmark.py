@@ -8,11 +8,9 @@ import sys
 
 from agclab.errors import OptionError
 
-from .common import LOAD_CHOICES as _LOADS
 from .common import OBJECTIVE_CHOICES as _OBJECTIVES
-from .common import (add_bounds_args, add_controller_arg, add_facts_arg, add_load_csv_mode_arg, add_plant_args,
-                     add_source_args,
-                     tuning_inputs_from_args)
+from .common import (add_bounds_args, add_controller_arg, add_facts_arg, add_parallel_args, add_plant_args,
+                     add_source_args, add_tuning_load_args, tuning_inputs_from_args)
 
 __all__ = ["add_benchmark_parser", "cmd_benchmark", "DEFAULT_OPTIMIZERS"]
 
@@ -48,10 +46,7 @@ def add_benchmark_parser(subparsers) -> argparse.ArgumentParser:
                    help="study seed; run k has the same derived seed for every optimiser (default 0)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--resume", action="store_true", help="continue an interrupted benchmark in DIR")
-    par = p.add_mutually_exclusive_group()
-    par.add_argument("--workers", type=int, metavar="N",
-                     help="local worker processes (default: one per core; 1 = this process)")
-    par.add_argument("--dask", metavar="ADDRESS|local", help="run on a Dask scheduler, or 'local' for a LocalCluster")
+    add_parallel_args(p)
     p.add_argument("--lockstep", type=int, default=1, metavar="K",
                    help="runs per lockstep group (default 1, so that each run's wall time is its own; "
                         "larger is faster and gives the same results)")
@@ -59,12 +54,7 @@ def add_benchmark_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-svg", action="store_true", help="write PNG figures only")
     g = p.add_argument_group("the problem (as for tune)")
     g.add_argument("--objective", choices=_OBJECTIVES, default="itae", help="integral index (default itae)")
-    g.add_argument("--load", choices=_LOADS, default="step", help="load scenario (default: the paper's step)")
-    g.add_argument("--load-csv", metavar="FILE", help="load time series per area from CSV (instead of --load)")
-    add_load_csv_mode_arg(g)
-    g.add_argument("--load-seed", type=int, default=0, metavar="N", help="seed of a random load scenario")
-    g.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS", help="simulated time (default 50)")
-    g.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="integration step (default 0.01)")
+    add_tuning_load_args(g)
     g.add_argument("--tune-mf", action="store_true", help="fpid: also tune the membership-function peaks")
     g.add_argument("--no-early-termination", action="store_true",
                    help="simulate every DE/PSO trial to the end (same results, slower)")

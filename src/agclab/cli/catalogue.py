@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from agclab.cli.common import add_time_args
 from agclab.cli.reproduce import add_report_flags, add_study_flags, study_options
 
 __all__ = ["add_catalogue_parser", "cmd_catalogue"]
@@ -23,8 +24,7 @@ def add_catalogue_parser(subparsers) -> argparse.ArgumentParser:
                     "A12), the responses of each configuration's best, every sentence from the measured numbers.")
     add_study_flags(p, quick=(3, 20, 20), out="results/catalogue", runs_of="per configuration",
                     workers_help="local worker processes (default: one per core; this process for small budgets)")
-    p.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS", help="simulated time (default 50)")
-    p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="integration step (default 0.01)")
+    add_time_args(p)
     p.add_argument("--alpha", type=float, default=0.05,
                    help="significance level of the rank tests, after Holm's correction (default 0.05)")
     add_report_flags(p)

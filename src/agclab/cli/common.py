@@ -26,7 +26,9 @@ __all__ = ["Parser", "one_line", "CONTROLLER_CHOICES", "TUNABLE_CONTROLLER_CHOIC
            "system_from_args", "load_from_args", "params_from_args", "controllers_from_args",
            "controller_label", "parse_band", "finite_or_none", "add_plant_args", "plant_from_args",
            "STORAGE_CHOICES", "add_bounds_args", "parse_bound", "parse_fix", "tuning_inputs_from_args",
-           "tuning_layers", "display_label", "add_facts_arg", "facts_note", "add_load_csv_mode_arg", "load_csv_from_args"]
+           "tuning_layers", "display_label", "add_facts_arg", "facts_note", "add_load_csv_mode_arg",
+           "load_csv_from_args",
+           "add_time_args", "add_interconnection_args", "add_parallel_args", "add_tuning_load_args"]
 
 
 def _choices(enum) -> tuple[str, ...]:
@@ -278,6 +280,47 @@ def add_load_csv_mode_arg(p) -> None:
                    help="how --load-csv fills the time between samples: linear (default, a straight line) "
                         "or hold (each sample's value until the next: sample-and-hold, as SCADA records); "
                         "a time given twice is a step in either")
+
+
+def add_time_args(p, *, horizon: float | None = 50.0) -> None:
+    """``--horizon SECONDS`` (default ``horizon``; None: the command declares its own) and
+    ``--dt SECONDS``."""
+    if horizon is not None:
+        p.add_argument("--horizon", type=float, default=horizon, metavar="SECONDS",
+                       help=f"simulated time (default {horizon:g} s)")
+    p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="RK4 step (default 0.01 s)")
+
+
+def add_interconnection_args(p, what: str) -> None:
+    """``--interconnection NAME`` (choices and epsilon1 from :class:`agclab.standards.Interconnection`)
+    and ``--epsilon1 HZ``; ``what`` says what the interconnection's epsilon1 is used for."""
+    from ..standards import Interconnection
+
+    eps = ", ".join(f"{ic.value} {ic.epsilon1_hz:g}" for ic in Interconnection)
+    p.add_argument("--interconnection", choices=_choices(Interconnection), default=Interconnection.EASTERN.value,
+                   help=f"the interconnection whose NERC epsilon1 {what} (default eastern; Hz: {eps})")
+    p.add_argument("--epsilon1", type=float, default=None, metavar="HZ",
+                   help="epsilon1 of CPS1 and BAAL, Hz (overrides --interconnection's)")
+
+
+def add_parallel_args(p, workers_help: str = "local worker processes (default: one per core; 1 = this process)",
+                      ) -> None:
+    """``--workers N`` or ``--dask ADDRESS|local`` (not both)."""
+    par = p.add_mutually_exclusive_group()
+    par.add_argument("--workers", type=int, default=None, metavar="N", help=workers_help)
+    par.add_argument("--dask", default=None, metavar="ADDRESS|local",
+                     help="run on a Dask scheduler, or 'local' for a LocalCluster")
+
+
+def add_tuning_load_args(g) -> None:
+    """The load and time of a tuning problem (``tune``, ``benchmark-optimizers``): ``--load``,
+    ``--load-csv`` with ``--load-csv-mode``, ``--load-seed``, ``--horizon``, ``--dt``."""
+    g.add_argument("--load", choices=LOAD_CHOICES, default="step", help="load scenario (default: the paper's step)")
+    g.add_argument("--load-csv", metavar="FILE", help="load time series per area from CSV (instead of --load)")
+    add_load_csv_mode_arg(g)
+    g.add_argument("--load-seed", type=int, default=0, metavar="N",
+                   help="seed of a random load scenario, as simulate's --seed (default 0)")
+    add_time_args(g)
 
 
 def load_csv_from_args(args, system):

@@ -8,10 +8,10 @@ import math
 import sys
 
 from ..errors import OptionError
-from .common import (LOAD_CHOICES, OBJECTIVE_CHOICES, add_controller_arg, add_facts_arg, add_params_args,
+from .common import (LOAD_CHOICES, OBJECTIVE_CHOICES, add_controller_arg, add_facts_arg, add_params_args, add_time_args,
                      add_plant_args, add_source_args, add_units_arg, controller_label, controllers_from_args,
-                     display_label, load_from_args, params_from_args, parse_band, plant_from_args,
-                     system_from_args, units_from_args)
+                     display_label, load_from_args, params_from_args, parse_band, plant_from_args, system_from_args,
+                     units_from_args)
 
 __all__ = ["add_robustness_parser", "cmd_robustness"]
 
@@ -45,8 +45,7 @@ def add_robustness_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--objective", choices=OBJECTIVE_CHOICES, default="itae", help="objective reported (default itae)")
     p.add_argument("--load", choices=LOAD_CHOICES, default="step", help="load scenario (default step)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of a random load pattern (default 0)")
-    p.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS", help="simulated time (default 50 s)")
-    p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="RK4 step (default 0.01 s)")
+    add_time_args(p)
     p.add_argument("--no-metrics", action="store_true",
                    help="objectives only (skip recording trajectories for settling time / under- / overshoot)")
     p.add_argument("--metric-samples", type=int, default=None, metavar="N",

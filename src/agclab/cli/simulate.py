@@ -10,9 +10,9 @@ from typing import Any
 
 from ..components import signals as sig
 from ..errors import OptionError
-from .common import (LOAD_CHOICES, add_controller_arg, add_facts_arg, add_load_csv_mode_arg, add_params_args,
-                     add_plant_args, add_source_args, add_units_arg, controller_label, controllers_from_args,
-                     display_label, finite_or_none, load_from_args, params_from_args, parse_band,
+from .common import (LOAD_CHOICES, add_controller_arg, add_facts_arg, add_interconnection_args, add_load_csv_mode_arg,
+                     add_params_args, add_plant_args, add_time_args, add_source_args, add_units_arg, controller_label,
+                     controllers_from_args, display_label, finite_or_none, load_from_args, params_from_args, parse_band,
                      plant_from_args, system_from_args, units_from_args)
 
 __all__ = ["add_simulate_parser", "simulate_command", "cmd_simulate"]
@@ -346,8 +346,7 @@ def add_simulate_parser(sub) -> argparse.ArgumentParser:
                     help="load time series: header row, then time (s) and one column per area (pu)")
     add_load_csv_mode_arg(p)
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the random load patterns (default 0)")
-    p.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS", help="simulated time (default 50 s)")
-    p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="RK4 step (default 0.01 s)")
+    add_time_args(p)
     p.add_argument("--substeps", type=int, default=1, metavar="K",
                    help="RK4 steps per dt (default 1); 4 gives fuzzy-loop signals to ~1e-6 at 4x the cost")
     p.add_argument("--stride", "--every", dest="stride", type=int, default=None, metavar="K",
@@ -367,11 +366,7 @@ def add_simulate_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--standards", action="store_true",
                    help="add NERC BAL-001 scores per area (CPS1, CPS2 with L10, BAAL minutes) from clock-minute "
                         "averages of the trajectory; needs --horizon >= 60 s (CPS2: >= 600 s and --epsilon10)")
-    p.add_argument("--interconnection", choices=("eastern", "western", "ercot", "quebec"), default="eastern",
-                   help="the interconnection whose NERC epsilon1 --standards uses (default eastern: 0.018 Hz; "
-                        "western 0.0228, ercot 0.030, quebec 0.021)")
-    p.add_argument("--epsilon1", type=float, default=None, metavar="HZ",
-                   help="epsilon1 of CPS1 and BAAL, Hz (overrides --interconnection's)")
+    add_interconnection_args(p, "--standards uses")
     p.add_argument("--epsilon10", type=float, default=None, metavar="HZ",
                    help="epsilon10 of CPS2's L10, Hz (no built-in value: without it CPS2 and L10 are null)")
     add_units_arg(p)

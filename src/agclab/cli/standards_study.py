@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from agclab.cli.common import add_interconnection_args, add_time_args
 from agclab.cli.reproduce import add_report_flags, add_study_flags, study_options
 
 __all__ = ["add_standards_study_parser", "cmd_standards_study"]
@@ -36,13 +37,10 @@ def add_standards_study_parser(subparsers) -> argparse.ArgumentParser:
                    help="the regulation run scored and CPS1-tuned on (default 3600; at least 120)")
     p.add_argument("--agc-periods", default="2,4", metavar="S[,S...]",
                    help="AGC cycles T_s, s, each a whole multiple of --dt (default 2,4)")
-    p.add_argument("--dt", type=float, default=0.01, metavar="SECONDS", help="integration step (default 0.01)")
+    add_time_args(p, horizon=None)
     p.add_argument("--load-seed", type=int, default=0, metavar="N",
                    help="seed of the regulation run (default 0; N + 1 is the held-out run)")
-    p.add_argument("--interconnection", default="eastern", choices=("eastern", "western", "ercot", "quebec"),
-                   help="whose NERC epsilon1 scores CPS1 and BAAL (default eastern: 0.018 Hz)")
-    p.add_argument("--epsilon1", type=float, default=None, metavar="HZ", help="epsilon1, Hz (overrides the "
-                   "interconnection's)")
+    add_interconnection_args(p, "scores CPS1 and BAAL")
     p.add_argument("--epsilon10", type=float, default=0.0073, metavar="HZ",
                    help="epsilon10 of CPS2's L10, Hz (default 0.0073, an assumed value: agclab has no NERC "
                         "epsilon10 built in)")

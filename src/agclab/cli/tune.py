@@ -14,11 +14,10 @@ from agclab.errors import OptionError
 __all__ = ["add_tune_parser", "add_compare_parser", "cmd_tune", "cmd_compare", "problem_from_args",
            "settings_from_args", "parse_objectives"]
 
-from .common import LOAD_CHOICES as _LOADS
 from .common import OBJECTIVE_CHOICES as _OBJECTIVES
-from .common import (add_bounds_args, add_controller_arg, add_facts_arg, add_load_csv_mode_arg, add_plant_args,
-                     add_source_args, controllers_from_args, load_csv_from_args, plant_from_args, study_load,
-                     system_from_args, tuning_layers)
+from .common import (add_bounds_args, add_controller_arg, add_facts_arg, add_interconnection_args, add_parallel_args,
+                     add_plant_args, add_source_args, add_tuning_load_args, controllers_from_args, load_csv_from_args,
+                     plant_from_args, study_load, system_from_args, tuning_layers)
 #: the standards objectives (agclab.tuning.standards: computed from a trajectory record)
 _STANDARDS = ("cps1",)
 _STRATEGIES = {"rand1bin": "RAND_1_BIN", "best1bin": "BEST_1_BIN",
@@ -63,11 +62,7 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--objectives", metavar="A,B[,C]", default=None,
                    help=f"two or three objectives to trade off ({', '.join(_OBJECTIVES + _STANDARDS)}), e.g. "
                         "itae,effort or itae,cps1: a Pareto front instead of one best")
-    p.add_argument("--interconnection", choices=("eastern", "western", "ercot", "quebec"), default="eastern",
-                   help="with cps1: the interconnection whose NERC epsilon1 scores it (default eastern: 0.018 Hz), "
-                        "as simulate --standards")
-    p.add_argument("--epsilon1", type=float, default=None, metavar="HZ",
-                   help="with cps1: epsilon1, Hz (overrides --interconnection's)")
+    add_interconnection_args(p, "scores cps1 with, as simulate --standards")
     p.add_argument("--knee-tol", type=float, default=1e-3, metavar="TOL",
                    help="with --objectives: the knee is chosen among the front points that are stable and end "
                         "with |df| (Hz) and |ACE| (pu) at most TOL at the horizon (default 1e-3)")
@@ -83,11 +78,7 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
                    help="output folder for study.json, runs.jsonl, summary.json, best.json")
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in DIR/runs.jsonl and run only the missing ones")
-    par = p.add_mutually_exclusive_group()
-    par.add_argument("--workers", type=int, metavar="N",
-                     help="local worker processes (default: one per core; 1 = this process)")
-    par.add_argument("--dask", metavar="ADDRESS|local",
-                     help="run on a Dask scheduler, or 'local' for a LocalCluster")
+    add_parallel_args(p)
     p.add_argument("--lockstep", type=int, metavar="K",
                    help="at most K runs per lockstep group, sharing one simulator call per "
                         "generation (default 10; 1 = one run at a time): the same results, "
@@ -95,17 +86,7 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true",
                    help="print the summary as one JSON object")
     g = p.add_argument_group("further options")
-    g.add_argument("--load", choices=_LOADS, default="step",
-                   help="load scenario (default: the paper's step)")
-    g.add_argument("--load-csv", metavar="FILE",
-                   help="load time series per area from CSV (instead of --load)")
-    add_load_csv_mode_arg(g)
-    g.add_argument("--load-seed", type=int, default=0, metavar="N",
-                   help="seed of a random load scenario, as simulate's --seed (default 0)")
-    g.add_argument("--horizon", type=float, default=50.0, metavar="SECONDS",
-                   help="simulated time (default 50)")
-    g.add_argument("--dt", type=float, default=0.01, metavar="SECONDS",
-                   help="integration step (default 0.01)")
+    add_tuning_load_args(g)
     g.add_argument("--strategy", choices=tuple(_STRATEGIES), default="rand1bin",
                    help="DE strategy (default rand1bin)")
     g.add_argument("--f-mode", choices=_FMODES, default="constant",

@@ -35,7 +35,6 @@ from agclab.studies.kit import (
     Progress,
     StudyData,
     StudyOptions,
-    abort,
     config_seed,
     default_workers,
     environment,
@@ -45,6 +44,7 @@ from agclab.studies.kit import (
     require_study_memory,
     tune,
     tuned_doc,
+    tuning_stage,
     utc,
 )
 
@@ -309,7 +309,7 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     configs: dict[str, Any] = {}
     studies: dict[str, Any] = {}
     resumed_runs = 0
-    try:
+    with tuning_stage(warmer, prog, "trajectories"):
         for cfg in CONFIGS:
             t0 = time.perf_counter()
             problem = tuned_problems[cfg.key]
@@ -331,12 +331,6 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
                 "facts": "ipfc",
                 **tuned_doc(problem, settings, sr, cseed, cfg.key, sr.summary.to_dict(), sr.best.params),
             }
-    except BaseException:
-        abort(warmer, prog)
-        raise
-    if warmer is not None:
-        warmer.join()
-    prog.stage_name("trajectories")
 
     t0 = time.perf_counter()
     traces: dict[str, Any] = {}
@@ -447,13 +441,4 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
 
 
 def _argv_of(o: ReproduceOptions) -> list[str]:
-    a = []
-    if o.quick:
-        a.append("--quick")
-    a += ["--runs", str(o.runs), "--pop", str(o.pop), "--generations", str(o.generations), "--seed", str(o.seed),
-          "--structures", str(o.structures)]
-    if o.tuning:
-        from agclab.tuning.bounds import request_args
-
-        a += request_args(o.tuning)
-    return a
+    return o.argv(["--structures", str(o.structures)], out=False)

@@ -45,7 +45,7 @@ import numpy as np
 
 from agclab.components import signals
 from agclab.errors import OptionError
-from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, check_int, num, resolve_budget
+from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, check_int, flag_if_changed, num, resolve_budget
 from agclab.standards_study.configs import CONFIGS, TUNED, Config, phase_key, ts_key
 
 __all__ = ["StandardsStudyOptions", "run_standards", "score_vectors", "problem_of", "SCHEMA_ID", "QUICK", "FULL",
@@ -547,23 +547,11 @@ def run_standards(options: StandardsStudyOptions):
 
 
 def _argv_of(o: StandardsStudyOptions) -> list[str]:
-    a = ["--quick"] if o.quick else []
-    a += ["--runs", str(o.runs), "--pop", str(o.pop), "--generations", str(o.generations), "--seed", str(o.seed),
-          "--horizon", f"{o.horizon:g}", "--agc-periods", ",".join(f"{v:g}" for v in o.agc_periods),
-          "--load-seed", str(o.load_seed)]
-    if o.dt != 0.01:
-        a += ["--dt", f"{o.dt:g}"]
+    own = ["--horizon", f"{o.horizon:g}", "--agc-periods", ",".join(f"{v:g}" for v in o.agc_periods),
+           "--load-seed", str(o.load_seed), *flag_if_changed("--dt", o.dt, 0.01)]
     if o.interconnection != "eastern":
-        a += ["--interconnection", o.interconnection]
+        own += ["--interconnection", o.interconnection]
     if o.epsilon1 is not None:
-        a += ["--epsilon1", f"{o.epsilon1:g}"]
-    if o.epsilon10 != EPSILON10_DEFAULT_HZ:
-        a += ["--epsilon10", f"{o.epsilon10:g}"]
-    if o.alpha != 0.05:
-        a += ["--alpha", f"{o.alpha:g}"]
-    if o.tuning:
-        from agclab.tuning.bounds import request_args
-
-        a += request_args(o.tuning)
-    a += ["--out", str(o.out)]
-    return a
+        own += ["--epsilon1", f"{o.epsilon1:g}"]
+    return o.argv([*own, *flag_if_changed("--epsilon10", o.epsilon10, EPSILON10_DEFAULT_HZ),
+                   *flag_if_changed("--alpha", o.alpha, 0.05)])

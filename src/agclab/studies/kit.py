@@ -31,6 +31,7 @@ import os
 import platform
 import time
 import zlib
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -47,6 +48,7 @@ from agclab.linear import modal_analysis
 from agclab.metrics import trajectory_metrics
 from agclab.objectives import Objective
 from agclab.simulate import simulate_trajectories
+from agclab.tuning.bounds import request_args
 from agclab.tuning.study import Reporter, StudyError, cpu_count, run_study
 from agclab.verdict import loop_verdicts
 
@@ -115,6 +117,25 @@ class StudyOptions:
     def copy(self):
         """A shallow copy (what ``resolved`` fills in and checks)."""
         return dataclasses.replace(self)
+
+    def argv(self, own: Sequence[str] = (), *, out: bool = True) -> list[str]:
+        """The command line that runs these (resolved) options again: ``--quick``, the
+        budget and the seed, the study's ``own`` flags, ``--bounds``/``--fix``, then
+        ``--out`` (unless ``out`` is False)."""
+        a = ["--quick"] if self.quick else []
+        a += ["--runs", str(self.runs), "--pop", str(self.pop), "--generations", str(self.generations),
+              "--seed", str(self.seed), *own]
+        if self.tuning:
+            a += request_args(self.tuning)
+        if out:
+            a += ["--out", str(self.out)]
+        return a
+
+
+def flag_if_changed(flag: str, value: float, default: float) -> list[str]:
+    """``[flag, "<value:g>"]`` where ``value`` is not the default, else ``[]`` (a study's
+    command line names what was changed only)."""
+    return [] if value == default else [flag, f"{value:g}"]
 
 
 def resolve_budget(o: Any, quick: Budget, full: Budget = PAPER_BUDGET) -> None:
@@ -370,6 +391,21 @@ def abort(warmer, prog) -> None:
     if warmer is not None and warmer.is_alive():
         warmer.terminate()
     prog.close()
+
+
+@contextmanager
+def tuning_stage(warmer, prog, next_stage: str):
+    """The tuning of a study's configurations: on an exception (an interrupt too) the
+    background compile ``warmer`` is stopped and the display closed (:func:`abort`);
+    otherwise the compile is waited for and the display moves on to ``next_stage``."""
+    try:
+        yield
+    except BaseException:
+        abort(warmer, prog)
+        raise
+    if warmer is not None:
+        warmer.join()
+    prog.stage_name(next_stage)
 
 
 def environment() -> dict:

@@ -37,7 +37,7 @@ import sys
 import time
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
@@ -45,7 +45,7 @@ from agclab.errors import OptionError
 from agclab.model import kind_label
 from agclab.catalogue.configs import (COMPARISONS, CONFIG_BY_KEY, CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS,
                                      Comparison, Config, Scenario)
-from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, flag_if_changed, num, resolve_budget
+from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, flag_if_changed, num
 
 __all__ = ["Scenario", "Config", "CONFIGS", "CONFIG_BY_KEY", "CONTROLLER_KEYS", "STORAGE_KEYS", "Comparison",
            "COMPARISONS", "CatalogueOptions", "run_catalogue", "SCHEMA_ID", "QUICK", "FULL", "problem_of"]
@@ -72,24 +72,14 @@ class CatalogueOptions(StudyOptions):
     horizon: float = 50.0
     alpha: float = 0.05
 
+    quick_budget: ClassVar[Budget] = QUICK_BUDGET
+
     def resolved(self) -> "CatalogueOptions":
         """A copy with the budget filled in, every option checked (:class:`OptionError`)."""
-        from agclab.errors import ParameterError
-        from agclab.simulate import check_time
-
-        o = self.copy()
-        resolve_budget(o, QUICK_BUDGET)
-        if not (isinstance(o.alpha, (int, float)) and 0.0 < float(o.alpha) < 1.0):
-            raise OptionError(f"--alpha: {o.alpha!r}; need a number in (0, 1)")
-        try:
-            check_time(o.horizon, o.dt)
-        except ParameterError as e:
-            raise OptionError(f"--horizon/--dt: {e}") from None
+        o = self.resolved_budget()
+        o.check_alpha()
+        o.check_time(o.horizon)
         return o
-
-    @property
-    def mode(self) -> str:
-        return Budget(self.runs, self.pop, self.generations).mode(QUICK_BUDGET)
 
 
 def problem_of(cfg: Config, horizon: float = 50.0, dt: float = 0.01):

@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import os
 import sys
+import dataclasses
 import time
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -32,6 +33,8 @@ from agclab.components import signals
 from agclab.errors import OptionError
 from agclab.reproduce.configs import CONFIG_BY_KEY, CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS, Config
 from agclab.studies.kit import (
+    PAPER_BUDGET,
+    Budget,
     Progress,
     StudyData,
     StudyOptions,
@@ -54,8 +57,9 @@ __all__ = ["Config", "CONFIGS", "MAIN_KEYS", "OBJECTIVE_KEYS", "ReproduceOptions
 SCHEMA_ID = "agclab-reproduce/1"
 
 
-QUICK = {"runs": 5, "pop": 30, "generations": 40}
-FULL = {"runs": 30, "pop": 50, "generations": 100}
+QUICK_BUDGET = Budget(5, 30, 40)
+QUICK = dataclasses.asdict(QUICK_BUDGET)
+FULL = dataclasses.asdict(PAPER_BUDGET)
 
 
 @dataclass
@@ -70,36 +74,15 @@ class ReproduceOptions(StudyOptions):
     structures: str | None = None       # native / shared (default: shared if quick)
     horizon: float = 50.0
 
+    quick_budget: ClassVar[Budget] = QUICK_BUDGET
+
     def resolved(self) -> "ReproduceOptions":
-        base = QUICK if self.quick else FULL
-        o = self.copy()
-        o.runs = base["runs"] if self.runs is None else int(self.runs)
-        o.pop = base["pop"] if self.pop is None else int(self.pop)
-        o.generations = base["generations"] if self.generations is None else int(self.generations)
+        """A copy with the budget filled in, every option checked (:class:`OptionError`)."""
+        o = self.resolved_budget()
         o.structures = self.structures or ("shared" if self.quick else "native")
         if o.structures not in ("native", "shared"):
             raise OptionError(f"structures: {o.structures!r}; allowed: native, shared")
-        if o.runs < 1:
-            raise OptionError(f"--runs: {o.runs}; need an integer >= 1")
-        if o.pop < 4:
-            raise OptionError(f"--pop: {o.pop}; DE/rand/1 needs at least 4")
-        if o.generations < 0:
-            raise OptionError(f"--generations: {o.generations}; need an integer >= 0")
-        if not isinstance(o.seed, int) or o.seed < 0:
-            raise OptionError(f"--seed: {o.seed!r}; need an integer >= 0")
-        if o.workers is not None and (isinstance(o.workers, bool) or not isinstance(o.workers, int) or o.workers < 1):
-            raise OptionError(f"--workers: {o.workers!r}; need an integer >= 1")
-        if o.workers is not None and o.dask is not None:
-            raise OptionError("choose either --workers or --dask, not both")
         return o
-
-    @property
-    def mode(self) -> str:
-        if (self.runs, self.pop, self.generations) == (FULL["runs"], FULL["pop"], FULL["generations"]):
-            return "full"
-        if (self.runs, self.pop, self.generations) == (QUICK["runs"], QUICK["pop"], QUICK["generations"]):
-            return "quick"
-        return "custom"
 
 
 # --------------------------------------------------------------------------- structures

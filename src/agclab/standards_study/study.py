@@ -39,13 +39,13 @@ import time
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from agclab.components import signals
 from agclab.errors import OptionError
-from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, check_int, flag_if_changed, num, resolve_budget
+from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, check_int, flag_if_changed, num
 from agclab.standards_study.configs import CONFIGS, TUNED, Config, phase_key, ts_key
 
 __all__ = ["StandardsStudyOptions", "run_standards", "score_vectors", "problem_of", "SCHEMA_ID", "QUICK", "FULL",
@@ -87,17 +87,17 @@ class StandardsStudyOptions(StudyOptions):
     epsilon10: float = EPSILON10_DEFAULT_HZ
     alpha: float = 0.05
 
+    quick_budget: ClassVar[Budget] = QUICK_BUDGET
+
     def resolved(self) -> "StandardsStudyOptions":
         """A copy with the budget filled in, every option checked (:class:`OptionError`)."""
         from agclab.errors import ParameterError
-        from agclab.simulate import check_agc_period, check_time
+        from agclab.simulate import check_agc_period
         from agclab.tuning.standards import MIN_HORIZON_S, StandardsSettings
 
-        o = self.copy()
-        resolve_budget(o, QUICK_BUDGET)
+        o = self.resolved_budget()
         o.load_seed = check_int(self.load_seed, "--load-seed", 0, "an integer >= 0")
-        if not (isinstance(o.alpha, (int, float)) and 0.0 < float(o.alpha) < 1.0):
-            raise OptionError(f"--alpha: {o.alpha!r}; need a number in (0, 1)")
+        o.check_alpha()
         if not (isinstance(o.horizon, (int, float)) and math.isfinite(o.horizon) and o.horizon >= MIN_HORIZON_S):
             raise OptionError(f"--horizon {o.horizon:g} s is too short for CPS1 (clock-minute averages); pass "
                               f"--horizon {MIN_HORIZON_S:g} or more (the study's default: 3600)")
@@ -120,16 +120,8 @@ class StandardsStudyOptions(StudyOptions):
         if not (isinstance(o.epsilon10, (int, float)) and math.isfinite(o.epsilon10) and o.epsilon10 > 0):
             raise OptionError(f"--epsilon10: {o.epsilon10!r}; need a positive frequency in Hz (e.g. 0.0073)")
         StandardsSettings(o.interconnection, o.epsilon1)  # checks both (OptionError)
-        try:  # last: the per-option checks above name their option first
-            check_time(o.horizon, o.dt)
-            check_time(STEP_HORIZON_S, o.dt)
-        except ParameterError as e:
-            raise OptionError(f"--horizon/--dt: {e}") from None
+        o.check_time(o.horizon, STEP_HORIZON_S)  # last: the per-option checks above name their option first
         return o
-
-    @property
-    def mode(self) -> str:
-        return Budget(self.runs, self.pop, self.generations).mode(QUICK_BUDGET)
 
     @property
     def standards(self):

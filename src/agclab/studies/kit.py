@@ -35,7 +35,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numba
 import numpy as np
@@ -43,11 +43,11 @@ import scipy
 
 from agclab._io import check_out_dir, make_out_dir
 from agclab._resources import require_memory, study_bytes
-from agclab.errors import OptionError
+from agclab.errors import OptionError, ParameterError
 from agclab.linear import modal_analysis
 from agclab.metrics import trajectory_metrics
 from agclab.objectives import Objective
-from agclab.simulate import simulate_trajectories
+from agclab.simulate import check_time, simulate_trajectories
 from agclab.tuning.bounds import request_args
 from agclab.tuning.study import Reporter, StudyError, cpu_count, run_study
 from agclab.verdict import loop_verdicts
@@ -113,6 +113,36 @@ class StudyOptions:
     progress: bool | None = None
     formats: tuple[str, ...] = ("png", "svg")
     tuning: Any = None
+
+    #: the study's ``--quick`` budget (its full budget is the paper's, :data:`PAPER_BUDGET`)
+    quick_budget: ClassVar[Budget]
+
+    @property
+    def mode(self) -> str:
+        """``"full"``, ``"quick"`` or ``"custom"``: which budget these (resolved) options run."""
+        return Budget(self.runs, self.pop, self.generations).mode(self.quick_budget)
+
+    def resolved_budget(self):
+        """A copy with the budget filled in and checked, with ``seed``, ``workers`` and
+        ``dask`` (:func:`resolve_budget`): where a study's ``resolved`` starts."""
+        o = self.copy()
+        resolve_budget(o, self.quick_budget)
+        return o
+
+    def check_alpha(self) -> None:
+        """``alpha`` in (0, 1), else :class:`OptionError` naming ``--alpha``."""
+        alpha = getattr(self, "alpha")
+        if isinstance(alpha, bool) or not (isinstance(alpha, (int, float)) and 0.0 < float(alpha) < 1.0):
+            raise OptionError(f"--alpha: {alpha!r}; need a number in (0, 1)")
+
+    def check_time(self, *horizons: float) -> None:
+        """Each of ``horizons`` (s) with the step ``dt`` (:func:`agclab.simulate.check_time`),
+        an :class:`OptionError` naming ``--horizon/--dt`` if one is refused."""
+        for horizon in horizons:
+            try:
+                check_time(horizon, self.dt)
+            except ParameterError as e:
+                raise OptionError(f"--horizon/--dt: {e}") from None
 
     def copy(self):
         """A shallow copy (what ``resolved`` fills in and checks)."""

@@ -501,6 +501,11 @@ def minute_series_plot(panels: Sequence[Mapping], *, ylabel: str, title: str | N
         else:
             ax.text(0.5, 0.5, "no configuration with a score", transform=ax.transAxes, ha="center", va="center")
         ax.set_title(pan.get("title", ""), fontsize=9)
+    return _finish_minutes(fig, axes, title, path)
+
+
+def _finish_minutes(fig, axes, title: str | None, path):
+    """The clock-minute figures' x label and title, then :func:`_finish`."""
     axes[-1].set_xlabel("clock minute")
     if title:
         fig.suptitle(title, fontsize=10)
@@ -536,11 +541,7 @@ def baal_plot(panels: Sequence[Mapping], *, title: str | None = None, path: str 
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="best")
         ax.set_title(pan.get("title", ""), fontsize=9)
-    axes[-1].set_xlabel("clock minute")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    return _finish(fig, path)
+    return _finish_minutes(fig, axes, title, path)
 
 
 def l10_plot(groups: Sequence[Mapping], *, l10: float, title: str | None = None, path: str | Path | None = None):

@@ -9,8 +9,7 @@ import sys
 from agclab.errors import OptionError
 
 from .common import OBJECTIVE_CHOICES as _OBJECTIVES
-from .common import (add_bounds_args, add_controller_arg, add_facts_arg, add_parallel_args, add_plant_args,
-                     add_source_args, add_tuning_load_args, tuning_inputs_from_args)
+from .common import (add_loop_args, add_parallel_args, add_tuning_load_args, tuning_inputs_from_args)
 
 __all__ = ["add_benchmark_parser", "cmd_benchmark", "DEFAULT_OPTIMIZERS"]
 
@@ -29,11 +28,7 @@ def add_benchmark_parser(subparsers) -> argparse.ArgumentParser:
             "Vargha-Delaney A12 and the wall time per run. Each optimiser's runs are a resumable study "
             "in OUT/runs/<optimiser>/."),
     )
-    add_source_args(p, required=True)
-    add_controller_arg(p)
-    add_facts_arg(p, "put the system's FACTS devices in the loop and tune them")
-    add_plant_args(p)
-    add_bounds_args(p)
+    add_loop_args(p, required=True, facts="put the system's FACTS devices in the loop and tune them", tuned=True)
     p.add_argument("--optimizers", default=DEFAULT_OPTIMIZERS, metavar="A,B,...",
                    help=f"comma-separated optimiser labels as tune's --optimizer takes them (default "
                         f"{DEFAULT_OPTIMIZERS})")

@@ -28,7 +28,7 @@ __all__ = ["Parser", "one_line", "CONTROLLER_CHOICES", "TUNABLE_CONTROLLER_CHOIC
            "STORAGE_CHOICES", "add_bounds_args", "parse_bound", "parse_fix", "tuning_inputs_from_args",
            "tuning_layers", "display_label", "add_facts_arg", "facts_note", "add_load_csv_mode_arg",
            "load_csv_from_args",
-           "add_time_args", "add_interconnection_args", "add_parallel_args", "add_tuning_load_args"]
+           "add_loop_args", "add_time_args", "add_interconnection_args", "add_parallel_args", "add_tuning_load_args"]
 
 
 def _choices(enum) -> tuple[str, ...]:
@@ -280,6 +280,19 @@ def add_load_csv_mode_arg(p) -> None:
                    help="how --load-csv fills the time between samples: linear (default, a straight line) "
                         "or hold (each sample's value until the next: sample-and-hold, as SCADA records); "
                         "a time given twice is a step in either")
+
+
+def add_loop_args(p, *, required: bool = False, controller: str = "secondary controller in every area",
+                  facts: str = "put the system's FACTS devices in the loop", tuned: bool = False) -> None:
+    """The loop a command runs: :func:`add_source_args` (``required``), :func:`add_controller_arg`
+    (``controller`` says what it is), :func:`add_facts_arg` (``facts``), :func:`add_plant_args`;
+    then :func:`add_bounds_args` when the loop is ``tuned``, else :func:`add_params_args` (the
+    decision vector given)."""
+    add_source_args(p, required=required)
+    add_controller_arg(p, controller)
+    add_facts_arg(p, facts)
+    add_plant_args(p)
+    (add_bounds_args if tuned else add_params_args)(p)
 
 
 def add_time_args(p, *, horizon: float | None = 50.0) -> None:

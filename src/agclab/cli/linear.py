@@ -8,9 +8,8 @@ import math
 import sys
 
 from ..errors import OptionError
-from .common import (add_controller_arg, add_facts_arg, add_params_args, add_plant_args, add_source_args,
-                     controller_label, controllers_from_args, display_label, params_from_args, plant_from_args,
-                     system_from_args)
+from .common import (add_loop_args, controller_label, controllers_from_args, display_label, params_from_args,
+                     plant_from_args, system_from_args)
 
 __all__ = ["add_linear_parser", "cmd_linear"]
 
@@ -21,11 +20,7 @@ def add_linear_parser(subparsers) -> argparse.ArgumentParser:
         description="For a linear configuration (no GRC, no delay, a non-fuzzy controller) build the "
                     "closed-loop state matrix from the simulator's own equations and report its "
                     "eigenvalues, damping ratios, the least damped mode and the stability verdict.")
-    add_source_args(p)
-    add_controller_arg(p, "secondary controller in every area (a linear one: FPID is nonlinear)")
-    add_facts_arg(p)
-    add_plant_args(p)
-    add_params_args(p)
+    add_loop_args(p, controller="secondary controller in every area (a linear one: FPID is nonlinear)")
     p.add_argument("--json", action="store_true", help="print one strict JSON object to stdout")
     return p
 

@@ -8,10 +8,9 @@ import math
 import sys
 
 from ..errors import OptionError
-from .common import (LOAD_CHOICES, OBJECTIVE_CHOICES, add_controller_arg, add_facts_arg, add_params_args, add_time_args,
-                     add_plant_args, add_source_args, add_units_arg, controller_label, controllers_from_args,
-                     display_label, load_from_args, params_from_args, parse_band, plant_from_args, system_from_args,
-                     units_from_args)
+from .common import (LOAD_CHOICES, OBJECTIVE_CHOICES, add_loop_args, add_time_args, add_units_arg, controller_label,
+                     controllers_from_args, display_label, load_from_args, params_from_args, parse_band,
+                     plant_from_args, system_from_args, units_from_args)
 
 __all__ = ["add_robustness_parser", "cmd_robustness"]
 
@@ -26,11 +25,7 @@ def add_robustness_parser(subparsers) -> argparse.ArgumentParser:
                     "-50/-25/+25/+50 % in every area, and draw thousands of random plants (every entry "
                     "uniform within +-spread) simulated in one batched call; report the distribution of "
                     "the objectives and of the time-domain metrics, and the worst case.")
-    add_source_args(p)
-    add_controller_arg(p)
-    add_facts_arg(p)
-    add_plant_args(p)
-    add_params_args(p)
+    add_loop_args(p)
     p.add_argument("--samples", type=int, default=10000, metavar="N", help="Monte Carlo plants (default 10000; 0: none)")
     p.add_argument("--spread", type=float, default=25.0, metavar="PERCENT",
                    help="Monte Carlo: each entry uniform within +-PERCENT of nominal (default 25)")

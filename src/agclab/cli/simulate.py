@@ -10,10 +10,9 @@ from typing import Any
 
 from ..components import signals as sig
 from ..errors import OptionError
-from .common import (LOAD_CHOICES, add_controller_arg, add_facts_arg, add_interconnection_args, add_load_csv_mode_arg,
-                     add_params_args, add_plant_args, add_time_args, add_source_args, add_units_arg, controller_label,
-                     controllers_from_args, display_label, finite_or_none, load_from_args, params_from_args, parse_band,
-                     plant_from_args, system_from_args, units_from_args)
+from .common import (LOAD_CHOICES, add_interconnection_args, add_load_csv_mode_arg, add_loop_args, add_time_args,
+                     add_units_arg, controller_label, controllers_from_args, display_label, finite_or_none,
+                     load_from_args, params_from_args, parse_band, plant_from_args, system_from_args, units_from_args)
 
 __all__ = ["add_simulate_parser", "simulate_command", "cmd_simulate"]
 
@@ -331,11 +330,7 @@ def add_simulate_parser(sub) -> argparse.ArgumentParser:
                     "frequency, ACE and tie-line flow. Without --params/--params-file the seed-paper "
                     "study uses the paper's published gains (FPID: Tables 6+7, I: 8+9, PI: 10+11), "
                     "other systems the layout's defaults.")
-    add_source_args(p)
-    add_controller_arg(p)
-    add_facts_arg(p, "put the system's FACTS devices (IPFCs) in the loop")
-    add_plant_args(p)
-    add_params_args(p)
+    add_loop_args(p, facts="put the system's FACTS devices (IPFCs) in the loop")
     lg = p.add_mutually_exclusive_group()
     lg.add_argument("--load", choices=LOAD_CHOICES, default="step",
                     help="load scenario (default step: 0.1/0.01/0.2 pu at t = 0; random: all areas in "

@@ -15,9 +15,9 @@ __all__ = ["add_tune_parser", "add_compare_parser", "cmd_tune", "cmd_compare", "
            "settings_from_args", "parse_objectives"]
 
 from .common import OBJECTIVE_CHOICES as _OBJECTIVES
-from .common import (add_bounds_args, add_controller_arg, add_facts_arg, add_interconnection_args, add_parallel_args,
-                     add_plant_args, add_source_args, add_tuning_load_args, controllers_from_args, load_csv_from_args,
-                     plant_from_args, study_load, system_from_args, tuning_layers)
+from .common import (add_interconnection_args, add_loop_args, add_parallel_args, add_tuning_load_args,
+                     controllers_from_args, load_csv_from_args, plant_from_args, study_load, system_from_args,
+                     tuning_layers)
 #: the standards objectives (agclab.tuning.standards: computed from a trajectory record)
 _STANDARDS = ("cps1",)
 _STRATEGIES = {"rand1bin": "RAND_1_BIN", "best1bin": "BEST_1_BIN",
@@ -43,11 +43,8 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
             "OUT/best.json."
         ),
     )
-    add_source_args(p, required=True)
-    add_controller_arg(p)
-    add_facts_arg(p, "put the system's FACTS devices in the loop and tune their parameters")
-    add_plant_args(p)
-    add_bounds_args(p)
+    add_loop_args(p, required=True, facts="put the system's FACTS devices in the loop and tune their parameters",
+                  tuned=True)
     p.add_argument("--optimizer", default=None, metavar="NAME",
                    help="de (default), pso, cma, nevergrad:NAME (any optimiser in nevergrad's registry, "
                         "e.g. NGOpt, CMA, TwoPointsDE, PSO), pymoo:NAME (GA, DE, PSO, CMAES, ES, NSGA2, ...) "

@@ -41,7 +41,6 @@ from typing import Any, ClassVar, Sequence
 
 import numpy as np
 
-from agclab.errors import OptionError
 from agclab.model import kind_label
 from agclab.catalogue.configs import (COMPARISONS, CONFIG_BY_KEY, CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS,
                                      Comparison, Config, Scenario)

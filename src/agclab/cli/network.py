@@ -292,7 +292,7 @@ def _rank(args, rm, step, step_area, t_start, ranked) -> dict[str, Any]:
 
             t_red = time.perf_counter()
             red = run_reduced(_reduced_cs(args, rm, spec, cs), x, rm, step, step_area, args.horizon)
-            net, nr, reason = None, None, str(e)
+            net, reason = None, str(e)
             none = {k: None for k in ("df_final", "df_nadir", "t_nadir", "itae", "ace_final")}
             one = {"params": cs.layout.as_dict(x),
                    "reduced": {n: m.as_dict() for n, m in zip(names, metrics(red, step.at))},

@@ -180,7 +180,6 @@ def run_network(case: str, cs, x, step: LoadStep, horizon: float = 60.0, agc_per
     stepped = step.at <= 0
     if stepped:
         ss.PQ.Ppf.v[k_pq] += step.dP
-    next_agc = 0.0
     for tf in times:
         ss.TDS.config.tf = tf
         ok = ss.TDS.run(no_summary=True)

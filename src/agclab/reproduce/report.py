@@ -264,7 +264,6 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     doc.h(1, "Tuned controllers: ITAE, statistics over runs, DE against PSO")
     rows = []
     for k in list(MAIN_KEYS) + ["de-pid"]:
-        step = cf[k].get("step") or {}
         rows.append([cf[k]["label"], cf[k]["best"]["objective"], t16.get(_T16.get(k, ""), None),
                      "best of the runs, step load"])
     for lk in ("case2", "case1", "random", "case3"):

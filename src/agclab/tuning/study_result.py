@@ -34,7 +34,7 @@ from agclab.tuning.registry import settings_from_dict
 from agclab.tuning.result import RunResult, optimizer_label
 from agclab.tuning.standards import reported
 
-__all__ = ["Summary", "StudyResult", "ParetoStudyResult", "load_study", "with_saved_checks"]
+__all__ = ["Summary", "StudyRuns", "StudyResult", "ParetoStudyResult", "load_study", "with_saved_checks"]
 
 
 @dataclass(frozen=True)
@@ -81,13 +81,14 @@ class Summary:
 
 
 @dataclass(frozen=True)
-class StudyResult:
-    """The runs of a study and what defines them.
+class StudyRuns:
+    """What every study's result holds: its runs and what defines them.
 
     Attributes
     ----------
     problem : dict
-        The problem's description (:meth:`TuningProblem.describe`).
+        The problem's description (:meth:`TuningProblem.describe`; a multi-objective
+        study's has ``objectives``).
     optimizer : str
         The optimiser's label (``settings.label``; an :class:`Optimizer` member for
         agclab's own families).
@@ -96,15 +97,13 @@ class StudyResult:
         The study seed.
     indices : tuple of int
         Run indices, ascending.
-    runs : tuple of RunResult
-        The runs, in the order of ``indices``.
-    full_params : tuple of dict
-        Each run's best as the full decision vector by name (untuned entries fixed).
+    runs : tuple of RunResult or ParetoRunResult
+        The runs, in the order of ``indices`` (a multi-objective run is one front).
+    full_params : tuple
+        Per run, its best (a multi-objective run: each front point) as the full decision
+        vector by name (untuned entries fixed).
     wall_s : float
         Wall time of this invocation (0 for a study loaded from disk).
-    compile_s : float
-        Of it, the time spent compiling (or loading from the disk cache) the simulator
-        kernels before the first run, which no run's ``wall_s`` counts.
     out : str or None
         The output folder.
     resumed : int
@@ -112,15 +111,32 @@ class StudyResult:
     """
 
     problem: dict
-    optimizer: str
+    optimizer: Any
     settings: Any
     seed: int
     indices: tuple[int, ...]
-    runs: tuple[RunResult, ...]
-    full_params: tuple[dict, ...]
+    runs: tuple
+    full_params: tuple
     wall_s: float = 0.0
     out: str | None = None
     resumed: int = 0
+
+
+@dataclass(frozen=True)
+class StudyResult(StudyRuns):
+    """The runs of a single-objective study (:class:`StudyRuns`), their verdicts and compile time.
+
+    Attributes
+    ----------
+    verdicts : tuple
+        Per run, its best's verdict (:mod:`agclab.verdict`); empty when not computed.
+    compile_s : float
+        Of ``wall_s``, the time spent compiling (or loading from the disk cache) the
+        simulator kernels before the first run, which no run's ``wall_s`` counts.
+    standards_best : dict or None
+        A standards objective (cps1): the best's per-area scores.
+    """
+
     verdicts: tuple = ()
     compile_s: float = 0.0
     #: a standards objective (cps1): the best's per-area scores
@@ -197,38 +213,11 @@ class StudyResult:
 
 
 @dataclass(frozen=True)
-class ParetoStudyResult:
-    """The runs of a multi-objective study and their combined front.
-
-    Attributes
-    ----------
-    problem : dict
-        The problem's description (with ``objectives``).
-    optimizer : str
-        The optimiser's label.
-    settings : OptimizerSettings
-    seed : int
-        The study seed.
-    indices : tuple of int
-        Run indices, ascending.
-    runs : tuple of ParetoRunResult
-        One front per run.
-    full_params : tuple of tuples of dict
-        Each run's front points as full decision vectors by name.
-    wall_s, out, resumed
-        As in :class:`~agclab.tuning.study_result.StudyResult`.
+class ParetoStudyResult(StudyRuns):
+    """The runs of a multi-objective study (:class:`StudyRuns`: each run one front,
+    ``full_params`` the front points' full decision vectors) and their combined front.
     """
 
-    problem: dict
-    optimizer: Any
-    settings: Any
-    seed: int
-    indices: tuple[int, ...]
-    runs: tuple[ParetoRunResult, ...]
-    full_params: tuple[tuple[dict, ...], ...]
-    wall_s: float = 0.0
-    out: str | None = None
-    resumed: int = 0
     #: per point of :attr:`front` (same order), whether it does the control job
     #: (:meth:`agclab.tuning.problem.TuningProblem.settle_checks`); empty when not checked
     checks: tuple = ()

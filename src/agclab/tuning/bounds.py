@@ -26,7 +26,7 @@ import difflib
 import fnmatch
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 from agclab.errors import BoundsError
 
@@ -37,8 +37,19 @@ __all__ = ["BoundSpec", "FixSpec", "TuningInputs", "ResolvedInputs", "decision_p
 _GLOB = "*?["
 
 
+class _Request:
+    """A bound or a fixed value as requested: where it was given, for the messages."""
+
+    #: how a request without an origin is quoted ("bounds 'area*.KI'")
+    _QUOTED: ClassVar[str]
+
+    @property
+    def where(self) -> str:
+        return self.origin or f"{self._QUOTED} {self.pattern!r}"
+
+
 @dataclass(frozen=True)
-class BoundSpec:
+class BoundSpec(_Request):
     """One requested bound: variables matching ``pattern`` tuned within ``[lower, upper]``.
 
     Parameters
@@ -55,14 +66,11 @@ class BoundSpec:
     lower: float
     upper: float
     origin: str = ""
-
-    @property
-    def where(self) -> str:
-        return self.origin or f"bounds {self.pattern!r}"
+    _QUOTED: ClassVar[str] = "bounds"
 
 
 @dataclass(frozen=True)
-class FixSpec:
+class FixSpec(_Request):
     """One requested fixed value: variables matching ``pattern`` are not tuned and take ``value``.
 
     Parameters
@@ -78,10 +86,7 @@ class FixSpec:
     pattern: str
     value: float
     origin: str = ""
-
-    @property
-    def where(self) -> str:
-        return self.origin or f"fixed {self.pattern!r}"
+    _QUOTED: ClassVar[str] = "fixed"
 
 
 @dataclass(frozen=True)

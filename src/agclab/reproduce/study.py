@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import os
 import sys
-import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any, ClassVar, Mapping, Sequence
@@ -33,7 +32,6 @@ from agclab.components import signals
 from agclab.errors import OptionError
 from agclab.reproduce.configs import CONFIG_BY_KEY, CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS, Config
 from agclab.studies.kit import (
-    PAPER_BUDGET,
     Budget,
     Progress,
     StudyData,
@@ -57,9 +55,8 @@ __all__ = ["Config", "CONFIGS", "MAIN_KEYS", "OBJECTIVE_KEYS", "ReproduceOptions
 SCHEMA_ID = "agclab-reproduce/1"
 
 
+#: the quick budget (``--quick``); the full one is the paper's (PAPER_BUDGET)
 QUICK_BUDGET = Budget(5, 30, 40)
-QUICK = dataclasses.asdict(QUICK_BUDGET)
-FULL = dataclasses.asdict(PAPER_BUDGET)
 
 
 @dataclass

@@ -332,8 +332,8 @@ def test_model_defaults_and_unit_defaults():
     assert (u.participation, u.grc, u.deadband, u.params) == (1.0, None, None, DEFAULT_UNIT["reheat"])
     assert TieLine(0, 1).T == 0.0866
     d = FactsDevice("d")
-    assert (d.kind, d.line, d.src, d.T, d.ka, d.kb, d.gain, d.params) == (IPFC, 0, 0, 0.5, 1.0, 1.0,
-                                                                          None, ())
+    assert (d.kind, d.line, d.src, d.T, d.ka, d.kb, d.gain, d.given()) == (IPFC, 0, 0, 0.5, 1.0, 1.0,
+                                                                           None, {})
     assert FactsDevice("d", kind=TCSC).kb == 0.0
     assert Param(1.0).kind is ParamKind.OPTION and Param(1.0).section is Section.MAIN
     assert (Param(1.0).low_open, Param(1.0).high_open, Param(1.0).bounds) == (False, False, None)
@@ -369,7 +369,12 @@ def test_facts_components_from_the_devices():
         FactsDevice("d", kb="x")
     with pytest.raises(ConfigError, match=r"^gain: must be finite, got nan$"):
         FactsDevice("d", gain=math.nan)
-    assert FactsDevice("d", params={"b": 2.0, "a": 1.0}).params == (("a", 1.0), ("b", 2.0))
+    assert FactsDevice("d", params={"kb": 0.5, "T": 0.3}).values == (("T", 0.3), ("kb", 0.5))
+    with pytest.raises(ConfigError, match=r"^params: unknown parameter\(s\) \['a', 'b'\] for a ipfc FACTS device; "
+                                          r"allowed: \['T', 'gain', 'ka', 'kb'\]$"):
+        FactsDevice("d", params={"b": 2.0, "a": 1.0})
+    with pytest.raises(ConfigError, match=r"^T: given twice, as T= and in params; give it once$"):
+        FactsDevice("d", T=0.2, params={"T": 0.3})
     with pytest.raises(ConfigError, match=r"^kind: .*'nope'"):
         FactsDevice("d", kind="nope")
 

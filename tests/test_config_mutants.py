@@ -150,7 +150,7 @@ def test_user_components_named_relative_to_the_file(tmp_path):
     spec = s.areas[0].controller
     assert spec.kind.__name__ == "Gain" and dict(spec.values) == {"K": 0.6}
     dev = s.facts[0]
-    assert dev.name == "dev1" and dev.params == (("extra", 3.0),)
+    assert dev.name == "dev1" and dev.values == (("extra", 3.0),)
     assert dev.component(line_T=0.0866).values()["extra"] == 3.0
     cs = ag.compile_system(s, facts=True)
     assert "area1.unit1.Ta" in cs.plant_defaults and cs.layout.names[0] == "area1.K"
@@ -419,7 +419,7 @@ def test_grc_flag_and_deadband_together_and_device_parameters():
     assert (u.grc, u.deadband) == (None, 0.0003)
     doc = {**two(), "facts": [{"kind": "ipfc", "line": ["a", "b"], "T": 0.3, "ka": 0.2, "kb": 0.4, "gain": 1.1}]}
     d = load(doc).facts[0]
-    assert (d.T, d.ka, d.kb, d.gain, d.params) == (0.3, 0.2, 0.4, 1.1, ())
+    assert (d.T, d.ka, d.kb, d.gain, d.given()) == (0.3, 0.2, 0.4, 1.1, {"T": 0.3, "ka": 0.2, "kb": 0.4, "gain": 1.1})
 
 
 def test_a_users_device_parameters_and_their_errors(tmp_path):
@@ -429,7 +429,7 @@ def test_a_users_device_parameters_and_their_errors(tmp_path):
                                      "    extra = Param(2.0)\n    more = Param(1.0)\n")
     kind = str(tmp_path / "dev.py") + ":Dev"
     d = load({**two(), "facts": [{"kind": kind, "line": ["a", "b"], "more": 3, "T": 0.7}]}).facts[0]
-    assert d.params == (("more", 3.0),) and d.T == 0.7
+    assert d.given() == {"more": 3.0, "T": 0.7} and d.T == 0.7 and d.get("extra") == 2.0
     fails({**two(), "facts": [{"kind": kind, "line": ["a", "b"], "extra": "x"}]}, "facts[1] (dev1).extra",
           "expected a number, got 'x'")
     fails({**two(), "facts": [{"kind": kind, "line": ["a", "b"], "other": 1}]}, "facts[1] (dev1)",

@@ -46,12 +46,10 @@ DEFAULT_RULES = np.array(PAPER_RULES, dtype=np.int64)
 
 
 def facts_gain(system: System, dev) -> float:
-    """Output gain of a FACTS device: its ``gain``, else T_line for a TCPS, else 1."""
-    if dev.gain is not None:
-        return float(dev.gain)
-    if getattr(dev.component_class, "gain_is_line_T", False):
-        return float(system.lines[dev.line].T)
-    return 1.0
+    """Output gain of a FACTS device, the one it runs with: its ``gain`` given, else T_line
+    for a TCPS, else its kind's declared one (1 for a kind without a gain)."""
+    comp = dev.component(line_T=float(system.lines[dev.line].T))
+    return float(comp.values().get("gain", 1.0))
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,9 +1,9 @@
 """Secondary (AGC) controllers: what each one is, its parameters and default bounds.
 
 Each controller is a component in its own file (:mod:`agclab.components.controllers`)
-with its parameters, states and equations; this module holds :class:`Placement`, a
-component class with the parameter values and options given to it by name, and
-:class:`ControllerSpec`, a controller's placement as the rest of agclab passes it around
+with its parameters, states and equations; this module holds :class:`ControllerSpec`, a
+controller's placement (:class:`agclab.placement.Placement`: its component class with the
+parameter values and options given to it by name) as the rest of agclab passes it around
 (spec section 2).  The FPID's ``derivative``, ``N``, ``saturate``, ``tune_mf`` and ``flc``
 are options and parameters of the components that declare them, like any other.
 A controller's kind is its component class (``FPID``, ``PI``, or a user's own), resolved
@@ -35,115 +35,13 @@ from typing import Any, Mapping
 from .components.base import Component, Role
 from .components.controllers.derivative import DerivativeMode
 from .components.controllers.fpid import FPID
-from .components.registry import resolve, spec_of
+from .components.registry import resolve
 from .errors import ComponentError, OptionError
+from .placement import Placement, named_pairs
 
 __all__ = ["DerivativeMode", "ControllerSpec", "Placement", "controller_parameters", "controller_spec",
            "controller_class",
            "area_controllers"]
-
-
-def _pairs(named: Any, what: str) -> tuple[tuple[str, Any], ...]:
-    """``named`` (a mapping or (name, value) pairs) as pairs sorted by name."""
-    items = named.items() if isinstance(named, Mapping) else tuple(named)
-    try:
-        out = tuple(sorted(((str(k), v) for k, v in items), key=lambda kv: kv[0]))
-    except (TypeError, ValueError):
-        raise OptionError(f"{what}: expected a mapping of names to values, got {named!r}") from None
-    return out
-
-
-@dataclass(frozen=True)
-class Placement:
-    """A component class with the values of some of its parameters and options.
-
-    What the caller gave, by name; the component's declarations give the rest (a user's
-    ``N = Param(20.0, ...)`` stays 20 unless a value is given), so nothing is filled in
-    here.  Where the component sits (an area, a line, a device's name) is its role's.
-
-    Parameters
-    ----------
-    cls : type
-        The component class.
-    values : tuple of (str, float)
-        Values of declared parameters, sorted by name.
-    options : tuple of (str, object)
-        Values of declared options (``derivative``, ``saturate``, ``flc``, ...), sorted by name.
-
-    Raises
-    ------
-    OptionError
-        A name the class does not declare (the message lists those it does), or a value
-        its declaration refuses.
-    """
-
-    cls: type
-    values: tuple[tuple[str, Any], ...] = ()
-    options: tuple[tuple[str, Any], ...] = ()
-
-    def __post_init__(self):
-        if not (isinstance(self.cls, type) and issubclass(self.cls, Component)):
-            raise OptionError(f"expected a component class, got {self.cls!r}")
-        object.__setattr__(self, "values", _pairs(self.values, "values"))
-        object.__setattr__(self, "options", _pairs(self.options, "options"))
-        params, opts = self.cls.declared_parameters(), self.cls.declared_options()
-        wrong = [n for n, _ in self.values if n not in params] + [n for n, _ in self.options if n not in opts]
-        if wrong:
-            raise OptionError(f"{spec_of(self.cls)} declares no {'/'.join(wrong)}; its parameters: "
-                              f"{', '.join(params) or 'none'}; its options: {', '.join(opts) or 'none'}")
-        from .errors import ConfigError
-
-        # each value as its declaration reads it ("filtered" -> DerivativeMode.FILTERED, 1 -> 1.0),
-        # so that equal placements compare equal
-        try:
-            object.__setattr__(self, "values", tuple((n, params[n].check(v, n)) for n, v in self.values))
-            object.__setattr__(self, "options", tuple((n, opts[n].parse(v, n)) for n, v in self.options))
-        except ConfigError as e:
-            raise OptionError(f"{self.cls.role.value} {self.name}: {e}") from None
-        self.component()  # the component's own checks of its values together
-
-    @classmethod
-    def of(cls, component_cls: type, named: Mapping[str, Any]):
-        """A placement from values by name, each a parameter or an option of the class as
-        it declares it."""
-        if not (isinstance(component_cls, type) and issubclass(component_cls, Component)):
-            raise OptionError(f"expected a component class, got {component_cls!r}")
-        params = component_cls.declared_parameters()
-        return cls(component_cls, {k: v for k, v in named.items() if k in params},
-                   {k: v for k, v in named.items() if k not in params})
-
-    @property
-    def name(self) -> str:
-        """The class's registry name: the built-in's (``"pi"``), a plugin's, or ``module:Class``."""
-        return spec_of(self.cls)
-
-    def component(self):
-        """The component with these values and options."""
-        from .errors import ConfigError
-
-        try:
-            return self.cls(**dict(self.values), **dict(self.options))
-        except ConfigError as e:
-            raise OptionError(f"{self.cls.role.value} {self.name}: {e}") from None
-
-    def get(self, name: str) -> Any:
-        """The value the component runs with: given, or the declared default."""
-        comp = self.component()
-        vals = comp.values()
-        if name in vals:
-            return vals[name]
-        opts = comp.option_values()
-        if name in opts:
-            return opts[name]
-        raise OptionError(f"{self.name} declares no {name!r}")
-
-    def given(self) -> dict[str, Any]:
-        """The values and options given, by name."""
-        return {**dict(self.values), **dict(self.options)}
-
-    def with_values(self, **named: Any):
-        """This placement with more values or options by name (replacing those given)."""
-        return type(self).of(self.cls, {**self.given(), **named})
 
 
 @dataclass(frozen=True, init=False)
@@ -177,30 +75,22 @@ class ControllerSpec(Placement):
             resolve(Role.CONTROLLER, kind)  # a controller class with equations
         except ComponentError as e:
             raise OptionError(str(e)) from None
-        given = {**dict(_pairs(options or (), "options")), **named}
+        given = {**dict(named_pairs(options or (), "options")), **named}
         params = kind.declared_parameters()
-        object.__setattr__(self, "cls", kind)
-        object.__setattr__(self, "values", {k: v for k, v in given.items() if k in params})
-        object.__setattr__(self, "options", {k: v for k, v in given.items() if k not in params})
-        self.__post_init__()
+        self._settle(kind, {k: v for k, v in given.items() if k in params},
+                     {k: v for k, v in given.items() if k not in params})
 
-    @classmethod
-    def of(cls, component_cls: type, named: Mapping[str, Any]) -> "ControllerSpec":
-        return cls(component_cls, options=named)
+    def _rebuilt(self, given: Mapping[str, Any]) -> "ControllerSpec":
+        return ControllerSpec(self.cls, options=given)
 
     def __repr__(self):
         inner = "".join(f", {k}={v!r}" for k, v in sorted(self.given().items()))
         return f"ControllerSpec({self.name}{inner})"
 
     @property
-    def kind(self) -> type:
-        """The controller's component class."""
-        return self.cls
-
-    @property
-    def component_class(self) -> type:
-        """The controller's component class (its :attr:`kind`)."""
-        return self.cls
+    def name(self) -> str:
+        """The controller's registry name: the built-in's (``"pi"``), a plugin's, or ``module:Class``."""
+        return self.kind_label
 
     @property
     def is_fuzzy(self) -> bool:

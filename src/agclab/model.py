@@ -15,7 +15,7 @@ three-area reheat-thermal system of Feleke et al. 2023).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from enum import Enum
 from typing import Any
 
@@ -25,7 +25,8 @@ from .components.registry import builtin, builtin_names, resolve, spec_of
 from .components.sources.wind import Wind
 from .components.storage.rfb import RFB
 from .components.units.reheat import Reheat
-from .errors import ComponentError, ConfigError
+from .errors import ComponentError, ConfigError, OptionError
+from .placement import Placement, named_pairs
 
 __all__ = [
     "Unit",
@@ -117,9 +118,56 @@ def check_finite(value: float, fld: str) -> float:
     return v
 
 
-@dataclass(frozen=True)
-class Unit:
-    """One generating unit of an area.
+def _named(p: Any) -> tuple:
+    """A device's ``params`` (a mapping or (name, value) pairs) as pairs sorted by name."""
+    try:
+        return named_pairs(p if p is not None else (), "params")
+    except OptionError:
+        raise ConfigError(f"expected a mapping of names to values, got {p!r}", field="params") from None
+
+
+def _device_name(name: Any) -> None:
+    if not isinstance(name, str) or not name or "." in name:
+        raise ConfigError(f"expected a non-empty name without dots, got {name!r}", field="name")
+
+
+class _Placed(Placement):
+    """What the model's placements share: a refusal is a :class:`ConfigError` naming the
+    field (``params`` for a name, the parameter's own for a value), as a configuration's
+    messages need; ``_what`` is how a message names the block (``a reheat unit``)."""
+
+    def _what(self) -> str:
+        return f"a {self.kind_label} {self.cls.role.value}"
+
+    def _unknown(self, wrong: list[str]) -> Exception:
+        allowed = [*self.cls.declared_parameters(), *self.cls.declared_options()]
+        return ConfigError(f"unknown parameter(s) {sorted(wrong)} for {self._what()}; allowed: {sorted(allowed)}",
+                           field="params")
+
+    def _refused(self, e: ConfigError | ComponentError) -> Exception:
+        if isinstance(e, ComponentError):
+            return ConfigError(f"{self._what()}: {e}", field="kind")
+        return ConfigError(e.detail, field=e.field or "params")
+
+    def _place(self, cls: type, given: Any) -> None:
+        """Split ``given`` (a mapping or (name, value) pairs) into the class's parameters and
+        options and settle them (:meth:`Placement._settle`)."""
+        pairs = _named(given)
+        params = cls.declared_parameters()
+        self._settle(cls, [(k, v) for k, v in pairs if k in params],
+                     [(k, v) for k, v in pairs if k not in params])
+
+    def _given_text(self) -> str:
+        return "".join(f", {k}={(v.value if isinstance(v, Enum) else v)!r}" for k, v in sorted(self.given().items()))
+
+
+@dataclass(frozen=True, init=False)
+class Unit(_Placed):
+    """One generating unit of an area: a placement of a GeneratingUnit component
+    (:class:`agclab.placement.Placement`) plus its share of the area's AGC signal and the
+    blocks attached to it.
+
+    ``Unit(Hydro, params={"Tw": 1.5}, participation=0.6)``.
 
     Parameters
     ----------
@@ -127,9 +175,10 @@ class Unit:
         Which turbine/governor model: a GeneratingUnit component class
         (:mod:`agclab.components.units`: ``Reheat``, ``NonReheat``, ``Hydro``, ``Gas``, or a
         user's own); a registry name (``"hydro"``) is resolved to its class.
-    params : dict
-        The kind's parameters (see :data:`UNIT_DEFAULTS`); missing ones take the defaults.
-        ``R`` is the unit's droop in Hz/pu.
+    params : dict or (name, value) pairs, optional
+        Values of the kind's parameters (and options, if it declares any); those not given
+        are the kind's declared defaults (see :data:`UNIT_DEFAULTS`).  ``R`` is the unit's
+        droop in Hz/pu.
     participation : float
         Share of the area's AGC signal this unit takes (the area's factors sum to 1).
     grc : float or None
@@ -138,51 +187,49 @@ class Unit:
     deadband : float or None
         Governor backlash (pu, e.g. 0.0005 for 0.05 %) for the describing-function
         dead-band model, ``None`` for none.
+
+    Attributes
+    ----------
+    params : dict
+        The parameter values the unit runs with (given, else declared), by name.
     """
 
-    kind: type = Reheat
-    params: dict = field(default_factory=dict)
     participation: float = 1.0
     grc: float | None = None
     deadband: float | None = None
 
-    def __post_init__(self):
-        cls = unit_class(self.kind)
-        object.__setattr__(self, "kind", cls)
-        decl = cls.declared_parameters()
-        unknown = set(self.params) - set(decl)
-        if unknown:
-            raise ConfigError(
-                f"unknown parameter(s) {sorted(unknown)} for a {kind_label(self.kind)} unit; "
-                f"allowed: {sorted(decl)}",
-                field="params",
-            )
-        merged = {k: (p.check(self.params[k], k) if k in self.params else float(p.default))
-                  for k, p in decl.items()}
-        object.__setattr__(self, "params", merged)
+    def __init__(self, kind: Any = Reheat, params: Any = None, participation: float = 1.0,
+                 grc: float | None = None, deadband: float | None = None):
+        cls = unit_class(kind)
+        object.__setattr__(self, "participation", participation)
+        object.__setattr__(self, "grc", grc)
+        object.__setattr__(self, "deadband", deadband)
+        self._place(cls, params)
         check_positive(self.participation, "participation", allow_zero=True)
         if self.grc is not None:
             check_positive(self.grc, "grc")
             if cls.rate_limited is None:
-                raise ConfigError(f"a {kind_label(self.kind)} unit declares no rate-limited state, so "
+                raise ConfigError(f"a {kind_label(cls)} unit declares no rate-limited state, so "
                                   f"it cannot take a GRC", field="grc")
         if self.deadband is not None:
             check_positive(self.deadband, "deadband", allow_zero=True)
             if not cls.has_governor:
                 raise ConfigError(
                     f"the dead-band model (describing-function governor) is defined for thermal "
-                    f"governors only, not for a {kind_label(self.kind)} unit", field="deadband")
+                    f"governors only, not for a {kind_label(cls)} unit", field="deadband")
 
-    def __hash__(self):  # params is a dict; hash a frozen view
-        return hash((self.kind, tuple(sorted(self.params.items())), self.participation, self.grc, self.deadband))
+    def _rebuilt(self, given) -> "Unit":
+        return Unit(self.cls, given, self.participation, self.grc, self.deadband)
+
+    def __repr__(self):
+        loc = "".join(f", {k}={getattr(self, k)!r}" for k in ("participation", "grc", "deadband")
+                      if getattr(self, k) != (1.0 if k == "participation" else None))
+        return f"Unit({self.kind_label}{self._given_text()}{loc})"
 
     @property
-    def component_class(self) -> type:
-        return unit_class(self.kind)
-
-    def component(self):
-        """The unit's component (its parameters set)."""
-        return self.component_class(**self.params)
+    def params(self) -> dict[str, float]:
+        """The parameter values the unit runs with: given, else the kind's declared default."""
+        return self.component().values()
 
     def modifiers(self) -> list[tuple[str, Any]]:
         """The blocks attached to the unit: its GRC and its governor dead band, by label."""
@@ -194,9 +241,6 @@ class Unit:
         if self.deadband is not None:
             out.append(("deadband", Deadband(backlash=self.deadband)))
         return out
-
-    def get(self, name: str) -> float:
-        return self.params[name]
 
 
 @dataclass(frozen=True)
@@ -298,19 +342,24 @@ class TieLine:
         return TieLineComponent(T=self.T, a=a_ab)
 
 
-@dataclass(frozen=True)
-class FactsDevice:
-    """A first-order FACTS device on a tie-line.
+#: a FACTS device's parameters with keywords of their own (the rest go in ``params``)
+_FACTS_KEYWORDS = ("T", "ka", "kb", "gain")
 
-    The generic form (IPFC, spec section 4)::
+
+@dataclass(frozen=True, init=False)
+class FactsDevice(_Placed):
+    """A FACTS device on a tie-line: a placement of a Facts component
+    (:class:`agclab.placement.Placement`) plus its name, its line and the area that drives it.
+
+    The built-ins are first-order (IPFC, spec section 4)::
 
         T dx/dt = -x + ka * df_src + kb * P_line,sync
         P_line (total) = P_line,sync + gain * x       (in the device's direction)
 
     Per kind (docs/facts.md): the IPFC uses ``kb``; TCSC, SSSC, TCPS and UPFC are the
-    literature's first-order frequency-driven forms (``kb = 0``); the TCPS's output is a
-    phase angle, turned into power by the line's synchronizing coefficient (``gain``
-    defaults to the line's ``T``; 1 for the others).
+    literature's first-order frequency-driven forms (no ``kb``); the TCPS's output is a
+    phase angle, turned into power by the line's synchronizing coefficient (its ``gain``
+    is the line's ``T`` unless one is given; 1 for the others).
 
     Parameters
     ----------
@@ -324,80 +373,95 @@ class FactsDevice:
     src : int
         Area whose frequency deviation drives the device; the device's direction is
         from ``src`` along the line (for the line 1-3 and src = 3, the device acts on P31).
+    T, ka, kb, gain : float, optional
+        Values of the kind's parameters of those names (time constant s, gains, output
+        gain); one not given is the kind's declared default (a TCPS's gain: the line's T).
+        ``kb = 0`` is accepted for a kind without the line-flow feedback.
+    params : dict or (name, value) pairs, optional
+        Values of the kind's other parameters and options (a user's own component's).
+
+    Attributes
+    ----------
     T, ka, kb : float
-        Default values of the device's parameters (time constant s, gains).
-    gain : float
-        Output gain (1 for IPFC; T_line for a phase shifter).
+        The values the device runs with (``kb`` is 0 for a kind without it).
+    gain : float or None
+        The output gain given, None for the kind's (``facts_gain`` reads the one it runs with).
     """
 
-    name: str
-    kind: type = IPFC
+    name: str = ""
     line: int = 0
     src: int = 0
-    T: float = 0.5
-    ka: float = 1.0
-    kb: float | None = None
-    gain: float | None = None
-    #: further parameters of a user's own FACTS component, as (name, value) pairs
-    params: tuple = field(default=(), repr=False)
 
-    def __post_init__(self):
-        object.__setattr__(self, "kind", kind_class(Role.FACTS, self.kind))
-        check_positive(self.T, "T")
-        check_finite(self.ka, "ka")
-        has_kb = "kb" in self.component_class.declared_parameters()
-        if self.kb is None:
-            object.__setattr__(self, "kb", 1.0 if has_kb else 0.0)
-        check_finite(self.kb, "kb")
-        if not has_kb and self.kb != 0.0:
-            raise ConfigError(f"kb (the line-flow feedback) belongs to the IPFC model; a "
-                              f"{kind_label(self.kind)} device is driven by df only (kb = 0)", field="kb")
-        if self.gain is not None:
-            check_finite(self.gain, "gain")
-        p = self.params
-        if isinstance(p, dict):
-            p = tuple(sorted(p.items()))
-        object.__setattr__(self, "params", tuple(p))
+    def __init__(self, name: str, kind: Any = IPFC, line: int = 0, src: int = 0, T: float | None = None,
+                 ka: float | None = None, kb: float | None = None, gain: float | None = None,
+                 params: Any = ()):
+        cls = kind_class(Role.FACTS, kind)
+        object.__setattr__(self, "name", name)
+        object.__setattr__(self, "line", line)
+        object.__setattr__(self, "src", src)
+        decl = cls.declared_parameters()
+        given = dict(_named(params))
+        for key, v in zip(_FACTS_KEYWORDS, (T, ka, kb, gain)):
+            if v is None:
+                continue
+            if key in given:
+                raise ConfigError(f"given twice, as {key}= and in params; give it once", field=key)
+            if key not in decl:
+                check_finite(v, key)
+                if key == "kb" and v == 0.0:
+                    continue  # a device without the line-flow feedback: kb = 0 is what it has
+                if key == "kb":
+                    raise ConfigError(f"kb (the line-flow feedback) belongs to the IPFC model; a "
+                                      f"{kind_label(cls)} device is driven by df only (kb = 0)", field="kb")
+                raise ConfigError(f"a {kind_label(cls)} device declares no {key}; its parameters: "
+                                  f"{', '.join(decl) or 'none'}", field=key)
+            given[key] = v
+        self._place(cls, given)
+
+    def _what(self) -> str:
+        return f"a {self.kind_label} FACTS device"
+
+    def _rebuilt(self, given) -> "FactsDevice":
+        return FactsDevice(self.name, self.cls, self.line, self.src, params=given)
+
+    def __repr__(self):
+        return (f"FactsDevice({self.name!r}, {self.kind_label}, line={self.line!r}, src={self.src!r}"
+                f"{self._given_text()})")
 
     @property
-    def component_class(self) -> type:
-        """The device's component class (its :attr:`kind`)."""
-        return self.kind
+    def T(self) -> float:
+        """The device's time constant, s (given, else declared)."""
+        return self.get("T")
 
-    def component(self, line_T: float):
-        """The device's component; ``line_T`` is its line's T (a phase shifter's default gain)."""
-        cls = self.component_class
-        decl = cls.declared_parameters()
-        vals = {"T": self.T, "ka": self.ka, "kb": self.kb}
-        if self.gain is not None:
-            vals["gain"] = self.gain
-        elif getattr(cls, "gain_is_line_T", False):
-            vals["gain"] = line_T
-        vals.update(dict(self.params))
-        return cls(**{k: v for k, v in vals.items() if k in decl})
+    @property
+    def ka(self) -> float:
+        """The gain on the driving area's frequency deviation (given, else declared)."""
+        return self.get("ka")
 
+    @property
+    def kb(self) -> float:
+        """The gain on the line's synchronizing flow (given, else declared; 0 for a kind without it)."""
+        return self.get("kb") if "kb" in self.cls.declared_parameters() else 0.0
 
-def _device_component(cls, params: tuple, what: str):
-    """``cls(**params)``, a ConfigError naming the field on a bad value."""
-    from .errors import ComponentError
+    @property
+    def gain(self) -> float | None:
+        """The output gain given, None for the kind's own (a TCPS's: its line's T)."""
+        return dict(self.values).get("gain")
 
-    try:
-        return cls(**dict(params))
-    except ConfigError as e:
-        raise ConfigError(e.detail, field=e.field or "params") from None
-    except ComponentError as e:
-        raise ConfigError(f"{what}: {e}", field="kind") from None
+    def component(self, line_T: float | None = None):
+        """The device's component; ``line_T``, its line's T, is a phase shifter's gain
+        unless one is given."""
+        if line_T is not None and self.gain is None and getattr(self.cls, "gain_is_line_T", False):
+            return self.with_values(gain=line_T).component()
+        return super().component()
 
 
-def _pairs(p) -> tuple:
-    if isinstance(p, dict):
-        p = tuple(sorted(p.items(), key=lambda kv: kv[0]))
-    return tuple((str(k), v.value if isinstance(v, Enum) else v) for k, v in p)
+@dataclass(frozen=True, init=False)
+class StorageDevice(_Placed):
+    """An energy storage device in an area (several may share an area): a placement of a
+    Storage component (:class:`agclab.placement.Placement`) plus its name and area.
 
-
-@dataclass(frozen=True)
-class StorageDevice:
-    """An energy storage device in an area (several may share an area).
+    ``StorageDevice("rfb1", RFB, area=0, params={"K": 0.4, "Pmax": 0.05})``.
 
     Parameters
     ----------
@@ -410,37 +474,35 @@ class StorageDevice:
         is resolved.
     area : int
         Index of its area (0-based).
-    params : dict or (name, value) pairs
-        Default values of the component's parameters and its options: ``K``, ``T``
-        (tuned when the device is in the loop), ``Pmax`` (pu, 0 for no limit), ``input``
-        (``"df"`` or ``"ace"``).
+    params : dict or (name, value) pairs, optional
+        Values of the component's parameters and options (the built-ins': ``K``, ``T``,
+        tuned when the device is in the loop, ``Pmax``, pu, 0 for no limit, and ``input``,
+        ``"df"`` or ``"ace"``); those not given are its declared defaults.
     """
 
-    name: str
-    kind: type = RFB
+    name: str = ""
     area: int = 0
-    params: tuple = ()
 
-    def __post_init__(self):
-        if not isinstance(self.name, str) or not self.name or "." in self.name:
-            raise ConfigError(f"expected a non-empty name without dots, got {self.name!r}", field="name")
-        object.__setattr__(self, "kind", kind_class(Role.STORAGE, self.kind))
-        object.__setattr__(self, "params", _pairs(self.params))
-        self.component()  # validates every value against the component's declarations
+    def __init__(self, name: str, kind: Any = RFB, area: int = 0, params: Any = ()):
+        _device_name(name)
+        object.__setattr__(self, "name", name)
+        object.__setattr__(self, "area", area)
+        self._place(kind_class(Role.STORAGE, kind), params)
 
-    @property
-    def component_class(self) -> type:
-        """The device's component class (its :attr:`kind`)."""
-        return self.kind
+    def _what(self) -> str:
+        return f"storage {self.name}"
 
-    def component(self):
-        """The device's component (its parameters and options set)."""
-        return _device_component(self.component_class, self.params, f"storage {self.name}")
+    def _rebuilt(self, given) -> "StorageDevice":
+        return StorageDevice(self.name, self.cls, self.area, given)
+
+    def __repr__(self):
+        return f"StorageDevice({self.name!r}, {self.kind_label}, area={self.area!r}{self._given_text()})"
 
 
-@dataclass(frozen=True)
-class RenewableSource:
-    """A renewable source (wind turbine, PV plant) in an area.
+@dataclass(frozen=True, init=False)
+class RenewableSource(_Placed):
+    """A renewable source (wind turbine, PV plant) in an area: a placement of a Source
+    component (:class:`agclab.placement.Placement`) plus its name, area and driving series.
 
     Parameters
     ----------
@@ -451,43 +513,42 @@ class RenewableSource:
         user's own); a registry name is resolved.
     area : int
         Index of its area (0-based).
-    params : dict or (name, value) pairs
-        The component's parameters: ``penetration`` (rating / area capacity), ``K``,
-        ``T``.
+    params : dict or (name, value) pairs, optional
+        Values of the component's parameters (the built-ins': ``penetration``, the rating
+        over the area's capacity, ``K``, ``T``); those not given are its declared defaults.
     series : OUSeries or TableSeries, optional
         Its available power, pu of its rating (:mod:`agclab.renewables`); default the
         kind's Ornstein-Uhlenbeck fluctuation (``default_series``) with seed 0.
     """
 
-    name: str
-    kind: type = Wind
+    name: str = ""
     area: int = 0
-    params: tuple = ()
     series: Any = None
 
-    def __post_init__(self):
+    def __init__(self, name: str, kind: Any = Wind, area: int = 0, params: Any = (), series: Any = None):
         from .renewables import OUSeries, TableSeries
 
-        if not isinstance(self.name, str) or not self.name or "." in self.name:
-            raise ConfigError(f"expected a non-empty name without dots, got {self.name!r}", field="name")
-        object.__setattr__(self, "kind", kind_class(Role.SOURCE, self.kind))
-        object.__setattr__(self, "params", _pairs(self.params))
-        self.component()
-        if self.series is None:
-            object.__setattr__(self, "series",
-                               OUSeries(**dict(getattr(self.component_class, "default_series", {}))))
-        if not isinstance(self.series, (OUSeries, TableSeries)):
-            raise ConfigError(f"expected an agclab.renewables.OUSeries or TableSeries, got {self.series!r}",
+        _device_name(name)
+        object.__setattr__(self, "name", name)
+        object.__setattr__(self, "area", area)
+        cls = kind_class(Role.SOURCE, kind)
+        self._place(cls, params)
+        if series is None:
+            series = OUSeries(**dict(getattr(cls, "default_series", {})))
+        if not isinstance(series, (OUSeries, TableSeries)):
+            raise ConfigError(f"expected an agclab.renewables.OUSeries or TableSeries, got {series!r}",
                               field="series")
+        object.__setattr__(self, "series", series)
 
-    @property
-    def component_class(self) -> type:
-        """The source's component class (its :attr:`kind`)."""
-        return self.kind
+    def _what(self) -> str:
+        return f"source {self.name}"
 
-    def component(self):
-        """The source's component (its parameters set)."""
-        return _device_component(self.component_class, self.params, f"source {self.name}")
+    def _rebuilt(self, given) -> "RenewableSource":
+        return RenewableSource(self.name, self.cls, self.area, given, self.series)
+
+    def __repr__(self):
+        return (f"RenewableSource({self.name!r}, {self.kind_label}, area={self.area!r}{self._given_text()}, "
+                f"series={self.series!r})")
 
 
 @dataclass(frozen=True)
@@ -670,7 +731,7 @@ def with_storage_options(system: System, *, input=None, Pmax=None) -> System:
     devs = []
     for k, d in enumerate(system.storage):
         try:
-            devs.append(replace(d, params={**dict(d.params), **set_}))
+            devs.append(d.with_values(**set_))
         except ConfigError as e:
             raise ConfigError(e.detail, field=f"storage[{k}].{e.field}" if e.field else f"storage[{k}]") from None
     return system.replace(storage=tuple(devs))

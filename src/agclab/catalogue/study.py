@@ -175,7 +175,7 @@ def _response(cs, system, params, load, horizon: float, dt: float):
     tie = [s for s in names if s.startswith("P") and s[1:].isdigit() and len(s) == 3]
     u = [s for s in names if s.startswith("u") and s[1:].isdigit()]
     rec["peaks"] = {"abs_df_hz": peak(df), "abs_tie_pu": peak(tie), "abs_u_pu": peak(u)}
-    pmax = {d.name: float(dict(d.params).get("Pmax", 0.0)) for d in system.storage}
+    pmax = {d.name: float(d.component().values().get("Pmax", 0.0)) for d in system.storage}
     sto = {}
     for name in tr.meta.get("storage", []):
         y = np.abs(tr[name][:, 0])
@@ -199,7 +199,7 @@ def _sources_doc(system) -> list[dict]:
         ser = src.series
         d = dataclasses.asdict(ser) if dataclasses.is_dataclass(ser) else {}
         out.append({"name": src.name, "kind": kind_label(src.kind), "area": src.area + 1,
-                    "params": {k: float(v) for k, v in src.params},
+                    "params": dict(src.values),
                     "series": {"model": type(ser).__name__,
                                **{k: v for k, v in d.items() if isinstance(v, (int, float, str))}}})
     return out
@@ -374,7 +374,8 @@ def run_catalogue(options: CatalogueOptions):
                           "res": _describe_res(res_system)},
             "sources": _sources_doc(res_system),
             "storage": [{"name": d.name, "kind": kind_label(d.kind), "area": d.area + 1,
-                         "pmax_pu": float(dict(d.params).get("Pmax", 0.0))} for d in res_system.storage],
+                         "pmax_pu": float(d.component().values().get("Pmax", 0.0))}
+                        for d in res_system.storage],
             "settling_band": "2 % of max|y| (spec section 6)",
         },
         "environment": environment(),

@@ -30,6 +30,7 @@ from agclab.components.base import Component, Role
 from agclab.components.controllers.derivative import DerivativeMode
 from agclab.components.registry import is_builtin, spec_of
 from agclab.controllers import ControllerSpec
+from agclab.placement import Placement
 
 __all__ = ["IDENTITY_FORMAT", "LEGACY_FORMAT", "canonical", "canonical_json", "canonical_sha256",
            "legacy_sha256"]
@@ -43,12 +44,59 @@ LEGACY_FORMAT = "agclab-study/1"
 #: the loop's controllers (and the plant hash leaves the controllers out)
 _SKIP = {"Area": frozenset({"controller"})}
 
+#: what a FACTS device held for T, ka and kb when its kind declares none (its own fields,
+#: before devices were placements), so that such a device hashes as it did
+_FACTS_UNDECLARED = {"T": 0.5, "ka": 1.0, "kb": 0.0}
+_FACTS_KEYWORDS = ("T", "ka", "kb", "gain")
+
+
+def _plain(v: Any) -> Any:
+    return v.value if isinstance(v, enum.Enum) else v
+
+
+def _placement_fields(obj: Placement) -> dict[str, Any]:
+    """A unit's, FACTS device's, storage device's or source's fields as the dataclasses
+    they were before they became placements (issue 23) held them, in that order: the
+    form both identities hash, so that a system hashes as it did.
+
+    A unit: its kind, the parameter values it runs with, participation, GRC and dead band
+    (and the option values it runs with when some are given: a unit could not take any
+    before).  A FACTS device: name, kind, line, src, the T, ka and kb it runs with, the
+    gain given (None: its kind's) and the other values given as sorted pairs.  Storage and
+    sources: name, kind, area, the values and options given as sorted pairs (an enum by
+    its value), and a source's series.
+    """
+    name = type(obj).__name__
+    given = sorted(((k, _plain(v)) for k, v in obj.given().items()), key=lambda kv: kv[0])
+    if name == "Unit":
+        comp = obj.component()
+        out = {"kind": obj.cls, "params": comp.values(), "participation": obj.participation, "grc": obj.grc,
+               "deadband": obj.deadband}
+        if obj.options:
+            out["options"] = comp.option_values()
+        return out
+    if name == "FactsDevice":
+        vals = obj.component().values()
+        out = {"name": obj.name, "kind": obj.cls, "line": obj.line, "src": obj.src}
+        out.update({k: vals.get(k, d) for k, d in _FACTS_UNDECLARED.items()})
+        out["gain"] = obj.gain
+        out["params"] = tuple((k, v) for k, v in given if k not in _FACTS_KEYWORDS)
+        return out
+    if name in ("StorageDevice", "RenewableSource"):
+        out = {"name": obj.name, "kind": obj.cls, "area": obj.area, "params": tuple(given)}
+        if name == "RenewableSource":
+            out["series"] = obj.series
+        return out
+    raise TypeError(f"agclab.tuning.identity: no canonical form for a {name}")  # a new placement: add its form
+
 
 def canonical(obj: Any) -> Any:
     """``obj`` as plain JSON values (dicts, lists, strings, numbers, booleans, None).
 
     A component class is ``{"component": <registry name>}``; a controller spec is its
-    component's name, parameter values and options (defaults included); a dataclass is
+    component's name, parameter values and options (defaults included); a unit, FACTS
+    device, storage device or source is its fields as they were before they became
+    placements (:func:`_placement_fields`); a dataclass is
     ``{"type": <class name>, <field>: ...}`` over its compared fields; an enum is its
     value; tuples, lists and numpy arrays are lists; a mapping's keys are strings.
     A float that JSON cannot hold (nan, inf) is its ``repr`` text.
@@ -70,6 +118,8 @@ def canonical(obj: Any) -> Any:
         comp = obj.component()
         return {"type": "controller", "component": spec_of(obj.kind), "values": canonical(comp.values()),
                 "options": canonical(comp.option_values())}
+    if isinstance(obj, Placement):
+        return {"type": type(obj).__name__, **{k: canonical(v) for k, v in _placement_fields(obj).items()}}
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         skip = _SKIP.get(type(obj).__name__, frozenset())
         out = {"type": type(obj).__name__}
@@ -173,6 +223,10 @@ def _legacy_repr(obj: Any) -> str:
     name = type(obj).__name__
     if name == "ControllerSpec":
         return _legacy_controller(obj)
+    if name in _LEGACY_FIELDS and isinstance(obj, Placement):
+        held = _placement_fields(obj)
+        inner = ", ".join(f"{f}={_legacy_repr(held[f])}" for f in _LEGACY_FIELDS[name])
+        return f"{name}({inner})"
     if name in _LEGACY_FIELDS and dataclasses.is_dataclass(obj):
         inner = ", ".join(f"{f}={_legacy_repr(getattr(obj, f))}" for f in _LEGACY_FIELDS[name])
         return f"{name}({inner})"

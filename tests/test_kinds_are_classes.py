@@ -129,7 +129,7 @@ def test_a_flag_of_another_controller_is_refused_in_one_line(capsys, argv, messa
 def test_the_fpid_era_fields_are_options_of_the_components_that_declare_them():
     """No field is filled in by the spec: a value not given is the class's own default, and
     a name the class does not declare is refused (the verdicts issue's override bug)."""
-    from agclab.controllers import Placement
+    from agclab.placement import Placement
 
     spec = ag.ControllerSpec(ag.FPID, saturate=False, N=50.0, options={"K1": 2.0})
     assert isinstance(spec, Placement)

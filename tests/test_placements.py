@@ -83,6 +83,13 @@ def test_a_user_facts_component_from_a_config_runs_with_its_declared_defaults(tm
         "    def equations(self, p, x, u, dx, y):\n"
         "        dx.x = (-x.x + p.ka * u.df) / p.T\n"
         "        y.flow = x.x\n"
+        "        y.dflow = dx.x\n"
+        "class Bare(Facts):\n"
+        "    k = Param(2.0, '1/s', 'rate', ParamKind.TUNABLE, bounds=(0.1, 5.0), low=0.0, low_open=True)\n"
+        "    states = (State('x'),)\n"
+        "    def equations(self, p, x, u, dx, y):\n"
+        "        dx.x = p.k * (u.df - x.x)\n"
+        "        y.flow = x.x\n"
         "        y.dflow = dx.x\n", encoding="utf-8")
     src = str(tmp_path / "study.toml")
     system = system_from_dict({"areas": [{}, {}], "lines": [{"from": 1, "to": 2}],
@@ -94,6 +101,15 @@ def test_a_user_facts_component_from_a_config_runs_with_its_declared_defaults(tm
                                           r"IPFC model"):
         system_from_dict({"areas": [{}, {}], "lines": [{"from": 1, "to": 2}],
                           "facts": [{"kind": "slow.py:Slow", "line": [1, 2], "kb": 0.5}]}, source=src)
+    # a key the kind does not declare is an unknown key (T was taken and dropped before)
+    with pytest.raises(ConfigError, match=r"facts\[1\] \(bare1\): unknown key 'T'; allowed for kind 'slow.py:Bare': "
+                                          r"k, kb, kind, line, name, src$"):
+        system_from_dict({"areas": [{}, {}], "lines": [{"from": 1, "to": 2}],
+                          "facts": [{"kind": "slow.py:Bare", "line": [1, 2], "T": 0.3}]}, source=src)
+    bare = system_from_dict({"areas": [{}, {}], "lines": [{"from": 1, "to": 2}],
+                             "facts": [{"kind": "slow.py:Bare", "line": [1, 2], "kb": 0.0, "k": 3.0}]},
+                            source=src).facts[0]
+    assert bare.given() == {"k": 3.0} and bare.kb == 0.0
 
 
 def test_every_placement_holds_only_what_was_given():

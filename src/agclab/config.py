@@ -111,7 +111,9 @@ _AREA = {"name", "Kp", "Tp", "B", "Pr", "delay", "units", "unit", "participation
          "controller"}
 _UNIT = {"kind", "participation", "grc", "deadband"}
 _LINE = {"from", "to", "T"}
-_FACTS = {"name", "kind", "line", "src", "T", "ka", "kb", "gain"}
+#: a [[facts]] table's own keys, and the parameters the device takes as keywords
+_FACTS_KEYS = {"name", "kind", "line", "src"}
+_FACTS_PARAMS = {"T", "ka", "kb", "gain"}
 _DEVICE = {"name", "kind", "area"}
 _OU_KEYS = {"model", "mean", "sigma", "tau", "step", "seed", "low", "high"}
 _CSV_KEYS = {"model", "file"}
@@ -759,8 +761,11 @@ def _facts(fd: Any, k: int, names: list, pairs: dict, labels: dict, src: str | N
     if not ok_name:
         errs.add(ConfigError(f"expected a non-empty name without dots, got {dname!r}", source=src,
                              field=f"{fld}.name"))
-    extra = set(cls.declared_parameters()) - {"T", "ka", "kb", "gain"}
-    _check_keys(fd, _FACTS | extra, fld, src, errs, what=f" for kind {_kind_text(fd, 'kind', 'ipfc')!r}")
+    decl = set(cls.declared_parameters())
+    extra = decl - _FACTS_PARAMS
+    # the kind's own parameters, and kb (0 is what a kind without the line-flow feedback has)
+    allowed = _FACTS_KEYS | {"kb"} | decl
+    _check_keys(fd, allowed, fld, src, errs, what=f" for kind {_kind_text(fd, 'kind', 'ipfc')!r}")
     kw = {"name": dname, "kind": kind}
     ln = fd.get("line")
     if not (isinstance(ln, list) and len(ln) == 2):

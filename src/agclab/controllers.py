@@ -39,8 +39,7 @@ from .components.registry import resolve
 from .errors import ComponentError, OptionError
 from .placement import Placement, named_pairs
 
-__all__ = ["DerivativeMode", "ControllerSpec", "Placement", "controller_parameters", "controller_spec",
-           "controller_class",
+__all__ = ["DerivativeMode", "ControllerSpec", "controller_parameters", "controller_spec", "controller_class",
            "area_controllers"]
 
 

@@ -30,6 +30,7 @@ from agclab.components.base import Component, Role
 from agclab.components.controllers.derivative import DerivativeMode
 from agclab.components.registry import is_builtin, spec_of
 from agclab.controllers import ControllerSpec
+from agclab.model import FactsDevice, RenewableSource, StorageDevice, Unit
 from agclab.placement import Placement
 
 __all__ = ["IDENTITY_FORMAT", "LEGACY_FORMAT", "canonical", "canonical_json", "canonical_sha256",
@@ -66,28 +67,28 @@ def _placement_fields(obj: Placement) -> dict[str, Any]:
     sources: name, kind, area, the values and options given as sorted pairs (an enum by
     its value), and a source's series.
     """
-    name = type(obj).__name__
     given = sorted(((k, _plain(v)) for k, v in obj.given().items()), key=lambda kv: kv[0])
-    if name == "Unit":
+    if isinstance(obj, Unit):
         comp = obj.component()
         out = {"kind": obj.cls, "params": comp.values(), "participation": obj.participation, "grc": obj.grc,
                "deadband": obj.deadband}
         if obj.options:
             out["options"] = comp.option_values()
         return out
-    if name == "FactsDevice":
+    if isinstance(obj, FactsDevice):
         vals = obj.component().values()
         out = {"name": obj.name, "kind": obj.cls, "line": obj.line, "src": obj.src}
         out.update({k: vals.get(k, d) for k, d in _FACTS_UNDECLARED.items()})
         out["gain"] = obj.gain
         out["params"] = tuple((k, v) for k, v in given if k not in _FACTS_KEYWORDS)
         return out
-    if name in ("StorageDevice", "RenewableSource"):
+    if isinstance(obj, (StorageDevice, RenewableSource)):
         out = {"name": obj.name, "kind": obj.cls, "area": obj.area, "params": tuple(given)}
-        if name == "RenewableSource":
+        if isinstance(obj, RenewableSource):
             out["series"] = obj.series
         return out
-    raise TypeError(f"agclab.tuning.identity: no canonical form for a {name}")  # a new placement: add its form
+    # a placement of a new role: give it its form here (a bug of agclab's, not the user's)
+    raise TypeError(f"agclab.tuning.identity: no canonical form for a {type(obj).__name__}")
 
 
 def canonical(obj: Any) -> Any:

@@ -294,27 +294,28 @@ def _tuning(data: dict, src: str | None, errs: _Errors):
         return TuningInputs()
     _check_keys(t, _TUNING, "tuning", src, errs)
     bounds, fixed = [], []
-    b = t.get("bounds", {})
-    if not isinstance(b, dict):
-        errs.add(ConfigError(f"expected a table of NAME = [LO, HI], got {b!r}", source=src, field="tuning.bounds"))
-        b = {}
-    for k, v in b.items():
-        fld = f"tuning.bounds.{_key_text(k)}"
+
+    def entries(table: str, what: str):
+        """``(key, value, field, origin)`` of the ``[tuning.<table>]`` table (a refusal if it is not one)."""
+        got = t.get(table, {})
+        if not isinstance(got, dict):
+            errs.add(ConfigError(f"expected a table of {what}, got {got!r}", source=src, field=f"tuning.{table}"))
+            got = {}
+        for k, v in got.items():
+            fld = f"tuning.{table}.{_key_text(k)}"
+            yield k, v, fld, (f"{src}: {fld}" if src else fld)
+
+    for k, v, fld, origin in entries("bounds", "NAME = [LO, HI]"):
         if not (isinstance(v, list) and len(v) == 2):
             errs.add(ConfigError(f"expected [LO, HI] (two numbers), got {v!r}", source=src, field=fld))
             continue
         lo, hi = errs.attempt(_num, v[0], fld + "[1]", src), errs.attempt(_num, v[1], fld + "[2]", src)
         if lo is not _BAD and hi is not _BAD:
-            bounds.append(BoundSpec(k, lo, hi, f"{src}: {fld}" if src else fld))
-    f = t.get("fixed", {})
-    if not isinstance(f, dict):
-        errs.add(ConfigError(f"expected a table of NAME = VALUE, got {f!r}", source=src, field="tuning.fixed"))
-        f = {}
-    for k, v in f.items():
-        fld = f"tuning.fixed.{_key_text(k)}"
+            bounds.append(BoundSpec(k, lo, hi, origin))
+    for k, v, fld, origin in entries("fixed", "NAME = VALUE"):
         val = errs.attempt(_num, v, fld, src)
         if val is not _BAD:
-            fixed.append(FixSpec(k, val, f"{src}: {fld}" if src else fld))
+            fixed.append(FixSpec(k, val, origin))
     return TuningInputs(bounds=tuple(bounds), fixed=tuple(fixed))
 
 
@@ -821,15 +822,20 @@ def _device_common(d: Any, k: int, what: str, role, default_kind: str, names, co
     return fld, kind, cls, area, dname
 
 
+def _device_tables(raw: Any, table: str, src, errs: _Errors, one) -> tuple:
+    """The ``[[table]]`` array's tables, each through ``one(d, k, counts)`` (``counts``: the
+    device names per kind so far); :data:`_BAD` for those in error."""
+    if not isinstance(raw, list):
+        errs.add(ConfigError(f"expected an array of [[{table}]] tables", source=src, field=table))
+        return ()
+    counts: dict = {}
+    return tuple(errs.attempt(one, d, k, counts) for k, d in enumerate(raw))
+
+
 def _storage(raw: Any, areas, names, labels, src, errs: _Errors) -> tuple:
     """The ``[[storage]]`` tables as StorageDevice objects (:data:`_BAD` for those in error)."""
-    if not isinstance(raw, list):
-        errs.add(ConfigError("expected an array of [[storage]] tables", source=src, field="storage"))
-        return ()
-    out, counts = [], {}
-    for k, d in enumerate(raw):
-        out.append(errs.attempt(_one_storage, d, k, names, counts, labels, src, errs))
-    return tuple(out)
+    return _device_tables(raw, "storage", src, errs,
+                          lambda d, k, counts: _one_storage(d, k, names, counts, labels, src, errs))
 
 
 def _one_storage(d, k, names, counts, labels, src, errs):
@@ -853,13 +859,8 @@ def _one_storage(d, k, names, counts, labels, src, errs):
 
 def _sources(raw: Any, areas, names, labels, src, errs: _Errors) -> tuple:
     """The ``[[sources]]`` tables as RenewableSource objects (:data:`_BAD` for those in error)."""
-    if not isinstance(raw, list):
-        errs.add(ConfigError("expected an array of [[sources]] tables", source=src, field="sources"))
-        return ()
-    out, counts = [], {}
-    for k, d in enumerate(raw):
-        out.append(errs.attempt(_one_source, d, k, areas, names, counts, labels, src, errs))
-    return tuple(out)
+    return _device_tables(raw, "sources", src, errs,
+                          lambda d, k, counts: _one_source(d, k, areas, names, counts, labels, src, errs))
 
 
 def _one_source(d, k, areas, names, counts, labels, src, errs):

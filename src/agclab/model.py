@@ -25,6 +25,7 @@ from .components.registry import builtin, builtin_names, resolve, spec_of
 from .components.sources.wind import Wind
 from .components.storage.rfb import RFB
 from .components.units.reheat import Reheat
+from .checks import check_finite, check_positive
 from .errors import ComponentError, ConfigError, OptionError
 from .placement import Placement, named_pairs
 
@@ -85,37 +86,6 @@ def unit_class(kind) -> type:
 def kind_label(kind) -> str:
     """A kind's name in messages and JSON (its registry name: ``reheat``, or ``module:Class``)."""
     return spec_of(kind)
-
-
-def check_positive(value: float, fld: str, *, allow_zero: bool = False) -> float:
-    """Return ``float(value)`` if it is finite and positive (or zero if allowed).
-
-    Raises
-    ------
-    ConfigError
-        Naming the field, the value and what is allowed.
-    """
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"expected a number, got {value!r}", field=fld)
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigError(f"must be finite, got {value!r}", field=fld)
-    if allow_zero:
-        if v < 0:
-            raise ConfigError(f"must be >= 0, got {value!r}", field=fld)
-    elif v <= 0:
-        raise ConfigError(f"must be > 0, got {value!r}", field=fld)
-    return v
-
-
-def check_finite(value: float, fld: str) -> float:
-    """Return ``float(value)`` if it is a finite number, else raise :class:`ConfigError`."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"expected a number, got {value!r}", field=fld)
-    v = float(value)
-    if not math.isfinite(v):
-        raise ConfigError(f"must be finite, got {value!r}", field=fld)
-    return v
 
 
 def _named(p: Any) -> tuple:

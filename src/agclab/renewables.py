@@ -40,6 +40,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .checks import check_number
 from .errors import ConfigError, LoadError
 from .loads import LoadScenario
 
@@ -60,19 +61,6 @@ class Samples:
     def deviation(self) -> "Samples":
         """The same series minus its value at t = 0 (what a source sees)."""
         return Samples(self.times, self.values - float(self(0.0)))
-
-
-def _finite(v, fld: str, *, positive: bool = False, nonneg: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise ConfigError(f"expected a number, got {v!r}", field=fld)
-    x = float(v)
-    if not math.isfinite(x):
-        raise ConfigError(f"must be finite, got {v!r}", field=fld)
-    if positive and not x > 0:
-        raise ConfigError(f"must be > 0, got {v!r}", field=fld)
-    if nonneg and not x >= 0:
-        raise ConfigError(f"must be >= 0, got {v!r}", field=fld)
-    return x
 
 
 @dataclass(frozen=True)
@@ -105,10 +93,10 @@ class OUSeries:
 
     def __post_init__(self):
         for f in ("mean", "low", "high"):
-            object.__setattr__(self, f, _finite(getattr(self, f), f))
-        object.__setattr__(self, "sigma", _finite(self.sigma, "sigma", nonneg=True))
-        object.__setattr__(self, "tau", _finite(self.tau, "tau", positive=True))
-        object.__setattr__(self, "step", _finite(self.step, "step", positive=True))
+            object.__setattr__(self, f, check_number(getattr(self, f), f))
+        object.__setattr__(self, "sigma", check_number(self.sigma, "sigma", nonneg=True))
+        object.__setattr__(self, "tau", check_number(self.tau, "tau", positive=True))
+        object.__setattr__(self, "step", check_number(self.step, "step", positive=True))
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise ConfigError(f"expected an integer >= 0, got {self.seed!r}", field="seed")
         object.__setattr__(self, "seed", int(self.seed))

@@ -1,0 +1,47 @@
+"""Checks of the numbers a model or a configuration is given, each naming its field.
+
+A number is an ``int`` or ``float`` (NumPy's too), not a ``bool``; it must be finite, and
+where asked, > 0 (``positive``) or >= 0 (``nonneg``).  A refusal is a
+:class:`~agclab.errors.ConfigError` with the field, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = ["check_number", "check_positive", "check_finite"]
+
+
+def check_number(value: Any, fld: str, *, positive: bool = False, nonneg: bool = False) -> float:
+    """``float(value)`` if it is a finite number (> 0 with ``positive``, >= 0 with ``nonneg``).
+
+    Raises
+    ------
+    ConfigError
+        Naming the field, the value and what is allowed.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"expected a number, got {value!r}", field=fld)
+    v = float(value)
+    if not math.isfinite(v):
+        raise ConfigError(f"must be finite, got {value!r}", field=fld)
+    if positive and not v > 0:
+        raise ConfigError(f"must be > 0, got {value!r}", field=fld)
+    if nonneg and not v >= 0:
+        raise ConfigError(f"must be >= 0, got {value!r}", field=fld)
+    return v
+
+
+def check_positive(value: Any, fld: str, *, allow_zero: bool = False) -> float:
+    """``float(value)`` if it is finite and > 0 (>= 0 with ``allow_zero``); see :func:`check_number`."""
+    return check_number(value, fld, positive=not allow_zero, nonneg=allow_zero)
+
+
+def check_finite(value: Any, fld: str) -> float:
+    """``float(value)`` if it is a finite number; see :func:`check_number`."""
+    return check_number(value, fld)

@@ -281,3 +281,25 @@ def test_load_csv_errors(tmp_path, text, n, msg):
 def test_load_csv_unreadable(tmp_path):
     with pytest.raises(LoadError, match=r"missing\.csv: cannot read load CSV \(No such file or directory\)$"):
         ag.load_csv(tmp_path / "missing.csv", 3)
+
+
+@pytest.mark.parametrize("study, expected", [
+    ("seed-paper", (0.1, 0.01, 0.2)),          # the paper's step (spec section 1)
+    ("two-area-nonreheat", (0.1, 0.0)),        # its own step_load = [0.1, 0.0]
+    ("two-area-facts", (0.1, 0.0)),            # no step_load, two areas: 0.1 pu in area 1 (docs/facts.md)
+])
+def test_the_step_of_each_study_is_the_same_on_the_cli_and_in_the_api(study, expected):
+    """``--load step`` (the CLI's default) and ``build_problem``'s default load are the study's
+    step: the values written in the study files and docs, not read back from the code.
+    (two-area-facts was refused by the CLI: "the paper's step load is for 3 areas".)"""
+    from agclab.cli.common import study_load
+    from agclab.loads import LoadKind
+    from agclab.tuning.problem import build_problem
+
+    system = ag.load_builtin(study)
+    cli = study_load(LoadKind.STEP, system)
+    api = build_problem(system, ag.controller_spec("pi")).load
+    for scenario in (cli, api):
+        assert tuple(scenario(5.0)) == expected
+        assert tuple(scenario(0.0)) == expected
+    assert ag.loads.study_step(system.n_areas, system.step_load) == expected

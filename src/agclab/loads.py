@@ -33,6 +33,7 @@ __all__ = [
     "LoadKind",
     "LoadScenario",
     "step_load",
+    "study_step",
     "random_load",
     "paper_load",
     "load_csv",
@@ -159,6 +160,16 @@ def step_load(amplitudes: Sequence[float], onsets: Sequence[float] | None = None
     values = np.array([[amp[i] if on[i] <= t else 0.0 for i in range(n)] for t in times])
     return LoadScenario(times, values, np.zeros_like(values),
                         label or "step " + "/".join(f"{a:g}" for a in amp) + " pu")
+
+
+def study_step(n_areas: int, own: Sequence[float] | None = None) -> tuple[float, ...]:
+    """The step a study means by "the step load", pu per area: its own ``step_load`` (``own``)
+    if it has one, the paper's 0.1/0.01/0.2 pu for three areas, else 0.1 pu in area 1."""
+    if own is not None:
+        return tuple(float(a) for a in own)
+    if n_areas == 3:
+        return tuple(PAPER_STEP)
+    return (0.1,) + (0.0,) * (n_areas - 1)
 
 
 def random_load(n_areas: int, seed: int, low: Sequence[float] | float, high: Sequence[float] | float,

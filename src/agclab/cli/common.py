@@ -361,19 +361,21 @@ def load_from_args(args, system, seed_attr: str = "seed"):
 
 
 def study_load(kind, system, seed: int = 0, horizon: float = 50.0):
-    """A named load scenario for ``system``: its own ``step_load`` for ``step`` when it has
-    one (``two-area-nonreheat``: 0.1 pu in area 1), the regulation disturbance with the
+    """A named load scenario for ``system``: for ``step`` the study's step
+    (:func:`agclab.loads.study_step`: its own ``step_load``, e.g. ``two-area-nonreheat``'s
+    0.1 pu in area 1; the paper's for three areas; else 0.1 pu in area 1, as
+    :func:`agclab.tuning.problem.build_problem`), the regulation disturbance with the
     system's ``[regulation]`` settings for ``regulation``, else the paper's scenarios."""
-    from ..loads import LoadKind, paper_load, step_load
+    from ..loads import LoadKind, paper_load, step_load, study_step
 
     if kind is LoadKind.REGULATION:
         from ..regulation import regulation_load
 
         return regulation_load(system.n_areas, seed=seed, horizon=horizon, spec=system.regulation)
 
-    if kind is LoadKind.STEP and system.step_load is not None:
-        return step_load(system.step_load, label="step " + "/".join(f"{a:g}" for a in system.step_load)
-                         + " pu at t = 0")
+    if kind is LoadKind.STEP and (system.step_load is not None or system.n_areas != 3):
+        amps = study_step(system.n_areas, system.step_load)
+        return step_load(amps, label="step " + "/".join(f"{a:g}" for a in amps) + " pu at t = 0")
     return paper_load(kind, n_areas=system.n_areas, seed=seed, horizon=horizon)
 
 

@@ -676,14 +676,12 @@ def build_problem(
         ``aggregate``, ``early_termination``).
     """
     from agclab.compiled import compile_system
-    from agclab.loads import LoadKind, paper_load, step_load
+    from agclab.loads import LoadKind, paper_load, step_load, study_step
 
     cs = compile_system(system, controller=controller, facts=facts, storage=storage, sources=sources)
     if load is None:
-        if system.step_load is not None:
-            load = step_load(system.step_load)
-        elif system.n_areas == 3:
+        if system.step_load is None and system.n_areas == 3:
             load = paper_load(LoadKind.STEP)
         else:
-            load = step_load([0.1] + [0.0] * (system.n_areas - 1))
+            load = step_load(study_step(system.n_areas, system.step_load))
     return TuningProblem(cs, load, objective=objective, horizon=horizon, dt=dt, **kwargs)

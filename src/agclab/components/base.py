@@ -35,7 +35,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar, Mapping
+from typing import Any, Callable, ClassVar, Mapping
 
 import numpy as np
 
@@ -514,6 +514,16 @@ class Modifier(Component):
         """Derived coefficients that need the host's parameters (``host_p``)."""
         return {}
 
+    def trace_hooks(self, p, host_p) -> Mapping[str, Callable]:
+        """Hooks this modifier lends its host's tracing, by name (``"governor"``: what
+        :meth:`GeneratingUnit.governor_stage` calls); ``p`` and ``host_p`` are its own and
+        its host's parameters.  None by default."""
+        return {}
+
+    def modify_host(self, p, host: "Component", derivatives: dict, label: str) -> None:
+        """Change the host's traced derivatives (state name -> expression) in place after
+        its tracing (a rate limit); ``label`` names the host in errors.  Nothing by default."""
+
 
 class RateLimiter(Modifier):
     """Limits the rate of a unit's :attr:`~GeneratingUnit.rate_limited` state."""
@@ -521,12 +531,21 @@ class RateLimiter(Modifier):
     def limit(self, p, rate: E.Expr) -> E.Expr:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def modify_host(self, p, host, derivatives, label):
+        st = getattr(host, "rate_limited", None)
+        if st not in derivatives:
+            raise ComponentError(f"{label}: a rate limit needs the unit's rate_limited state, got {st!r}")
+        derivatives[st] = E.as_expr(self.limit(p, derivatives[st]))
+
 
 class GovernorModel(Modifier):
     """Replaces a unit's governor lag (:meth:`GeneratingUnit.governor_stage`)."""
 
     def governor(self, p, host_p, v, xg, inv_Tg):  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def trace_hooks(self, p, host_p):
+        return {"governor": lambda v, xg, inv_Tg: self.governor(p, host_p, v, xg, inv_Tg)}
 
 
 class SignalDelay(Modifier):

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from ..components import expr as E
-from ..components.base import GovernorModel, RateLimiter, trace
+from ..components.base import trace
 from ..components.wiring import Load, Port, Signal, StateRef
 from ..errors import ComponentError
 
@@ -118,16 +118,12 @@ def system_graph(cs) -> Graph:  # cs: agclab.compiled.CompiledSystem (which impo
                 u[n] = e if b.sign == 1.0 else (-e if b.sign == -1.0 else E.const(b.sign) * e)
             else:  # pragma: no cover - the compiler writes these
                 raise ComponentError(f"{blk.label}: unknown binding {b!r}")
+        # what the block's modifiers lend its tracing (a governor model) and change after it
+        # (a rate limit): each modifier says, so that this module names none of them
+        mods = [(mod.component, _ro(pview(mod), mod.label)) for mod in blk.modifiers]
         hooks = {}
-        limiter = None
-        for mod in blk.modifiers:
-            mp = pview(mod)
-            mc = mod.component
-            if isinstance(mc, GovernorModel):
-                hooks["governor"] = (lambda v, xg, iTg, mc=mc, mp=mp, hp=p:
-                                     mc.governor(_ro(mp, mod.label), _ro(hp, blk.label), v, xg, iTg))
-            elif isinstance(mc, RateLimiter):
-                limiter = (mc, mp)
+        for mc, mp in mods:
+            hooks.update(mc.trace_hooks(mp, _ro(p, blk.label)))
         live = {}
         if blk.held:
             # a sampled AGC: the controller reads its inputs held at t_k (locals the kernel
@@ -140,12 +136,8 @@ def system_graph(cs) -> Graph:  # cs: agclab.compiled.CompiledSystem (which impo
             read = {e.value for e in E.walk(list(tr.derivatives.values()) + list(tr.outputs.values()))
                     if e.op == "input"}
             held_in += [(u[n].value, live[n]) for n in live if u[n].value in read]
-        if limiter is not None:
-            st = getattr(comp, "rate_limited", None)
-            if st not in tr.derivatives:
-                raise ComponentError(f"{blk.label}: a rate limit needs the unit's rate_limited state, "
-                                     f"got {st!r}")
-            tr.derivatives[st] = E.as_expr(limiter[0].limit(_ro(limiter[1], blk.label), tr.derivatives[st]))
+        for mc, mp in mods:
+            mc.modify_host(mp, comp, tr.derivatives, blk.label)
         traces.append((blk, tr))
         for st, i in zip(comp.state_list(), blk.states):
             d = tr.derivatives[st.name]

@@ -73,7 +73,7 @@ COMPONENT_FILES = ["src/agclab/components/base.py", "src/agclab/components/area.
 CATALOGUE_FILES = ["src/agclab/components/controllers/oustaloup.py", "src/agclab/components/controllers/fopid.py",
                    "src/agclab/components/controllers/tid.py", "src/agclab/components/controllers/pidn.py",
                    "src/agclab/components/controllers/fpid3.py"]
-CATALOGUE_TESTS = ["tests/test_catalogue_states.py", "tests/test_catalogue_controllers.py", "tests/test_catalogue_defaults.py",
+CATALOGUE_TESTS = ["tests/test_catalogue_equations.py", "tests/test_catalogue_states.py", "tests/test_catalogue_controllers.py", "tests/test_catalogue_defaults.py",
                    "tests/test_component_mutants.py", "tests/test_model_mutants.py", "tests/test_user_components.py"]
 DEVICE_FILES = ["src/agclab/components/storage/*.py", "src/agclab/components/sources/*.py"]
 DEVICE_TESTS = ["tests/test_device_equations.py", "tests/test_storage.py", "tests/test_renewables.py", "tests/test_catalogue_defaults.py",
@@ -96,7 +96,7 @@ PARETO_TESTS = ["tests/test_pareto_archive.py"] + [f"tests/test_pareto.py::{t}" 
     "test_a_users_multi_objective_optimiser_gets_the_archive_and_the_exact_budget")]
 
 #: the adapters' tests that run on plain functions (no kernel), without pymoo's AGEMOEA (16 s)
-ADAPTER_TESTS = (["tests/test_adapter_settings.py"]
+ADAPTER_TESTS = (["tests/test_adapter_runs.py", "tests/test_adapter_settings.py"]
                  + [f"tests/test_adapters.py::test_every_listed_pymoo_algorithm_runs_to_the_exact_budget[{a}]"
                   for a in ("GA", "DE", "PSO", "CMAES", "ES", "SRES", "ISRES", "G3PCX", "NSGA2", "NSGA3",
                             "UNSGA3", "SMSEMOA", "SPEA2")]

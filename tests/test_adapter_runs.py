@@ -521,6 +521,7 @@ class _FakeAlg:
         return self.pop
 
     def tell(self, infills):
+        assert infills is self.pop       # the evaluated batch goes back to pymoo, so it moves on
         self.tells += 1
 
 

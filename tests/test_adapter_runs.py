@@ -570,3 +570,27 @@ def test_pymoo_is_quiet_on_unstable_candidates(name, capsys):
         r = minimize(f, np.zeros(3), np.ones(3), settings=s, seed=1)
     assert r.evaluations == 200 and np.isfinite(r.objective)
     assert capsys.readouterr().out == ""
+
+
+@pytest.mark.xfail(strict=True, raises=ValueError,
+                   reason="found by the mutation work (docs/testing.md, adapters): pymoo's SMS-EMOA on one "
+                          "objective fails in its hypervolume code ('input points must have at least 2 "
+                          "columns') once enough candidates are +inf, and the adapter lets the ValueError through")
+def test_smsemoa_on_one_objective_survives_mostly_unstable_candidates():
+    """The module docstring: unstable candidates are told as +inf and pymoo ranks them last;
+    a run should reach its budget (as GA, NSGA-II, ... do here) or fail with a one-line
+    TuningError naming the optimiser."""
+    from agclab.tuning import minimize
+
+    def f(X):
+        v = ((X - 0.3) ** 2).sum(axis=1)
+        v[X[:, 0] < 0.8] = np.inf            # 80 % of the box unstable
+        return v
+
+    s = PymooSettings(algorithm="SMSEMOA", pop_size=6, max_evaluations=300)
+    try:
+        r = minimize(f, np.zeros(3), np.ones(3), settings=s, seed=1)
+    except TuningError as e:
+        assert str(e).startswith("optimizer pymoo:SMSEMOA: ")
+    else:
+        assert r.evaluations == 300

@@ -267,13 +267,9 @@ def run(comp, p_vals, x_vals, u_vals, only=None):
             {k: evaluate(v, env, decays) for k, v in tr.outputs.items()}, rates)
 
 
-def dyadic(names, start):
-    """Distinct dyadic values, one per name: start/8, (start + 1)/8 ... with alternating signs
-    for the states (exact in binary, so sums and products of a few are exact)."""
-    return {n: (start + i) / 8.0 for i, n in enumerate(names)}
-
-
 def oustaloup_params(prefix, order, start):
+    """Distinct dyadic coefficients (poles in quarters, weights in sixteenths, g and h in
+    32nds and 64ths): products and sums of a few are exact in binary."""
     n = 2 * order + 1
     p = {f"{prefix}p{j}": (start + j) / 4.0 for j in range(n)}
     p.update({f"{prefix}c{j}": (start + 2 * j + 1) / 16.0 for j in range(n)})
@@ -282,6 +278,7 @@ def oustaloup_params(prefix, order, start):
 
 
 def states(prefix, order, start):
+    """Distinct dyadic state values of alternating sign."""
     return {f"{prefix}{j}": (-1) ** j * (start + j) / 32.0 for j in range(2 * order + 1)}
 
 

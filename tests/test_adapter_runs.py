@@ -572,14 +572,12 @@ def test_pymoo_is_quiet_on_unstable_candidates(name, capsys):
     assert capsys.readouterr().out == ""
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError,
-                   reason="found by the mutation work (docs/testing.md, adapters): pymoo's SMS-EMOA on one "
-                          "objective fails in its hypervolume code ('input points must have at least 2 "
-                          "columns') once enough candidates are +inf, and the adapter lets the ValueError through")
 def test_smsemoa_on_one_objective_survives_mostly_unstable_candidates():
     """The module docstring: unstable candidates are told as +inf and pymoo ranks them last;
     a run should reach its budget (as GA, NSGA-II, ... do here) or fail with a one-line
-    TuningError naming the optimiser."""
+    TuningError naming the optimiser.  (Found by the mutation work, docs/testing.md: pymoo's
+    SMS-EMOA on one objective fails in its hypervolume code, 'input points must have at least
+    2 columns', once enough candidates are +inf, and the adapter let the ValueError through.)"""
     from agclab.tuning import minimize
 
     def f(X):
@@ -591,6 +589,7 @@ def test_smsemoa_on_one_objective_survives_mostly_unstable_candidates():
     try:
         r = minimize(f, np.zeros(3), np.ones(3), settings=s, seed=1)
     except TuningError as e:
-        assert str(e).startswith("optimizer pymoo:SMSEMOA: ")
+        assert str(e).startswith("optimizer pymoo:SMSEMOA: pymoo failed (ValueError: ")
+        assert "\n" not in str(e) and str(e).endswith("use pymoo:GA, de or cma for one objective")
     else:
         assert r.evaluations == 300

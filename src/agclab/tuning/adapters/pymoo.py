@@ -58,6 +58,7 @@ last).  No early-termination thresholds: survival is internal to each algorithm.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import math
@@ -240,9 +241,26 @@ class _PymooRun:
         return np.array([i for i, ind in enumerate(pop)
                          if not all(e in ind.evaluated for e in ("F", "G", "H"))], dtype=np.int64)
 
-    def ask(self) -> np.ndarray:
-        # pymoo computes crowding distances etc. on values that may be +inf: quiet numpy
+    @contextlib.contextmanager
+    def _library(self):
+        """A call into pymoo: its random state swapped in, numpy quiet (pymoo computes
+        crowding distances etc. on values that may be +inf), and an error of pymoo's own
+        turned into one :class:`TuningError` naming the optimiser (agclab's pass)."""
         with self.scope, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            try:
+                yield
+            except TuningError:
+                raise
+            except Exception as exc:
+                hint = ""
+                if self.problem.n_obj == 1 and "at least 2 columns" in str(exc):
+                    hint = ("; its hypervolume selection breaks on one objective once many candidates are "
+                            "unstable (+inf): use pymoo:GA, de or cma for one objective")
+                msg = f"optimizer {self.label}: pymoo failed ({type(exc).__name__}: {exc}){hint}"
+                raise TuningError(msg) from None
+
+    def ask(self) -> np.ndarray:
+        with self._library():
             for _ in range(_MAX_EMPTY_ASKS):
                 pop = self.alg.ask()
                 if isinstance(pop, self._Individual):
@@ -257,7 +275,7 @@ class _PymooRun:
 
     def tell(self, X: np.ndarray, values: np.ndarray) -> None:
         self.problem.F = np.asarray(values, dtype=float)
-        with self.scope, np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        with self._library():
             self.alg.evaluator.eval(self.problem, self.pop)
             self.alg.tell(infills=self.pop)
         self.problem.X = self.problem.F = None

@@ -49,13 +49,13 @@ import scipy.signal
 
 from agclab import DerivativeMode
 from agclab.components import expr as E
-from agclab.components.base import trace
 from agclab.components.controllers import oustaloup as O
 from agclab.components.controllers.fopid import FOPID
 from agclab.components.controllers.fpid3 import FPID3
 from agclab.components.controllers.pidn import PIDN
 from agclab.components.controllers.tid import TID
 from agclab.errors import ConfigError
+from tests.traced import evaluate, traced
 
 mpmath.mp.dps = 40
 
@@ -231,40 +231,13 @@ def test_check_band_refusals():
 
 
 # ============================================================ the equations, traced
-def evaluate(e, env, decays):
-    """The value of ``e``: leaves from ``env`` (by identity); a ``decay(rate, rest)`` node
-    is the derivative ``-rate x + rest`` of the state it was written for (``decays``)."""
-    if id(e) in env:
-        return env[id(e)]
-    if e.op == "const":
-        return float(e.value)
-    a = [evaluate(x, env, decays) for x in e.args]
-    if e.op == "decay":
-        return -a[0] * decays[id(e)] + a[1]
-    ops = {"+": lambda: a[0] + a[1], "-": lambda: a[0] - a[1], "*": lambda: a[0] * a[1],
-           "/": lambda: a[0] / a[1], "neg": lambda: -a[0]}
-    if e.op in ops:
-        return ops[e.op]()
-    raise AssertionError(f"unexpected node {e!r}")
-
-
 def run(comp, p_vals, x_vals, u_vals, only=None):
     """Trace ``comp`` on leaves; return (derivatives, outputs, decay rates) as numbers
-    (``only``: just these derivatives, no outputs)."""
-    leaf = lambda kind, k: E.Expr(kind, (), k)  # noqa: E731
-    p = {k: leaf("coef", k) for k in p_vals}
-    x = {k: leaf("state", k) for k in x_vals}
-    u = {k: leaf("signal", k) for k in u_vals}
-    env = {id(p[k]): v for k, v in p_vals.items()}
-    env.update({id(x[k]): v for k, v in x_vals.items()})
-    env.update({id(u[k]): v for k, v in u_vals.items()})
-    tr = trace(comp, "ctrl", p, x, u)
-    decays = {id(d): x_vals[k] for k, d in tr.derivatives.items() if d.op == "decay"}
+    (``only``: just these derivatives, no outputs); tests/traced.py."""
+    t = traced(comp, p_vals, x_vals, u_vals, "ctrl")
     if only is not None:
-        return {k: evaluate(tr.derivatives[k], env, decays) for k in only}
-    rates = {k: evaluate(d.args[0], env, decays) for k, d in tr.derivatives.items() if d.op == "decay"}
-    return ({k: evaluate(v, env, decays) for k, v in tr.derivatives.items()},
-            {k: evaluate(v, env, decays) for k, v in tr.outputs.items()}, rates)
+        return t.derivatives(only)
+    return t.derivatives(), t.outputs(), t.rates()
 
 
 def oustaloup_params(prefix, order, start):

@@ -20,49 +20,16 @@ from types import SimpleNamespace
 
 import pytest
 
-from agclab.components import expr as E
-from agclab.components.base import trace
 from agclab.components.sources import PV, Wind
 from agclab.components.storage import BESS, CES, RFB, SMES
 
-
-def evaluate(e, env):
-    """The value of expression ``e`` with the leaves in ``env`` (by identity)."""
-    if id(e) in env:
-        return env[id(e)]
-    if e.op == "const":
-        return float(e.value)
-    a = [evaluate(x, env) for x in e.args]
-    if e.op == "+":
-        return a[0] + a[1]
-    if e.op == "-":
-        return a[0] - a[1]
-    if e.op == "*":
-        return a[0] * a[1]
-    if e.op == "/":
-        return a[0] / a[1]
-    if e.op == "neg":
-        return -a[0]
-    if e.op == "call" and e.value in ("min", "max"):
-        return (min if e.value == "min" else max)(a[0], a[1])
-    raise AssertionError(f"unexpected node {e!r}")
-
-
-def _leaf(kind, name):
-    return E.Expr(kind, (), name)
+from tests.traced import traced
 
 
 def run(comp, p_vals, x_vals, u_vals):
-    """Trace ``comp`` on leaves and evaluate its derivatives and outputs."""
-    p = {k: _leaf("coef", k) for k in p_vals}
-    x = {k: _leaf("state", k) for k in x_vals}
-    u = {k: _leaf("signal", k) for k in u_vals}
-    env = {id(p[k]): v for k, v in p_vals.items()}
-    env.update({id(x[k]): v for k, v in x_vals.items()})
-    env.update({id(u[k]): v for k, v in u_vals.items()})
-    tr = trace(comp, "dev", p, x, u)
-    return ({k: evaluate(v, env) for k, v in tr.derivatives.items()},
-            {k: evaluate(v, env) for k, v in tr.outputs.items()})
+    """Trace ``comp`` on leaves and evaluate its derivatives and outputs (tests/traced.py)."""
+    t = traced(comp, p_vals, x_vals, u_vals, "dev")
+    return t.derivatives(), t.outputs()
 
 
 STORAGE = [BESS, SMES, RFB, CES]

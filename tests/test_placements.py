@@ -20,6 +20,7 @@ from agclab.errors import ConfigError
 from agclab.model import (Area, FactsDevice, RenewableSource, StorageDevice, System, TieLine, Unit,
                           with_storage_options)
 from agclab.placement import Placement
+from tests.test_identity_golden import GoldenBareFacts as BareFacts  # declares none of T, ka, kb, gain
 
 
 class SlowFacts(Facts):
@@ -35,16 +36,6 @@ class SlowFacts(Facts):
         dx.x = (-x.x + p.ka * u.df + p.kb * u.P_sync) / p.T
         y.flow = p.gain * x.x
         y.dflow = p.gain * dx.x
-
-
-class BareFacts(Facts):
-    k = Param(2.0, "1/s", "rate", ParamKind.TUNABLE, bounds=(0.1, 5.0), low=0.0, low_open=True)
-    states = (State("x"),)
-
-    def equations(self, p, x, u, dx, y):
-        dx.x = p.k * (u.df - x.x)
-        y.flow = x.x
-        y.dflow = dx.x
 
 
 class MyStorage(Storage):

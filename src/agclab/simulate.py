@@ -564,10 +564,29 @@ class TrajectoryResult:
              colors: Sequence[str] | None = None, groups: Sequence[str] = ("df", "tie", "ace"),
              title: str | None = None, show_load: bool = False, path: str | Path | None = None,
              units: Units | str = Units.PU):
-        """Plot the responses: :func:`agclab.plotting.response_plot` of this result, whose
-        parameters after ``result`` these are (the panels of ``groups``: ``"df"`` (Hz),
-        ``"tie"`` (line flows), ``"ace"``, ``"u"`` (AGC signals), ``"ptie"``, ``"load"``,
-        ``"storage"``, ``"sources"``); returns the ``matplotlib.figure.Figure``."""
+        """Plot the responses: :func:`agclab.plotting.response_plot` of this result.
+
+        Parameters
+        ----------
+        candidates : sequence of int, optional
+            Which candidates (columns) to draw (default: all).
+        labels, colors : sequence of str, optional
+            Legend label and colour per drawn candidate.
+        groups : sequence of str
+            Panels, top to bottom: ``"df"`` (Hz), ``"tie"`` (line flows), ``"ace"``,
+            ``"u"`` (AGC signals), ``"ptie"``, ``"load"``, ``"storage"``, ``"sources"``.
+        title : str, optional
+        show_load : bool
+            Add a panel with the load disturbance at the bottom.
+        path : path, optional
+            Save there (with a suffix: that format; without: PNG and SVG).
+        units : Units or {"pu", "mw"}
+            Power signals in pu of their rating (default) or in MW.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
         from .plotting import response_plot
 
         return response_plot(self, candidates, labels=labels, colors=colors, groups=groups, title=title,

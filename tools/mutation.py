@@ -112,6 +112,43 @@ ADAPTER_TESTS = (["tests/test_adapter_settings.py"]
                      "test_a_run_of_seed_0_repeats[pymoo:GA]",
                      "test_multi_objective_algorithm_approaches_the_bi_sphere_front[NSGA2]")])
 
+#: the command line (issue 19, item 5): the modules of its user-facing validation, option
+#: mapping and output (``agclab.cli`` itself, ``common``, ``simulate``, ``linear``, ``studies``);
+#: the other subcommands' modules tune, run studies or networks per call
+CLI_FILES = ["src/agclab/cli/__init__.py", "src/agclab/cli/common.py", "src/agclab/cli/simulate.py",
+             "src/agclab/cli/linear.py", "src/agclab/cli/studies.py"]
+#: the CLI tests that compile no new kernel and take under a second each (with the warm
+#: cache, a simulate of seed-paper PI or I loads its kernels once, in mutmut's first pass,
+#: and every forked mutant inherits them): the refusals (exit 2, one line naming the option,
+#: before any kernel), the memory and output-folder checks, the simulate contract; not the
+#: property sweeps and valid strata (3-13 s each), the --out and disk-full runs (a figure
+#: each), nor the tests that start a subprocess (it would import the installed agclab, not
+#: the mutant): most of the CLI's mutants reach every test through ``common.py``, so each
+#: survivor costs the whole selection
+CLI_TESTS = (["tests/test_cli_mutants.py"]
+             + [f"tests/test_cli_sweep.py::{t}" for t in (
+                 "test_simulate_invalid_stratum", "test_tune_invalid_stratum",
+                 "test_tune_two_objectives_with_a_single_objective_optimiser_is_refused",
+                 "test_linear_invalid_stratum", "test_studies_lists_every_built_in_file",
+                 "test_study_commands_refuse_one_bad_option")]
+             + [f"tests/test_hardening.py::{t}" for t in (
+                 "test_absurd_step_counts_are_refused", "test_trajectories_beyond_memory_are_refused_and_stride_fits",
+                 "test_stride_records_every_kth_step_of_the_full_record", "test_huge_input_files_are_refused_by_size",
+                 "test_out_that_is_an_existing_file", "test_out_under_a_file_or_unwritable")]
+             + [f"tests/test_cli_simulate.py::{t}" for t in (
+                 "test_json_contract_paper_gains", "test_random_load_and_options", "test_load_csv", "test_table_output",
+                 "test_unstable_is_a_result", "test_params_file_equals_params", "test_user_errors_exit_2",
+                 "test_bad_params_file", "test_bad_config_names_file_and_field")]
+             + [f"tests/test_standards_cli.py::{t}" for t in (
+                 "test_contract_keys_and_values_equal_the_module", "test_every_area_frequency_has_rocof_and_nadir",
+                 "test_short_horizon_cps2_null_with_a_note_and_no_epsilon10", "test_without_standards_no_block_but_rocof",
+                 "test_bad_values_exit_2_with_one_line")]
+             + ["tests/test_storage.py::test_command_line_storage_switch",
+                "tests/test_builtin_studies.py::test_two_area_nonreheat_from_the_command_line",
+                "tests/test_builtin_studies.py::test_studies_lists_every_builtin",
+                "tests/test_ext_linear.py::test_linear_and_robustness_cli_through_main",
+                "tests/test_ext_linear.py::test_nonlinear_configurations_are_refused"])
+
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "metrics": (["src/agclab/metrics.py"], ["tests/test_metrics.py"]),
@@ -149,6 +186,8 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     # test_adapters.py's CLI, lockstep and Dask tests tune seed-paper (minutes per mutant);
     # these minimise the sphere and check the budgets, seeds and refusals (not AGEMOEA: 16 s)
     "adapters": (["src/agclab/tuning/adapters/*.py"], ADAPTER_TESTS),
+    # the argparse help texts are not mutated (see NO_MUTATE_KEYWORDS)
+    "cli": (CLI_FILES, CLI_TESTS),
 }
 
 #: targets whose tests are first reduced to those that need no compiled kernel and start no
@@ -158,6 +197,30 @@ KERNEL_FREE = {"model", "components", "declarations", "catalogue", "devices"}
 #: targets mutated by tools/mutation_declarations.py instead of mutmut (mutmut mutates only
 #: the bodies of functions and methods, not class-level declarations)
 DECLARATIONS = {"declarations"}
+#: targets whose copies get ``# pragma: no mutate`` on the lines of these keyword arguments
+#: (argparse's ``help=``, ``description=``): mutmut makes three mutants of every string
+#: literal, and a help text's would outnumber the code's; a default or a choice written on
+#: the same line as a help text is then not mutated either (docs/testing.md says which)
+NO_MUTATE_KEYWORDS = {"cli": ("help", "description", "workers_help")}
+
+
+def _no_mutate_keywords(path: Path, names) -> None:
+    """Append ``# pragma: no mutate`` to every line of the values of the keyword arguments
+    ``names`` in ``path`` (the scratch copy; line numbers, and so mutant names, unchanged)."""
+    import ast
+
+    text = path.read_text()
+    lines = text.split("\n")
+    marked = set()
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, ast.Call):
+            for kw in node.keywords:
+                if kw.arg in names:
+                    marked.update(range(kw.value.lineno, kw.value.end_lineno + 1))
+    for n in sorted(marked):
+        if "#" not in lines[n - 1]:
+            lines[n - 1] += "  # pragma: no mutate"
+    path.write_text("\n".join(lines))
 
 
 def _toml_list(items) -> str:
@@ -183,6 +246,11 @@ def prepare(target: str, rev: str | None, tests: list[str], keep: bool = False) 
         shutil.copytree(ROOT / "tests" / "golden", work / "tests" / "golden", dirs_exist_ok=True)
     if target in KERNEL_FREE:
         tests = kernel_free_tests(work, tests, keep=keep)
+    tests = [t for t in tests if (work / t.split("::")[0]).exists()]   # (--rev: files added since)
+    if target in NO_MUTATE_KEYWORDS:
+        for pattern in files:
+            for f in sorted(work.glob(pattern)):
+                _no_mutate_keywords(f, NO_MUTATE_KEYWORDS[target])
     extra = ["--hypothesis-seed=0"] if target in KERNEL_FREE else []   # the same examples per mutant
     text = (ROOT / "pyproject.toml").read_text()
     text = text.split("\n[tool.mutmut]\n")[0]

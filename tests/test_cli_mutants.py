@@ -909,3 +909,151 @@ def test_table_verdict_lines_and_the_standards_table(capsys, monkeypatch):
         assert [x.strip() for x in row[0].split("│")[2:-1]] == [
             f"{e['cps1']:.5g}", "-", "-", f"{e['baal_minutes']:.5g}", f"{e['baal_longest_minutes']:.5g}"]
         assert f"{area}: {e['notes']}" in lines
+
+
+# --------------------------------------------------------------------------- simulate --out, --json
+
+def test_out_writes_the_documented_files(capsys, monkeypatch, tmp_path):
+    """``--out DIR``: trajectories.csv (TrajectoryResult.to_csv in the run's units),
+    metrics.json (the --json document), response.png and .svg of the df, tie and ace
+    groups (and storage when a device is in the loop), nothing else; the table run says
+    what it wrote."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    import agclab.plotting as pl
+
+    seen = []
+
+    def plot(tr, groups, units):
+        seen.append((tuple(groups), units.value))
+        fig = Figure(figsize=(1, 1))
+        fig.subplots().plot([0, 1])
+        return fig
+
+    monkeypatch.setattr(pl, "response_plot", plot)
+    d = tmp_path / "o"
+    code, out, err = run(capsys, "simulate", "--controller", "pi", *PI_PARAMS, "--horizon", "1", "--units", "mw",
+                         "--out", str(d))
+    assert code == 0, err
+    assert out.splitlines()[-1] == f"wrote {d}/trajectories.csv, metrics.json, response.png/.svg"
+    assert sorted(p.name for p in d.iterdir()) == ["metrics.json", "response.png", "response.svg", "trajectories.csv"]
+    assert seen == [(("df", "tie", "ace"), "mw")]
+    assert (d / "response.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert b"<svg" in (d / "response.svg").read_bytes()[:500]
+    doc = _sim("--horizon", "1", "--units", "mw")
+    tr = doc.pop("_trajectory")
+    assert json.loads((d / "metrics.json").read_text()) == json.loads(json.dumps(doc))
+    assert (d / "metrics.json").read_text().endswith("}\n")
+    ref = tmp_path / "ref.csv"
+    from agclab.units import Units
+
+    tr.to_csv(ref, 0, Units.MW)
+    assert (d / "trajectories.csv").read_text() == ref.read_text()
+    code, out, err = run(capsys, "simulate", "--controller", "pi", *PI_PARAMS, "--horizon", "1", "--json",
+                         "--out", str(tmp_path / "j"))
+    assert code == 0 and out.count("\n") == 1 and "wrote" not in out
+    assert json.loads(out) == json.loads((tmp_path / "j" / "metrics.json").read_text())
+    seen.clear()
+    tr.meta["storage"], tr.meta["sources"] = ["bess1"], []     # as a run with a device in the loop records it
+    cs._write_out(tmp_path / "s", tr, doc, Units.PU)
+    assert seen == [(("df", "tie", "ace", "storage"), "pu")]
+    tr.meta["sources"] = ["wind1"]
+    cs._write_out(tmp_path / "s", tr, doc, Units.PU)
+    assert seen[-1] == (("df", "tie", "ace", "storage", "sources"), "pu")
+
+def test_json_is_one_strict_line_without_the_trajectory(capsys):
+    """``--json``: one line of strict JSON (a diverged run's metrics as null, never NaN),
+    without the in-memory trajectory."""
+    code, out, err = run(capsys, "simulate", "--controller", "i", "--json")
+    assert code == 0 and out.count("\n") == 1 and out.endswith("}\n")
+    doc = json.loads(out)
+    assert "_trajectory" not in doc and doc["verdict"] == "diverged" and doc["stable"] is False
+    assert all(v is None for v in doc["objectives"].values())
+    assert all(v is None for m in doc["signals"].values() for v in m.values())
+
+
+def _table(capsys, monkeypatch, doc):
+    monkeypatch.setenv("COLUMNS", "400")
+    cs._print_table(doc)
+    return capsys.readouterr().out.splitlines()
+
+
+def _doc_by_hand(**kw):
+    doc = {"system": "my-sys", "controller": "pi,examples/my_pi.py:MyPI", "ipfc": True, "load": "step 0.1 pu",
+           "horizon": 20.0, "dt": 0.005, "units": "mw", "storage": ["bess1", "bess2"], "sources": ["wind1"],
+           "verdict": "settled", "stable": True, "spectral_abscissa": None, "verdict_basis": "trajectory envelope",
+           "objectives": {"itae": 1.23456789, "ise": 2e-7},
+           "signals": {"df1": {"settling_time": 3.14159265, "undershoot": -0.0123456, "overshoot": 0.5},
+                       "P12": {"settling_time": None, "undershoot": -1.0, "overshoot": 2.0},
+                       "ace1": {"settling_time": None, "undershoot": None, "overshoot": None}},
+           "signal_units": {"df1": "Hz", "P12": "MW"}}
+    doc.update(kw)
+    return doc
+
+
+def _cells(line, sep="│"):
+    return [x.strip() for x in line.split(sep)[1:-1]]
+
+
+def test_table_of_a_document_written_by_hand(capsys, monkeypatch):
+    """_print_table on a document written here: the headline lists the controller label in
+    display form, + IPFC, + the storage and source devices, the load, T, dt and "power in
+    MW"; a verdict without eigenvalues names its basis; objectives in 6 significant digits;
+    metrics in 5, "not settled" for a signal with values but no settling time, "-" for none."""
+    lines = _table(capsys, monkeypatch, _doc_by_hand())
+    assert lines[0] == ("my-sys: PI,examples/my_pi.py:MyPI + IPFC + bess1, bess2 + wind1, load step 0.1 pu, "
+                        "T = 20.0 s, dt = 0.005 s, power in MW")
+    assert lines[1] == "settled (trajectory envelope)"
+    head = [ln for ln in lines if "ITAE" in ln][0]
+    assert _cells(head, "┃") == ["ITAE", "ISE"]
+    vals = lines[lines.index(head) + 2]
+    assert _cells(vals) == ["1.23457", "2e-07"]
+    rows = {(_cells(ln) or [""])[0]: _cells(ln) for ln in lines if ln.startswith("│")}
+    assert rows["df1"] == ["df1", "Hz", "3.1416", "-0.012346", "0.5"]
+    assert rows["P12"] == ["P12", "MW", "not settled", "-1", "2"]
+    assert rows["ace1"] == ["ace1", "", "-", "-", "-"]
+    assert _cells([ln for ln in lines if "signal" in ln and "┃" in ln][0], "┃") == [
+        "signal", "unit", "settling time (s)", "undershoot", "overshoot"]
+    assert any(ln.strip() == "objectives" for ln in lines) and any(ln.strip() == "time-domain metrics" for ln in lines)
+    lines = _table(capsys, monkeypatch, _doc_by_hand(ipfc=False, storage=[], sources=None, units="pu",
+                                                     controller="fopid", spectral_abscissa=-0.5, verdict="stable"))
+    assert lines[0] == "my-sys: FOPID, load step 0.1 pu, T = 20.0 s, dt = 0.005 s, power in pu of each area"
+    assert lines[1] == "stable (eigenvalues: spectral abscissa -0.5 1/s)"
+    d = _doc_by_hand(stable=False, verdict="unstable", spectral_abscissa=0.123456789)
+    d.pop("units")
+    lines = _table(capsys, monkeypatch, d)
+    assert lines[0].endswith("power in pu of each area")
+    assert lines[1] == ("not stable: unstable (eigenvalues: spectral abscissa 0.12346 1/s); the objectives below "
+                        "are those of this horizon only")
+    d = _doc_by_hand(stable=False, verdict="unstable")
+    d.pop("verdict_basis")
+    assert _table(capsys, monkeypatch, d)[1] == ("not stable: unstable (trajectory); the objectives below are those "
+                                                 "of this horizon only")
+    d = _doc_by_hand(stable=False, verdict="diverged")
+    d.pop("signal_units")
+    lines = _table(capsys, monkeypatch, d)
+    assert lines[1] == "diverged: the simulation diverged; no objectives" and not any("ITAE" in ln for ln in lines)
+    assert {(_cells(ln) or [""])[0]: _cells(ln) for ln in lines if ln.startswith("│")}["df1"][1] == ""
+
+
+def test_standards_table_of_a_document_written_by_hand(capsys, monkeypatch):
+    """The NERC table: titled by the interconnection and epsilon1, the five score columns
+    in 5 significant digits ("-" for null), then one line of notes per area that has them."""
+    std = {"area1": {"cps1": 187.654321, "cps2": 93.1234567, "l10_mw": 12.3456789, "baal_minutes": 2,
+                     "baal_longest_minutes": 1, "notes": "two minutes"},
+           "area2": {"cps1": None, "cps2": None, "l10_mw": None, "baal_minutes": None, "baal_longest_minutes": None,
+                     "notes": None}}
+    lines = _table(capsys, monkeypatch, _doc_by_hand(standards=std, standards_settings={
+        "interconnection": "ercot", "epsilon1_hz": 0.03}))
+    assert any(ln.strip() == "NERC BAL-001 (ercot, epsilon1 = 0.03 Hz)" for ln in lines)
+    assert _cells([ln for ln in lines if "CPS1 %" in ln][0], "┃") == ["area", "CPS1 %", "CPS2 %", "L10 MW",
+                                                                      "BAAL min", "longest run"]
+    rows = {(_cells(ln) or [""])[0]: _cells(ln) for ln in lines if ln.startswith("│")}
+    assert rows["area1"] == ["area1", "187.65", "93.123", "12.346", "2", "1"]
+    assert rows["area2"] == ["area2", "-", "-", "-", "-", "-"]
+    assert lines[-1] == "area1: two minutes" and not any(ln.startswith("area2:") for ln in lines)
+    lines = _table(capsys, monkeypatch, _doc_by_hand(standards={}))
+    assert not any("NERC" in ln for ln in lines)

@@ -173,14 +173,14 @@ def test_parse_bound_and_fix():
 
     assert c.parse_bound(" area*.KI = 0 : 5 ") == BoundSpec("area*.KI", 0.0, 5.0, "--bounds ' area*.KI = 0 : 5 '")
     assert c.parse_bound("a=1e-3:2", flag="--x") == BoundSpec("a", 0.001, 2.0, "--x 'a=1e-3:2'")
-    for bad in ("a", "a=1", "=0:1", " =0:1", "a=x:1", "a=0:y", "a=0:1:2", "a0:1", "a=:1", "a=1:"):
+    for bad in ("a", "a=1", "=0:1", " =0:1", "a=x:1", "a=0:y", "a=0:1:2", "a0:1", "a=:1", "a=1:", "a=b=0:1"):
         with pytest.raises(BoundsError) as e:
             c.parse_bound(bad)
         assert str(e.value) == (f"--bounds {bad!r}: expected NAME=LO:HI (a decision-vector name or a glob, "
                                 "then two numbers), e.g. --bounds 'area*.KI=0:5'")
     assert c.parse_fix(" ipfc*.T = 0.1") == FixSpec("ipfc*.T", 0.1, "--fix ' ipfc*.T = 0.1'")
     assert c.parse_fix("a=-2", flag="--y") == FixSpec("a", -2.0, "--y 'a=-2'")
-    for bad in ("a", "=1", " =1", "a=", "a=x", "a1"):
+    for bad in ("a", "=1", " =1", "a=", "a=x", "a1", "a=b=1"):
         with pytest.raises(BoundsError) as e:
             c.parse_fix(bad)
         assert str(e.value) == (f"--fix {bad!r}: expected NAME=VALUE (a decision-vector name or a glob, then a "
@@ -245,6 +245,8 @@ def test_facts_note_only_for_a_users_file_with_facts_left_out():
     assert c.facts_note(ns(ipfc=True, config="my.toml"), SEED) is None
     assert c.facts_note(ns(ipfc=None, config=None), SEED) is None            # a built-in study
     assert c.facts_note(ns(ipfc=None), SEED) is None
+    # a command without the --facts/--no-facts pair (no args.ipfc) has nothing to suggest
+    assert c.facts_note(ns(config="my.toml"), SEED) is None
     assert c.facts_note(ns(ipfc=None, config="my.toml"), SEED.replace(facts=())) is None
 
 
@@ -1015,6 +1017,16 @@ def test_table_of_a_document_written_by_hand(capsys, monkeypatch):
     assert rows["df1"] == ["df1", "Hz", "3.1416", "-0.012346", "0.5"]
     assert rows["P12"] == ["P12", "MW", "not settled", "-1", "2"]
     assert rows["ace1"] == ["ace1", "", "-", "-", "-"]
+    # every column is right-aligned (numbers line up on their last digit), headers too
+    raw = {ln.split("│")[1].strip(): ln.split("│")[1:-1] for ln in lines if ln.startswith("│")}
+    # (a cell: one space of padding each side, the text right-justified in the widest entry)
+    def right(text, width):
+        return " " + text.rjust(width) + " "
+
+    assert raw["df1"][0] == right("df1", len("signal")) and raw["df1"][1] == right("Hz", len("unit"))
+    assert raw["ace1"][2] == right("-", len("settling time (s)"))
+    assert raw["P12"][3] == right("-1", len("undershoot"))
+    assert head.split("┃")[1] == right("ITAE", len("1.23457")) and vals.split("│")[2] == right("2e-07", len("2e-07"))
     assert _cells([ln for ln in lines if "signal" in ln and "┃" in ln][0], "┃") == [
         "signal", "unit", "settling time (s)", "undershoot", "overshoot"]
     assert any(ln.strip() == "objectives" for ln in lines) and any(ln.strip() == "time-domain metrics" for ln in lines)
@@ -1057,3 +1069,14 @@ def test_standards_table_of_a_document_written_by_hand(capsys, monkeypatch):
     assert lines[-1] == "area1: two minutes" and not any(ln.startswith("area2:") for ln in lines)
     lines = _table(capsys, monkeypatch, _doc_by_hand(standards={}))
     assert not any("NERC" in ln for ln in lines)
+
+
+def test_simulate_command_without_a_stride_records_every_step():
+    """``simulate_command`` is public (agclab.cli): a namespace without ``stride`` (a
+    caller's own, built before the option existed) records every step, as ``--stride 1``."""
+    from agclab.cli import build_parser
+
+    args = build_parser().parse_args(["simulate", "--controller", "pi", *PI_PARAMS, "--horizon", "1"])
+    del args.stride
+    doc = cs.simulate_command(args)
+    assert doc["stride"] == 1 and doc["_trajectory"].t.size == 101

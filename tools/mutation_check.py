@@ -9,7 +9,10 @@ Usage (from the repository root)::
 the names are in the run's ``survivors.txt``).  Each mutant is selected with mutmut's
 ``MUTANT_UNDER_TEST`` and the run's ``mutants/src`` first on the import path; the tests are
 the work tree's (pass absolute paths or paths relative to the repository root).  Prints
-``NAME: killed`` (the tests failed), ``NAME: survived`` or ``NAME: rc=N``.
+``NAME: killed`` (the tests failed), ``NAME: survived`` or ``NAME: rc=N``.  ``--warm``
+runs the tests once on the original code before the forks, as mutmut does, so that every
+fork inherits the imported modules and the kernels those tests loaded (a fork otherwise
+loads them again: seconds per mutant for a CLI test).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("run", help="the folder of a finished run (build/mutation/<target>)")
     ap.add_argument("names", help="a file of mutant names, one a line (from the run's survivors.txt)")
     ap.add_argument("tests", nargs="+", help="test files or node ids to run on each mutant")
+    ap.add_argument("--warm", action="store_true", help="run the tests once on the original code first")
     a = ap.parse_args(argv)
     run, names_file, tests = a.run, a.names, a.tests
     tests = [str(Path(t.split("::")[0]).resolve()) + ("::" + t.split("::", 1)[1] if "::" in t else "")
@@ -37,6 +41,11 @@ def main(argv: list[str]) -> int:
     import pytest
 
     import agclab.tuning  # noqa: F401  (imported once, before the forks)
+
+    if a.warm:
+        os.environ["MUTANT_UNDER_TEST"] = ""          # every trampoline calls the original
+        rc = int(pytest.main(["-q", "-p", "no:cacheprovider", "--rootdir", rootdir, *tests]))
+        print(f"warm-up on the original code: rc={rc}", flush=True)
 
     for n in names:
         pid = os.fork()

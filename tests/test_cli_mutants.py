@@ -320,6 +320,13 @@ def test_agc_period_option():
     assert s.agc_period == 0.02
     with pytest.raises(OptionError):
         c.plant_from_args(ns(**{**base, "substeps": None}, agc_period=0.015), SEED)
+    # a command without --dt (linear) takes the cycle unchecked; one without --agc-period
+    # keeps the system's own
+    plain = {k: v for k, v in base.items() if k not in ("dt", "substeps")}
+    s, _, _ = c.plant_from_args(ns(**plain, agc_period=2.5), SEED)
+    assert s.agc_period == 2.5
+    s, _, _ = c.plant_from_args(ns(**plain), SEED.replace(agc_period=4.0))
+    assert s.agc_period == 4.0
 
 
 def test_controllers_from_args_refusals():

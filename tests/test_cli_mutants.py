@@ -159,6 +159,9 @@ def test_parse_band():
     assert c.parse_band("2%") == SettlingBand(BandKind.RELATIVE, 0.02)
     assert c.parse_band(" 5% ") == SettlingBand(BandKind.RELATIVE, 0.05)
     assert c.parse_band("ABS:0.0005") == SettlingBand(BandKind.ABSOLUTE, 0.0005)
+    assert c.parse_band("10%") == SettlingBand(BandKind.RELATIVE, 0.1)
+    assert c.parse_band("0.5%") == SettlingBand(BandKind.RELATIVE, 0.005)
+    assert c.parse_band("abs:1.5") == SettlingBand(BandKind.ABSOLUTE, 1.5)
     for bad in ("abs:", "x%", "2", "abs:x", "rel:2"):
         with pytest.raises(OptionError) as e:
             c.parse_band(bad)
@@ -1073,6 +1076,8 @@ def test_standards_table_of_a_document_written_by_hand(capsys, monkeypatch):
     rows = {(_cells(ln) or [""])[0]: _cells(ln) for ln in lines if ln.startswith("│")}
     assert rows["area1"] == ["area1", "187.65", "93.123", "12.346", "2", "1"]
     assert rows["area2"] == ["area2", "-", "-", "-", "-", "-"]
+    raw = [ln.split("│")[1:-1] for ln in lines if ln.startswith("│") and "area1" in ln][0]
+    assert raw[4] == " " + "2".rjust(len("BAAL min")) + " " and raw[5] == " " + "1".rjust(len("longest run")) + " "
     assert lines[-1] == "area1: two minutes" and not any(ln.startswith("area2:") for ln in lines)
     lines = _table(capsys, monkeypatch, _doc_by_hand(standards={}))
     assert not any("NERC" in ln for ln in lines)

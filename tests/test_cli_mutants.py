@@ -471,6 +471,14 @@ def test_params_option_and_its_refusals():
     assert msg.startswith("--params: area1.lam = 1.3 is outside its valid range [0, 1] (")
     assert msg.endswith("; give a value in [0, 1]")
     assert len(vals) == n
+    # a one-sided range reads "give a value > 0", an interval "give a value in [0, 1]"
+    pf = _compiled("pi", ipfc=True)
+    w = list(pf.layout.vector(None))
+    w[list(pf.layout.names).index("ipfc2.T")] = -5.0
+    with pytest.raises(ParameterError) as e:
+        c.params_from_args(ns(params=",".join(map(str, w)), params_file=None), pf, SEED, "pi", True)
+    assert str(e.value) == ("--params: ipfc2.T = -5 is outside its valid range > 0 (s, device time constant); "
+                            "give a value > 0")
     # the layout alone (no compiled system) does not check ranges
     x = c.params_from_args(ns(params=",".join(map(str, vals)), params_file=None), fo.layout, SEED, "fopid", False)
     assert x[i] == 1.3

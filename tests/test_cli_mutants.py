@@ -948,7 +948,7 @@ def test_out_writes_the_documented_files(capsys, monkeypatch, tmp_path):
     seen = []
 
     def plot(tr, groups, units):
-        seen.append((tuple(groups), units.value))
+        seen.append((tuple(groups), units.value, len(tr.t)))       # the run's own trajectory
         fig = Figure(figsize=(1, 1))
         fig.subplots().plot([0, 1])
         return fig
@@ -960,7 +960,7 @@ def test_out_writes_the_documented_files(capsys, monkeypatch, tmp_path):
     assert code == 0, err
     assert out.splitlines()[-1] == f"wrote {d}/trajectories.csv, metrics.json, response.png/.svg"
     assert sorted(p.name for p in d.iterdir()) == ["metrics.json", "response.png", "response.svg", "trajectories.csv"]
-    assert seen == [(("df", "tie", "ace"), "mw")]
+    assert seen == [(("df", "tie", "ace"), "mw", 101)]
     assert (d / "response.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert b"<svg" in (d / "response.svg").read_bytes()[:500]
     doc = _sim("--horizon", "1", "--units", "mw")
@@ -979,10 +979,10 @@ def test_out_writes_the_documented_files(capsys, monkeypatch, tmp_path):
     seen.clear()
     tr.meta["storage"], tr.meta["sources"] = ["bess1"], []     # as a run with a device in the loop records it
     cs._write_out(tmp_path / "s", tr, doc, Units.PU)
-    assert seen == [(("df", "tie", "ace", "storage"), "pu")]
+    assert seen == [(("df", "tie", "ace", "storage"), "pu", 101)]
     tr.meta["sources"] = ["wind1"]
     cs._write_out(tmp_path / "s", tr, doc, Units.PU)
-    assert seen[-1] == (("df", "tie", "ace", "storage", "sources"), "pu")
+    assert seen[-1] == (("df", "tie", "ace", "storage", "sources"), "pu", 101)
 
 def test_json_is_one_strict_line_without_the_trajectory(capsys):
     """``--json``: one line of strict JSON (a diverged run's metrics as null, never NaN),

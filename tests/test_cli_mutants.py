@@ -981,7 +981,12 @@ def test_out_writes_the_documented_files(capsys, monkeypatch, tmp_path):
     cs._write_out(tmp_path / "s", tr, doc, Units.PU)
     assert seen == [(("df", "tie", "ace", "storage"), "pu", 101)]
     tr.meta["sources"] = ["wind1"]
+    import matplotlib.pyplot as plt
+
+    mine = plt.figure()                    # a caller's own pyplot figure stays open
     cs._write_out(tmp_path / "s", tr, doc, Units.PU)
+    assert plt.fignum_exists(mine.number)
+    plt.close(mine)
     assert seen[-1] == (("df", "tie", "ace", "storage", "sources"), "pu", 101)
 
 def test_json_is_one_strict_line_without_the_trajectory(capsys):

@@ -235,6 +235,8 @@ def test_controller_label():
     mixed = type("S", (), {"areas": [A("pi"), A("fpid"), A("pi")]})()
     assert c.controller_label(None, same) == "pi"
     assert c.controller_label(None, mixed) == "pi,fpid,pi"
+    one = type("S", (), {"areas": [A("pid")]})()
+    assert c.controller_label(None, one) == "pid"
 
 
 # --------------------------------------------------------------------------- options to objects
@@ -273,6 +275,9 @@ def test_plant_from_args_storage_options():
     base = dict(storage=None, storage_input=None, storage_pmax=None, no_sources=False, agc_period=None, dt=0.01)
     s, storage, sources = c.plant_from_args(ns(**base), res)
     assert storage is True and sources is True and s.storage == res.storage
+    # a namespace without the plant options (a command that does not add them): the system as it is
+    s, storage, sources = c.plant_from_args(ns(), res)
+    assert (storage, sources) == (True, True) and s.storage == res.storage
     s, storage, sources = c.plant_from_args(ns(**{**base, "storage": " None ", "no_sources": True}), res)
     assert storage is False and sources is False
     s, storage, _ = c.plant_from_args(ns(**{**base, "storage": "bess"}), SEED)
@@ -368,7 +373,8 @@ def test_controllers_from_args_refusals():
         c.controllers_from_args(ns(controller="pid"), SEED, zz=1)
     assert str(e.value) == "zz applies to --controller none only (a controller that declares zz), not to pid"
     spec = c.controllers_from_args(ns(controller="pid"), SEED, N=50.0)
-    assert spec.name == "pid"
+    assert spec.name == "pid" and spec == ag.controller_spec(ag.controller_class("pid"), N=50.0)
+    assert spec != ag.controller_spec(ag.controller_class("pid"))          # the option is passed on
 
 
 def test_load_csv_mode_needs_a_csv(tmp_path):
@@ -406,12 +412,22 @@ def test_study_load_labels_and_seeds():
     assert seeded.label == ag.paper_load(LoadKind.RANDOM, n_areas=3, seed=7, horizon=20.0).label
     from agclab.regulation import regulation_load
 
-    reg = c.load_from_args(ns(load="regulation", seed=5, horizon=30.0), SEED)
-    want = regulation_load(3, seed=5, horizon=30.0, spec=SEED.regulation)
-    t = np.linspace(0, 30, 31)
+    reg = c.load_from_args(ns(load="regulation", seed=5, horizon=80.0), SEED)
+    want = regulation_load(3, seed=5, horizon=80.0, spec=SEED.regulation)
+    t = np.linspace(0, 80, 81)
     np.testing.assert_array_equal(reg(t), want(t))
-    other = regulation_load(3, seed=6, horizon=30.0, spec=SEED.regulation)
+    other = regulation_load(3, seed=6, horizon=80.0, spec=SEED.regulation)
     assert not np.array_equal(reg(t), other(t))
+    # a system's own [regulation] settings (docs/sampled-agc.md) are the ones used
+    from agclab.config import system_from_dict
+    import tomllib
+
+    doc = tomllib.loads(SEED_TOML + "\n[regulation]\nfast_sigma = 0.02\nstep_sigma = 0.05\n")
+    mine = system_from_dict(doc)
+    assert mine.regulation != SEED.regulation
+    got = c.study_load(LoadKind.REGULATION, mine, seed=5, horizon=80.0)
+    np.testing.assert_array_equal(got(t), regulation_load(3, seed=5, horizon=80.0, spec=mine.regulation)(t))
+    assert not np.array_equal(got(t), reg(t))
     assert c.study_load(LoadKind.STEP, SEED).label == ag.paper_load(LoadKind.STEP, n_areas=3).label
 
 

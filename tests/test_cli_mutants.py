@@ -428,6 +428,10 @@ def test_study_load_labels_and_seeds():
     got = c.study_load(LoadKind.REGULATION, mine, seed=5, horizon=80.0)
     np.testing.assert_array_equal(got(t), regulation_load(3, seed=5, horizon=80.0, spec=mine.regulation)(t))
     assert not np.array_equal(got(t), reg(t))
+    # beyond regulation_load's own default hour, the scenario covers the asked horizon
+    long = c.study_load(LoadKind.REGULATION, SEED, seed=5, horizon=4000.0)
+    tl = np.array([3500.0, 3700.0, 3990.0])
+    np.testing.assert_array_equal(long(tl), regulation_load(3, seed=5, horizon=4000.0, spec=SEED.regulation)(tl))
     assert c.study_load(LoadKind.STEP, SEED).label == ag.paper_load(LoadKind.STEP, n_areas=3).label
 
 

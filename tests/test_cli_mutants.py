@@ -433,6 +433,7 @@ def test_study_load_labels_and_seeds():
     tl = np.array([3500.0, 3700.0, 3990.0])
     np.testing.assert_array_equal(long(tl), regulation_load(3, seed=5, horizon=4000.0, spec=SEED.regulation)(tl))
     assert c.study_load(LoadKind.STEP, SEED).label == ag.paper_load(LoadKind.STEP, n_areas=3).label
+    assert c.study_load(LoadKind.RANDOM, two, seed=1, horizon=10.0).n_areas == 2      # one column per area
 
 
 
@@ -541,6 +542,20 @@ def test_params_file_forms_and_refusals(tmp_path):
         with pytest.raises(ParameterError) as e:
             c.params_from_args(ns(params=None, params_file=str(f)), pi, SEED, "pi", False)
         assert str(e.value) == f"{f}: {want}", fname
+    missing = tmp_path / "absent.json"
+    with pytest.raises(ParameterError) as e:
+        c.params_from_args(ns(params=None, params_file=str(missing)), pi, SEED, "pi", False)
+    assert str(e.value) == f"{missing}: cannot read parameters file (No such file or directory)"
+    with pytest.raises(ParameterError) as e:
+        c.params_from_args(ns(params=None, params_file=str(tmp_path)), pi, SEED, "pi", False)
+    assert str(e.value) == f"{tmp_path}: is a folder, not a file; give the parameters file file"
+    # a value outside its valid range is refused naming the file it came from
+    fo = _compiled("fopid")
+    f = tmp_path / "lam.json"
+    f.write_text(json.dumps({"area2.lam": 1.5}))
+    with pytest.raises(ParameterError) as e:
+        c.params_from_args(ns(params=None, params_file=str(f)), fo, SEED, "fopid", False)
+    assert str(e.value).startswith(f"{f}: area2.lam = 1.5 is outside its valid range [0, 1] (")
     f = tmp_path / "latin1.json"
     f.write_bytes(b'{"area1.KP": 1, "\xe9": 2}')
     with pytest.raises(ParameterError) as e:

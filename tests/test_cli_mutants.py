@@ -542,6 +542,12 @@ def test_params_file_forms_and_refusals(tmp_path):
         with pytest.raises(ParameterError) as e:
             c.params_from_args(ns(params=None, params_file=str(f)), pi, SEED, "pi", False)
         assert str(e.value) == f"{f}: {want}", fname
+    big = tmp_path / "big.json"
+    with open(big, "wb") as fh:                  # sparse: refused by its size, nothing read
+        fh.truncate((64 << 20) + 1)
+    with pytest.raises(ParameterError) as e:
+        c.params_from_args(ns(params=None, params_file=str(big)), pi, SEED, "pi", False)
+    assert str(e.value).startswith(f"{big}: ") and "larger than any parameters file agclab reads" in str(e.value)
     missing = tmp_path / "absent.json"
     with pytest.raises(ParameterError) as e:
         c.params_from_args(ns(params=None, params_file=str(missing)), pi, SEED, "pi", False)
@@ -570,6 +576,8 @@ def test_units_from_args(tmp_path):
 
     assert c.units_from_args(ns()) is Units.PU
     assert c.units_from_args(ns(units="mw")) is Units.MW
+    with pytest.raises(OptionError, match=r"^--units"):      # (argparse's choices stop it first on the CLI)
+        c.units_from_args(ns(units="kw"))
     f = tmp_path / "u.toml"
     f.write_text(SEED_TOML + '\n[output]\nunits = "mw"\n')
     assert c.units_from_args(ns(units=None, config=str(f))) is Units.MW

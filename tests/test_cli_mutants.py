@@ -144,10 +144,21 @@ def test_ctrl_c_is_status_130(capsys, monkeypatch):
     assert (code, err) == (143, "agclab: terminated (SIGTERM)\n")
 
 
-def test_main_returns_the_commands_status(capsys):
-    """``main`` returns 0 for a command that succeeds (``agclab studies``)."""
+def test_main_returns_the_commands_status(capsys, monkeypatch):
+    """``main`` returns 0 for a command that succeeds (``agclab studies``), a command's own
+    non-zero status as it is, and prints the command's AgclabWarnings as one line naming it."""
     code, out, err = run(capsys, "studies")
     assert code == 0 and err == ""
+    monkeypatch.setattr(cs, "cmd_simulate", lambda args: 3)
+    assert run(capsys, "simulate", "--controller", "pi")[0] == 3
+
+    def warn(args):
+        warnings.warn(AgclabWarning("record moved aside"))
+        return 0
+
+    monkeypatch.setattr(cs, "cmd_simulate", warn)
+    code, out, err = run(capsys, "simulate", "--controller", "pi")
+    assert code == 0 and err == "agclab simulate: warning: record moved aside\n"
 
 
 # --------------------------------------------------------------------------- parsers of values

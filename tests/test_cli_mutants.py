@@ -209,6 +209,18 @@ def test_parse_bound_and_fix():
     assert c.tuning_layers(ns(bounds=None, fix=["c=4"])) == (TuningInputs(fixed=(FixSpec("c", 4.0, "--fix 'c=4'"),)),)
 
 
+def test_tuning_layers_put_the_files_table_below_the_command_line(tmp_path):
+    """--config's [tuning] table first (lowest precedence), then --bounds/--fix."""
+    from agclab.config import load_tuning
+    from agclab.tuning.bounds import FixSpec, TuningInputs
+
+    f = tmp_path / "t.toml"
+    f.write_text(SEED_TOML)
+    got = c.tuning_layers(ns(config=str(f), bounds=None, fix=["c=4"]))
+    assert got == (load_tuning(str(f)), TuningInputs(fixed=(FixSpec("c", 4.0, "--fix 'c=4'"),)))
+    assert c.tuning_layers(ns(bounds=None, fix=None)) == (TuningInputs(),)
+
+
 def test_finite_or_none():
     """Strict JSON has no NaN or infinity: those (and None) become null, others a float."""
     assert c.finite_or_none(None) is None
@@ -276,6 +288,7 @@ def test_system_from_args_prints_the_note_once_on_stderr(capsys, tmp_path):
     c.system_from_args(ns(config=str(f), ipfc=None))
     assert capsys.readouterr().err.startswith("agclab: note: ")
     assert c.system_from_args(ns(study=None)).name == "seed-paper"              # the documented default
+    assert c.system_from_args(ns()).name == "seed-paper"                        # a command without --study
     assert c.system_from_args(ns(study="two-area-nonreheat", config=None)).name == "two-area-nonreheat"
 
 

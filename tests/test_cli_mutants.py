@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import agclab as ag
+from agclab.components.storage.common import StorageInput
 from agclab.cli import _error_lines, _one_line_warnings, main
 from agclab.cli import common as c
 from agclab.cli import simulate as cs
@@ -310,9 +311,9 @@ def test_plant_from_args_storage_options():
         c.plant_from_args(ns(**{**base, "storage": "zz"}), SEED)
     assert str(e.value).startswith("--storage: ") and str(e.value).endswith("; or 'none'")
     s, _, _ = c.plant_from_args(ns(**{**base, "storage": "bess", "storage_input": " ACE", "storage_pmax": 0.0}), SEED)
-    assert [dict(d.params) for d in s.storage] == [{"input": "ace", "Pmax": 0.0}] * 3
+    assert [d.given() for d in s.storage] == [{"input": StorageInput.ACE, "Pmax": 0.0}] * 3
     s, _, _ = c.plant_from_args(ns(**{**base, "storage_pmax": 0.25}), res)      # the input left as each device's
-    assert [dict(d.params) for d in s.storage] == [{**dict(d.params), "Pmax": 0.25} for d in res.storage]
+    assert [d.given() for d in s.storage] == [{**d.given(), "Pmax": 0.25} for d in res.storage]
     with pytest.raises(OptionError) as e:
         c.plant_from_args(ns(**{**base, "storage": "none", "storage_pmax": 0.1}), res)
     assert str(e.value) == ("--storage-input/--storage-pmax: no storage device in the loop (--storage none); "

@@ -12,6 +12,8 @@ package, each one step of the way from them to compiled machine code:
   (:class:`Emitter`, :func:`emit_rhs`);
 * :mod:`~agclab.kernel.rk4`: the RK4 stage, the exponential-RK4 decay pass, the fused step,
   the update and divergence check, the sampling instant;
+* :mod:`~agclab.kernel.linblock`: decaying states driven by one input and read as one sum (an
+  Oustaloup operator's sections), stepped as a linear map with weights set per candidate;
 * :mod:`~agclab.kernel.template`: the generated module around them (:func:`generate_source`);
 * :mod:`~agclab.kernel.cache`: the module written by the hash of its source and imported
   once, so numba's on-disk cache works across processes (:func:`get_kernels`);

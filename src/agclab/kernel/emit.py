@@ -19,6 +19,7 @@ from ..errors import ComponentError
 from ..objectives import N_OBJECTIVES, Integrand
 from .graph import Graph, system_graph
 from .lanes import BLOCK, DECAY_ROWS, ETD_FIELDS, DecayField
+from .linblock import BlockRow, LinField, find_blocks
 
 __all__ = ["Emitter", "emit_rhs"]
 
@@ -39,7 +40,7 @@ class Emitter:
     """
 
     def __init__(self, cs, dt: float | None = None, overrides: dict | None = None,
-                 conditional: bool = False):
+                 conditional: bool = False, blocks: bool = False):
         self.cs = cs
         #: selects as Python conditional expressions (code run as plain Python, where an
         #: unselected branch must not be evaluated: a division by zero there raises) instead
@@ -52,8 +53,24 @@ class Emitter:
         self.used: set[int] = set()
         self.delays: list[int] = []        # steps of each delay line (ring buffer)
         self._delay_of: dict[int, int] = {}
+        #: the linear blocks (:mod:`agclab.kernel.linblock`) the kernels run as such: only
+        #: with ``blocks`` (the kernel template; the linearisation and the fuzzy evaluator
+        #: emit every state)
+        self.blocks: list = []
+        self._heads: dict[int, int] = {}
         if cs is None:
+            self.decays = []
             return
+        if blocks:
+            self.blocks = find_blocks(self.graph, cs.frequency_states)
+        self._heads = {id(blk.head): o for o, blk in enumerate(self.blocks)}
+        #: the states of the linear blocks, in block order (index j of their LinField rows)
+        self.lin_states = [i for blk in self.blocks for i in blk.states]
+        self.n_lin = len(self.lin_states)
+        blocked = set(self.lin_states)
+        #: ``(state, rate)`` of the decaying states the decay pass integrates (those of
+        #: the graph, less the linear blocks' states)
+        self.decays = [(i, r) for i, r in self.graph.decays if i not in blocked]
         # one flat work array per block: coefficients, X, XS (stage input), A (RK4
         # accumulator), J (objectives); literal offsets let LLVM prove the rows disjoint,
         # so the loop over the block vectorises without runtime alias checks
@@ -67,12 +84,15 @@ class Emitter:
         # exponential-RK4 weights), the rate left to RK4 and three scratch rows, field by
         # field (decay_row): a field of consecutive decaying states is one stretch of W
         self.oE = self.oS + cs.n_signals
-        self._decay_index = {i: j for j, (i, _) in enumerate(self.graph.decays)}
+        self._decay_index = {i: j for j, (i, _) in enumerate(self.decays)}
         self.n_decays = len(self._decay_index)
         # a sampled AGC's held controller inputs, then its held outputs (none when continuous)
         self.oH = self.oE + DECAY_ROWS * len(self._decay_index)
         self.held = [nm for nm, _ in self.graph.held_inputs + self.graph.held_outputs]
-        self.size = self.oH + len(self.held)
+        # the linear blocks' per-state weights (LinField, field-major), then each block's rows
+        self.oL = self.oH + len(self.held)
+        self.oLB = self.oL + len(LinField) * self.n_lin
+        self.size = self.oLB + len(BlockRow) * len(self.blocks)
 
     def held_row(self, name: str) -> int:
         """Work-array row of a held controller input or output (sampled AGC)."""
@@ -86,13 +106,61 @@ class Emitter:
         loop (:func:`decay_runs`) instead of one loop of ``B`` lanes per state."""
         return self.oE + field * self.n_decays + self._decay_index[state]
 
+    def lin_row(self, j: int, field: LinField) -> int:
+        """Row of field ``field`` of the ``j``-th state of the linear blocks."""
+        return self.oL + field * self.n_lin + j
+
+    def block_row(self, o: int, row: BlockRow) -> int:
+        """Row ``row`` of linear block ``o``."""
+        return self.oLB + o * len(BlockRow) + row
+
+    def lin_init(self, ind: str, target: str) -> list[str]:
+        """Lines computing the linear blocks' weights of lane ``b`` from its coefficients in
+        ``target`` (as :meth:`decay_init`), and the first step's sums from its states.
+
+        Each state's rate, output weight ``c_k`` and input multiplier ``m_k`` are stashed in
+        its rows G1, G2, G3 (scratch until ``_lin`` overwrites them), then one loop over the
+        states calls ``_lin`` (one call site) and adds the D weights into the block's rows.
+        """
+        if not self.blocks:
+            return []
+        F, R = LinField, BlockRow
+        out = []
+        j = 0
+        for blk in self.blocks:
+            for k in range(len(blk.states)):
+                for field, e in ((F.G1, blk.rates[k]), (F.G2, blk.weights[k]), (F.G3, blk.mults[k])):
+                    body: list[str] = []
+                    self.begin([], body, ind)
+                    self.count([e])
+                    code = self.code(e)
+                    out += [f"{ind}c{r} = {target.format(row=r)}" for r in sorted(_coef_rows(e))]
+                    out += body + [f"{ind}{target.format(row=self.lin_row(j, field))} = {code}"]
+                j += 1
+        nl = self.n_lin
+        fields = ", ".join(target.format(row=f"(r_ + {k * nl})") for k in F)
+        d_rows = [R.D10 + q for q in range(6)]
+        sums = [(R.Y, F.A0), (R.YS1, F.A1), (R.YS2, F.A2), (R.YS3, F.A3)]
+        out += [f"{ind}for o_ in range(LIN_BLOCKS.shape[0]):",
+                f"{ind}    q_ = {self.oLB} + o_ * {len(R)}",
+                *[f"{ind}    {target.format(row=f'(q_ + {int(r)})')} = 0.0" for r in d_rows + [a for a, _ in sums]],
+                f"{ind}    for j_ in range(LIN_BLOCKS[o_, 0], LIN_BLOCKS[o_, 0] + LIN_BLOCKS[o_, 1]):",
+                f"{ind}        r_ = {self.oL} + j_",
+                f"{ind}        {fields}, d0_, d1_, d2_, d3_, d4_, d5_ = _lin("
+                + ", ".join(target.format(row=f"(r_ + {k * nl})") for k in (F.G1, F.G2, F.G3)) + ", h)",
+                *[f"{ind}        {target.format(row=f'(q_ + {int(r)})')} += d{q}_" for q, r in enumerate(d_rows)],
+                f"{ind}        x_ = {target.format(row='LIN_ROW[j_]')}",
+                *[f"{ind}        {target.format(row=f'(q_ + {int(a)})')} += "
+                  f"{target.format(row=f'(r_ + {int(w) * nl})')} * x_" for a, w in sums]]
+        return out
+
     def decay_init(self, ind: str, target: str) -> list[str]:
         """Lines computing the decay factors of lane ``b`` from its coefficients in ``target``
         (``W[...]`` or ``WA[blk, ...]``); needs ``half`` and ``b``."""
-        if not self.graph.decays:
+        if not self.decays:
             return []
         out = []
-        for i, rate in self.graph.decays:
+        for i, rate in self.decays:
             body: list[str] = []
             self.begin([], body, ind)  # the stages are emitted: this emitter's state is free
             self.count([rate])
@@ -146,6 +214,8 @@ class Emitter:
         return reached
 
     def _children(self, e):
+        if id(e) in self._heads:  # a linear block's chain: its prefix and the sum's row
+            return (self.blocks[self._heads[id(e)]].prefix,)
         if e.op == "signal":
             return (self._target(e.value),)
         return E.children(e)
@@ -206,6 +276,9 @@ class Emitter:
         return self.names[k]
 
     def _inline(self, e) -> str:
+        o = self._heads.get(id(e))
+        if o is not None:  # sum_k c_k x_k at this stage: row Y of the block (linblock)
+            return f"({self.code(self.blocks[o].prefix)} + {self.w(self.block_row(o, BlockRow.Y))})"
         op = e.op
         if op in ("+", "-", "*", "/"):
             return f"({self.code(e.args[0])} {op} {self.code(e.args[1])})"
@@ -295,20 +368,29 @@ def emit_rhs(em: Emitter, S: list[str], K: list[str], out: list[str], ind: str,
     # restores frequency and ACE in steady state (objectives.py)
     iu = _fold([e * e for e in _effort_terms(cs)])
     integrands = {Integrand.ABS_ACE: ia, Integrand.SQ_ACE: iq, Integrand.FREQ_TIE: if_, Integrand.EFFORT: iu}
-    roots = list(g.derivs) + list(integrands.values()) + [E.Expr("signal", (), s) for s in sig_names]
+    # a linear block's states are not stage variables (linblock): their derivatives are
+    # the block's one input, stored per stage
+    blocked = set(em.lin_states) if em.blocks else set()
+    roots = [d for i, d in enumerate(g.derivs) if i not in blocked] + list(integrands.values())
+    roots += [E.Expr("signal", (), s) for s in sig_names] + [blk.u for blk in em.blocks]
     roots_k = [d.args[1] if (lawson and d.op == "decay") else d for d in g.derivs]
-    reached = em.count(roots + roots_k)
+    reached = em.count(roots + [d for i, d in enumerate(roots_k) if i not in blocked])
     for i, d in enumerate(roots_k):
-        em.name(d, K[i])
+        if i not in blocked:
+            em.name(d, K[i])
     # define the shared values in the order they were written (each after what it needs)
     shared = [n for n in reached
               if not _leaf(n) and (id(n) in em.names or em.refs.get(id(n), 0) > 1)]
     for n in sorted(shared, key=lambda n: n.seq):
         em.code(n)
     for i, d in enumerate(roots_k):
+        if i in blocked:
+            continue
         c = em.code(d)
         if c != K[i]:
             em.line(f"{K[i]} = {c}")
+    for o, blk in enumerate(em.blocks):
+        em.line(f"{em.w(em.block_row(o, BlockRow.U))} = {em.code(blk.u)}")
     for ig, e in integrands.items():
         em.line(f"{ig.value}{tag} = {em.code(e)}")
     sg = {s: em.code(E.Expr("signal", (), s)) for s in sig_names}

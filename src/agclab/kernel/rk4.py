@@ -16,6 +16,7 @@ from .emit import Emitter, _leaf, emit_rhs
 from .lanes import DecayField as F
 from .lanes import RunColumn as R
 from .lanes import Status
+from .linblock import lin_update
 
 __all__ = ["emit_stage", "emit_signal_pass", "decay_runs", "decay_pass", "emit_step_fused", "emit_check",
            "emit_sample", "emit_update", "decay_update", "ETD_THRESHOLD"]
@@ -44,12 +45,15 @@ def emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) -> 
     n = cs.n_states
     out: list[str] = []
     L = lambda s: out.append(ind + s)  # noqa: E731
+    # a linear block's states are read through its sum's row (linblock), not as stage inputs
+    blocked = set(em.lin_states)
     for i in range(n):
-        L(f"s{i} = {em.w(em.oXS + i)}")
+        if i not in blocked:
+            L(f"s{i} = {em.w(em.oXS + i)}")
     S = [f"s{i}" for i in range(n)]
     K = [f"k{i}" for i in range(n)]
     sg = emit_rhs(em, S, K, out, ind, lawson=True)
-    decays = dict(em.graph.decays)
+    decays = dict(em.decays)
     if record:
         for r, name in enumerate(cs.signal_names):
             L(f"{em.w(em.oS + r)} = {sg[name]}")
@@ -61,6 +65,8 @@ def emit_stage(em: Emitter, ind: str, record: bool, only: int | None = None) -> 
         if only is None or r == only or r == _EFFORT:
             L(f"{em.w(em.oJ + r)} += {expr}")
     for i in range(n):
+        if i in blocked:
+            continue
         if i in decays:
             # a decay faster than RK4 can take (rate h > ETD_THRESHOLD, set per candidate at
             # the block's start) is integrated by exponential time differencing RK4 (Cox and
@@ -89,8 +95,10 @@ def emit_signal_pass(em: Emitter, ind: str) -> list[str]:
     which are ``sim``'s (no signal stores)."""
     n = em.cs.n_states
     out: list[str] = []
+    blocked = set(em.lin_states)  # read through their blocks' sums (row Y: stage 0's)
     for i in range(n):
-        out.append(f"{ind}s{i} = {em.w(em.oXS + i)}")
+        if i not in blocked:
+            out.append(f"{ind}s{i} = {em.w(em.oXS + i)}")
     S = [f"s{i}" for i in range(n)]
     # only what the signals need (no derivative or objective integrand: less for LLVM to
     # compile and then find dead)
@@ -110,7 +118,7 @@ def decay_runs(em: Emitter) -> list[tuple[int, int, int]]:
     that are consecutive both among the decaying states and in the state vector (an
     Oustaloup operator's sections, with the filter before them: one stretch per area)."""
     runs: list[list[int]] = []
-    for j, (i, _) in enumerate(em.graph.decays):
+    for j, (i, _) in enumerate(em.decays):
         if runs and runs[-1][1] + runs[-1][2] == i:
             runs[-1][2] += 1
         else:
@@ -138,7 +146,7 @@ def decay_pass(em: Emitter, ind: str) -> list[str]:
     row per stretch) holds the offsets in ``W`` of its field ``E`` and of its ``XS``, ``A`` and
     ``X`` rows, and its length, all times ``B``.
     """
-    if not em.graph.decays:
+    if not em.decays:
         return []
     step = em.n_decays * em.B
     # unsigned offsets and loop index: numba wraps a signed index that may be negative
@@ -208,7 +216,7 @@ def emit_step_fused(em: Emitter, ind: str, only: int | None = None) -> tuple[lis
     """
     cs = em.cs
     n = cs.n_states
-    decays = dict(em.graph.decays)
+    decays = dict(em.decays)
     pre = []
     for t in range(4):
         pre.append(f"tq{t} = {_STAGE_TIME[t]}")
@@ -333,7 +341,8 @@ def emit_update(em: Emitter, ind: str, only: int | None = None) -> list[str]:
     """Emit x += h/6 (k1 + 2 k2 + 2 k3 + k4), the divergence check and the running maximum
     of |df| (objective MAX_DF) for candidate ``b``."""
     n = em.cs.n_states
-    decays = dict(em.graph.decays)
+    # the linear blocks' states are decaying states updated by their own pass (linblock)
+    decays = dict(em.decays) | {i: None for i in em.lin_states}
     # the decaying states were updated by decay_update before this loop over the lanes
     # (their 1-norm is in NRD); the frequency states read here are never among them in
     # practice, but read the updated value if one is
@@ -369,9 +378,11 @@ def decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
     one loop per stretch of consecutive decaying states (as :func:`decay_pass`), before the
     lane loop of :func:`emit_update`; their 1-norm, summed in the states' order, goes to
     ``NRD`` (that update's divergence test adds it).  ``A`` is not zeroed: the first stage's
-    pass assigns it."""
-    if not em.graph.decays:
-        return []
+    pass assigns it.  The linear blocks' states follow (:func:`agclab.kernel.linblock.lin_update`,
+    which adds theirs to ``NRD``)."""
+    if not em.decays:
+        return ([f"{ind}for b in range({lanes}):", f"{ind}    NRD[b] = 0.0"] + lin_update(em, ind, lanes)
+                if em.blocks else [])
     lines = [
         "for q_ in range(DECAY_RUNS.shape[0]):",  # unsigned indices: see decay_pass
         f"    w{F.E2:d}_ = DECAY_RUNS[q_, {R.FIELD_E:d}] + np.uint64({F.E2 * em.n_decays * em.B})",
@@ -390,4 +401,4 @@ def decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
         "    for b in range(nu_):",
         "        NRD[b] += abs(W[xx_ + b])",
     ]
-    return [ind + ln for ln in lines]
+    return [ind + ln for ln in lines] + lin_update(em, ind, lanes)

@@ -24,6 +24,7 @@ import os
 from ..objectives import N_OBJECTIVES
 from .emit import Emitter
 from .lanes import SUB_BLOCK, RunColumn, Status
+from .linblock import LIN_SOURCE, lin_pass
 from .rk4 import (ETD_THRESHOLD, decay_pass, decay_runs, decay_update, emit_sample, emit_signal_pass,
                   emit_stage, emit_step_fused, emit_update)
 
@@ -174,7 +175,7 @@ def generate_source(cs, dt: float) -> str:
     numba compiles each on its first call, so a tuning run never pays for ``sim_rec`` and
     a stride-1 ``agclab simulate`` never for ``sim_rec_sparse``.
     """
-    em = Emitter(cs, dt)
+    em = Emitter(cs, dt, blocks=True)
     stage_plain = emit_stage(em, " " * 20, record=False)
     stage_only = [emit_stage(em, " " * 20, record=False, only=k) for k in range(N_OBJECTIVES)]
     stage_rec = emit_stage(em, " " * 20, record=True)
@@ -183,8 +184,9 @@ def generate_source(cs, dt: float) -> str:
     update_only = [emit_update(em, " " * 16, only=k) for k in range(N_OBJECTIVES)]
     # small systems (linear controllers) run a whole step per loop body: their stage loop is
     # bound by loads and stores, not arithmetic
+    # (linear blocks, linblock, run in the stage loop's passes: a system with one is not fused)
     fuse = (em.graph.ops_per_state() <= FUSE_MAX_OPS_PER_STATE
-            and len(em.graph.decays) <= FUSE_MAX_DECAYS)
+            and len(em.graph.decays) <= FUSE_MAX_DECAYS and not em.blocks)
     fused_plain = emit_step_fused(em, " " * 20) if fuse else None
     fused_only = [(emit_step_fused(em, " " * 20, only=k) if fuse else None) for k in range(N_OBJECTIVES)]
     sampled = em.graph.sampled
@@ -219,16 +221,23 @@ def generate_source(cs, dt: float) -> str:
         f"_FM = {_FASTMATH}  # no 'nnan'/'ninf': divergence tests see NaN",
         _SEL_SOURCE,
         *([f"THRESHOLD = {ETD_THRESHOLD!r}", _ETD_SOURCE] if em.graph.decays else []),
-        *([f"DECAY_ROW = np.array({[em.decay_row(i) for i, _ in em.graph.decays]!r}, dtype=np.int64)",
+        *([LIN_SOURCE,
+           # the weights' init (Emitter.lin_init): per block its first state j and its number of
+           # states; per state of the blocks its X row
+           "LIN_BLOCKS = np.array({!r}, dtype=np.int64)".format(
+               [[sum(len(b.states) for b in em.blocks[:o]), len(blk.states)] for o, blk in enumerate(em.blocks)]),
+           f"LIN_ROW = np.array({[em.oX + i for i in em.lin_states]!r}, dtype=np.int64)", ""]
+          if em.blocks else []),
+        *([f"DECAY_ROW = np.array({[em.decay_row(i) for i, _ in em.decays]!r}, dtype=np.int64)",
            # the stage loop's decay pass and update index the block's work array with these
            # unsigned element offsets (row times B): see decay_pass
-           f"DECAY_XX = np.array({[(em.oX + i) * em.B for i, _ in em.graph.decays]!r}, dtype=np.uint64)",
+           f"DECAY_XX = np.array({[(em.oX + i) * em.B for i, _ in em.decays]!r}, dtype=np.uint64)",
            "DECAY_RUNS = np.array({!r}, dtype=np.uint64)".format(
                [[{RunColumn.FIELD_E: (em.oE + j) * em.B, RunColumn.XS: (em.oXS + i) * em.B,
                   RunColumn.A: (em.oA + i) * em.B, RunColumn.X: (em.oX + i) * em.B,
                   RunColumn.LENGTH: n * em.B}[c] for c in RunColumn]
                 for j, i, n in decay_runs(em)]), ""]
-          if em.graph.decays else []),
+          if em.decays else []),
         *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),
         *(["from agclab._jit import stack_align64", ""] if ALIGN_STACK else []),
         "",
@@ -259,6 +268,7 @@ def generate_source(cs, dt: float) -> str:
         "            for b in range(B):",
         "                W[r * B + b] = coef[r, b0 + min(b, nb - 1)]",
         *(["        for b in range(B):"] + em.decay_init(" " * 12, "W[{row} * B + b]")
+          + em.lin_init(" " * 12, "W[{row} * B + b]")
           if em.graph.decays else []),
         "        ST = np.zeros(B, dtype=np.int8)",
         *(["        NRD = np.zeros(B)"] if em.graph.decays else []),
@@ -298,6 +308,7 @@ def generate_source(cs, dt: float) -> str:
         *[f"{ind}        {ln}" for ln in coef_loads],
         *stage,
         *decay_pass(em, f"{ind}    "),
+        *lin_pass(em, f"{ind}    ", "B"),
         # sim_rec: the stage's signals sit in rows of W (stored unconditionally: a test
         # inside the loop would stop vectorisation); recorded steps copy them out here
         *([f"{ind}    if rec_now:", *copy_out(f"{ind}        ")] if rec else []),
@@ -338,6 +349,7 @@ def generate_source(cs, dt: float) -> str:
         *[f"                        {ln}" for ln in coef_loads],
         *["    " + ln for ln in stage],
         *decay_pass(em, " " * 20),
+        *lin_pass(em, " " * 20, "nl"),
         *decay_update(em, " " * 16, "nl"),
         "                for b in range(nl):",
         *["    " + ln for ln in update],
@@ -380,6 +392,7 @@ def generate_source(cs, dt: float) -> str:
         "            for r in range(n_coef):",
         "                WA[blk, r * B + b] = coef[r, src]",
         *em.decay_init(" " * 12, "WA[blk, {row} * B + b]"),
+        *em.lin_init(" " * 12, "WA[blk, {row} * B + b]"),
         "    seg0 = -1",
         "    nact = nblk",
         f"    SUB = {sub}  # lanes of one vectorised sub-block; a block is B // SUB of them",

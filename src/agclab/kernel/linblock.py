@@ -47,8 +47,8 @@ from enum import IntEnum
 
 from ..components import expr as E
 
-__all__ = ["LinBlock", "LinField", "BlockRow", "find_blocks", "lin_pass", "lin_update", "LIN_SOURCE",
-           "MIN_SECTIONS"]
+__all__ = ["LinBlock", "LinField", "BlockRow", "find_blocks", "lin_pass", "lin_update", "lin_pass_loop",
+           "lin_update_loop", "lin_module", "LIN_SOURCE", "MIN_SECTIONS"]
 
 #: The fewest sections a chain needs to be run as a linear block (an Oustaloup operator of
 #: order 1 has 3; a single filter state gains nothing from it).
@@ -283,3 +283,119 @@ def lin_update(em, ind: str, lanes: str) -> list[str]:
             L(f"{w(row)} = " + " + ".join(f"{em.w(em.lin_row(q, field))} * l{q}_" for q in range(first, j)))
         L("NRD[b] += " + " + ".join(f"abs({v})" for v in new))
     return [ind + ln for ln in lines]
+
+
+def lin_pass_loop(em, ind: str) -> list[str]:
+    """:func:`lin_pass` as loops over the blocks' rows (offsets from ``LIN_RUNS``), for the
+    trajectory kernel ``sim_rec``: a few lines for numba to compile instead of the
+    straight-line function (LLVM leaves these loops of 16 lanes scalar, which costs a
+    trajectory of a few candidates little; the first ``agclab simulate`` compiles only
+    this).  The same arithmetic, the sums in another order: ``sim_rec`` agrees with ``sim``
+    to rounding, as it already did (its stage stores the signals)."""
+    if not em.blocks:
+        return []
+    R = BlockRow
+    r = {f: f"(r_ + np.uint64({int(f) * em.B}))" for f in R}
+    # unsigned offsets and lane index, as in decay_pass
+    lines = [f"bu_ = np.uint64({em.B})",
+             "for o_ in range(LIN_RUNS.shape[0]):",
+             "    r_ = LIN_RUNS[o_, 2]"]
+    for st in range(4):
+        lines.append(f"    {'if' if st == 0 else 'elif'} st == {st}:" if st < 3 else "    else:")
+        lines.append("        for b in range(bu_):")
+        lines.append(f"            u_ = W[{r[R.U]} + b]")
+        lines.append(f"            W[{r[R.U0 + st]} + b] = u_")
+        for q, (s_, j) in enumerate(_D_ROWS):
+            if j == st:
+                lines.append(f"            W[{r[R.YS1 + s_ - 1]} + b] += W[{r[R.D10 + q]} + b] * u_")
+        if st < 3:
+            lines.append(f"            W[{r[R.Y]} + b] = W[{r[R.YS1 + st]} + b]")
+    return [ind + ln for ln in lines]
+
+
+def lin_update_loop(em, ind: str) -> list[str]:
+    """:func:`lin_update` as loops over the blocks and their states (``LIN_RUNS``,
+    ``LIN_X``), for ``sim_rec`` (see :func:`lin_pass_loop`)."""
+    if not em.blocks:
+        return []
+    F = LinField
+    R = BlockRow
+    nl = em.n_lin * em.B
+    f = {k: f"(f_ + np.uint64({int(k) * nl}))" for k in F}
+    r = {k: f"(r_ + np.uint64({int(k) * em.B}))" for k in R}
+    acc = [(R.Y, F.A0), (R.YS1, F.A1), (R.YS2, F.A2), (R.YS3, F.A3)]
+    lines = [
+        f"bu_ = np.uint64({em.B})",
+        "for o_ in range(LIN_RUNS.shape[0]):",
+        "    r_ = LIN_RUNS[o_, 2]",
+        "    for b in range(bu_):",
+        *[f"        W[{r[a]} + b] = 0.0" for a, _ in acc],
+        "    for j_ in range(LIN_RUNS[o_, 0], LIN_RUNS[o_, 0] + LIN_RUNS[o_, 1]):",
+        f"        f_ = np.uint64({em.oL * em.B}) + j_ * np.uint64({em.B})",
+        "        xx_ = LIN_X[j_]",
+        "        for b in range(bu_):",
+        f"            n_ = (W[{f[F.PHI]} + b] * W[xx_ + b] + W[{f[F.G0]} + b] * W[{r[R.U0]} + b]"
+        f" + W[{f[F.G1]} + b] * W[{r[R.U1]} + b] + W[{f[F.G2]} + b] * W[{r[R.U2]} + b]"
+        f" + W[{f[F.G3]} + b] * W[{r[R.U3]} + b])",
+        "            W[xx_ + b] = n_",
+        "            NRD[b] += abs(n_)",
+        *[f"            W[{r[a]} + b] += W[{f[w]} + b] * n_" for a, w in acc],
+    ]
+    return [ind + ln for ln in lines]
+
+
+#: The decorator of the generated module's block functions: the kernels' (numba compiles
+#: each once per process and cache, however many kernels call it)
+_DECORATOR = "@njit(cache=True, nogil=True, fastmath=_FM, error_model='numpy', boundscheck=False)"
+
+
+def lin_module(em) -> list[str]:
+    """The module-level source of a system's linear blocks: ``_lin``, the constants its
+    init reads, and three functions the kernels call, ``_lin_setup(W, b, h)`` (lane ``b``'s
+    weights and first sums, :meth:`~agclab.kernel.emit.Emitter.lin_init`),
+    ``_lin_stage(W, st, nl)`` (:func:`lin_pass`) and ``_lin_step(W, NRD, nl)``
+    (:func:`lin_update`).
+
+    Functions, not lines in each kernel: their straight-line bodies (about 400 lines for the
+    66 sections of an FOPID + IPFC loop) doubled the first ``agclab simulate``'s compile
+    when written into the kernel (numba's SSA and liveness passes cost the kernel's basic
+    blocks times its variables); a function is compiled once, with few blocks of its own,
+    and every kernel of the process and the cache shares it (docs/benchmarks.md).
+    """
+    if not em.blocks:
+        return []
+    return [
+        LIN_SOURCE,
+        # the weights' init: per block its first state j and its number of states; per state
+        # of the blocks its X row
+        "LIN_BLOCKS = np.array({!r}, dtype=np.int64)".format(
+            [[sum(len(b.states) for b in em.blocks[:o]), len(blk.states)] for o, blk in enumerate(em.blocks)]),
+        f"LIN_ROW = np.array({[em.oX + i for i in em.lin_states]!r}, dtype=np.int64)",
+        # the loops of sim_rec (lin_pass_loop, lin_update_loop): per block its first state,
+        # its number of states and the offset of its rows, per state its X row's offset,
+        # unsigned (times B)
+        "LIN_RUNS = np.array({!r}, dtype=np.uint64)".format(
+            [[sum(len(b.states) for b in em.blocks[:o]), len(blk.states), em.block_row(o, 0) * em.B]
+             for o, blk in enumerate(em.blocks)]),
+        f"LIN_X = np.array({[(em.oX + i) * em.B for i in em.lin_states]!r}, dtype=np.uint64)",
+        "",
+        "",
+        _DECORATOR,
+        "def _lin_setup(W, b, h):",
+        '    """The linear blocks\' weights of lane b from its coefficients, and its first sums."""',
+        f"    B = {em.B}",
+        *em.lin_init("    ", "W[{row} * B + b]"),
+        "",
+        "",
+        _DECORATOR,
+        "def _lin_stage(W, st, nl):",
+        '    """After stage st\'s lane loop: the blocks\' inputs kept, the next stage\'s sums."""',
+        *lin_pass(em, "    ", "nl"),
+        "",
+        "",
+        _DECORATOR,
+        "def _lin_step(W, NRD, nl):",
+        '    """The step\'s update of the blocks\' states, their 1-norm into NRD, the next sums."""',
+        *lin_update(em, "    ", "nl"),
+        "",
+    ]

@@ -16,7 +16,7 @@ from .emit import Emitter, _leaf, emit_rhs
 from .lanes import DecayField as F
 from .lanes import RunColumn as R
 from .lanes import Status
-from .linblock import lin_update
+from .linblock import lin_update_loop
 
 __all__ = ["emit_stage", "emit_signal_pass", "decay_runs", "decay_pass", "emit_step_fused", "emit_check",
            "emit_sample", "emit_update", "decay_update", "ETD_THRESHOLD"]
@@ -373,16 +373,17 @@ def emit_update(em: Emitter, ind: str, only: int | None = None) -> list[str]:
     return out
 
 
-def decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
+def decay_update(em: Emitter, ind: str, lanes: str, loops: bool = False) -> list[str]:
     """The step's update of every decaying state, ``x = E2 x + A`` (exponential RK4), as
     one loop per stretch of consecutive decaying states (as :func:`decay_pass`), before the
     lane loop of :func:`emit_update`; their 1-norm, summed in the states' order, goes to
     ``NRD`` (that update's divergence test adds it).  ``A`` is not zeroed: the first stage's
-    pass assigns it.  The linear blocks' states follow (:func:`agclab.kernel.linblock.lin_update`,
-    which adds theirs to ``NRD``)."""
+    pass assigns it.  The linear blocks' states follow (``_lin_step``,
+    :func:`agclab.kernel.linblock.lin_update`, which adds theirs to ``NRD``; with ``loops``,
+    the loops of :func:`~agclab.kernel.linblock.lin_update_loop` instead, for ``sim_rec``)."""
+    blocks = (lin_update_loop(em, ind) if loops else [f"{ind}_lin_step(W, NRD, {lanes})"]) if em.blocks else []
     if not em.decays:
-        return ([f"{ind}for b in range({lanes}):", f"{ind}    NRD[b] = 0.0"] + lin_update(em, ind, lanes)
-                if em.blocks else [])
+        return [f"{ind}for b in range({lanes}):", f"{ind}    NRD[b] = 0.0", *blocks] if em.blocks else []
     lines = [
         "for q_ in range(DECAY_RUNS.shape[0]):",  # unsigned indices: see decay_pass
         f"    w{F.E2:d}_ = DECAY_RUNS[q_, {R.FIELD_E:d}] + np.uint64({F.E2 * em.n_decays * em.B})",
@@ -401,4 +402,4 @@ def decay_update(em: Emitter, ind: str, lanes: str) -> list[str]:
         "    for b in range(nu_):",
         "        NRD[b] += abs(W[xx_ + b])",
     ]
-    return [ind + ln for ln in lines] + lin_update(em, ind, lanes)
+    return [ind + ln for ln in lines] + blocks

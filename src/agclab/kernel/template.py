@@ -24,7 +24,7 @@ import os
 from ..objectives import N_OBJECTIVES
 from .emit import Emitter
 from .lanes import SUB_BLOCK, RunColumn, Status
-from .linblock import LIN_SOURCE, lin_pass
+from .linblock import lin_module, lin_pass_loop
 from .rk4 import (ETD_THRESHOLD, decay_pass, decay_runs, decay_update, emit_sample, emit_signal_pass,
                   emit_stage, emit_step_fused, emit_update)
 
@@ -221,13 +221,6 @@ def generate_source(cs, dt: float) -> str:
         f"_FM = {_FASTMATH}  # no 'nnan'/'ninf': divergence tests see NaN",
         _SEL_SOURCE,
         *([f"THRESHOLD = {ETD_THRESHOLD!r}", _ETD_SOURCE] if em.graph.decays else []),
-        *([LIN_SOURCE,
-           # the weights' init (Emitter.lin_init): per block its first state j and its number of
-           # states; per state of the blocks its X row
-           "LIN_BLOCKS = np.array({!r}, dtype=np.int64)".format(
-               [[sum(len(b.states) for b in em.blocks[:o]), len(blk.states)] for o, blk in enumerate(em.blocks)]),
-           f"LIN_ROW = np.array({[em.oX + i for i in em.lin_states]!r}, dtype=np.int64)", ""]
-          if em.blocks else []),
         *([f"DECAY_ROW = np.array({[em.decay_row(i) for i, _ in em.decays]!r}, dtype=np.int64)",
            # the stage loop's decay pass and update index the block's work array with these
            # unsigned element offsets (row times B): see decay_pass
@@ -239,6 +232,7 @@ def generate_source(cs, dt: float) -> str:
                 for j, i, n in decay_runs(em)]), ""]
           if em.decays else []),
         *([_ALIGN_SOURCE.replace("OFFSET", str(WORK_OFFSET_BYTES))] if WORK_OFFSET_BYTES is not None else []),
+        *lin_module(em),
         *(["from agclab._jit import stack_align64", ""] if ALIGN_STACK else []),
         "",
         "",
@@ -268,7 +262,7 @@ def generate_source(cs, dt: float) -> str:
         "            for b in range(B):",
         "                W[r * B + b] = coef[r, b0 + min(b, nb - 1)]",
         *(["        for b in range(B):"] + em.decay_init(" " * 12, "W[{row} * B + b]")
-          + em.lin_init(" " * 12, "W[{row} * B + b]")
+          + ([" " * 12 + "_lin_setup(W, b, h)"] if em.blocks else [])
           if em.graph.decays else []),
         "        ST = np.zeros(B, dtype=np.int8)",
         *(["        NRD = np.zeros(B)"] if em.graph.decays else []),
@@ -308,13 +302,16 @@ def generate_source(cs, dt: float) -> str:
         *[f"{ind}        {ln}" for ln in coef_loads],
         *stage,
         *decay_pass(em, f"{ind}    "),
-        *lin_pass(em, f"{ind}    ", "B"),
+        # the trajectory kernel runs the blocks' loops (cheap to compile: the first
+        # simulate compiles only it), sim_rec_sparse the batched kernels' functions (its
+        # integration is sim's to the bit)
+        *(lin_pass_loop(em, f"{ind}    ") if not sparse else [f"{ind}    _lin_stage(W, st, B)"] if em.blocks else []),
         # sim_rec: the stage's signals sit in rows of W (stored unconditionally: a test
         # inside the loop would stop vectorisation); recorded steps copy them out here
         *([f"{ind}    if rec_now:", *copy_out(f"{ind}        ")] if rec else []),
         f"{ind}if last:",
         f"{ind}    break",
-        *decay_update(em, ind, "B"),
+        *decay_update(em, ind, "B", loops=not sparse),
         f"{ind}for b in range(B):",
         *update,
         "            if (step + 1) % check_every == 0:",
@@ -349,7 +346,7 @@ def generate_source(cs, dt: float) -> str:
         *[f"                        {ln}" for ln in coef_loads],
         *["    " + ln for ln in stage],
         *decay_pass(em, " " * 20),
-        *lin_pass(em, " " * 20, "nl"),
+        *([" " * 20 + "_lin_stage(W, st, nl)"] if em.blocks else []),
         *decay_update(em, " " * 16, "nl"),
         "                for b in range(nl):",
         *["    " + ln for ln in update],
@@ -392,7 +389,7 @@ def generate_source(cs, dt: float) -> str:
         "            for r in range(n_coef):",
         "                WA[blk, r * B + b] = coef[r, src]",
         *em.decay_init(" " * 12, "WA[blk, {row} * B + b]"),
-        *em.lin_init(" " * 12, "WA[blk, {row} * B + b]"),
+        *([" " * 12 + "_lin_setup(WA[blk], b, h)"] if em.blocks else []),
         "    seg0 = -1",
         "    nact = nblk",
         f"    SUB = {sub}  # lanes of one vectorised sub-block; a block is B // SUB of them",

@@ -68,6 +68,56 @@ def test_usage_error_is_one_line_with_the_prog_and_status_2(capsys):
     assert err.count("\n") == 1 and err.startswith("agclab simulate: error: argument --load: invalid choice: 'x\\ny'")
 
 
+def test_tune_and_benchmark_need_a_system(capsys):
+    """``tune`` and ``benchmark-optimizers`` have no default system: without ``--study`` or
+    ``--config`` argparse refuses the call (status 2) before any work."""
+    from agclab.cli import build_parser
+
+    for cmd, rest in (("tune", []), ("benchmark-optimizers", ["--out", "b"])):
+        with pytest.raises(SystemExit) as ex:
+            build_parser().parse_args([cmd, *rest])
+        assert ex.value.code == 2
+        assert capsys.readouterr().err == (f"agclab {cmd}: error: one of the arguments --study --config "
+                                           "is required\n")
+
+
+def test_the_top_level_parser(capsys):
+    """``agclab`` alone and an unknown command are refused with status 2 naming
+    ``COMMAND``; ``--version`` prints ``agclab VERSION``; every subcommand runs its own
+    ``cmd_*`` function."""
+    from agclab.cli import build_parser
+    from agclab.cli.benchmark import cmd_benchmark
+    from agclab.cli.catalogue import cmd_catalogue
+    from agclab.cli.linear import cmd_linear
+    from agclab.cli.network import cmd_network
+    from agclab.cli.reproduce import cmd_reproduce
+    from agclab.cli.robustness import cmd_robustness
+    from agclab.cli.standards_study import cmd_standards_study
+    from agclab.cli.studies import cmd_studies
+    from agclab.cli.tune import cmd_compare, cmd_tune
+
+    with pytest.raises(SystemExit) as ex:
+        main([])
+    assert ex.value.code == 2
+    assert capsys.readouterr().err == "agclab: error: the following arguments are required: COMMAND\n"
+    with pytest.raises(SystemExit) as ex:
+        main(["simulat"])
+    assert ex.value.code == 2
+    assert capsys.readouterr().err.startswith("agclab: error: argument COMMAND: invalid choice: 'simulat' "
+                                              "(choose from 'simulate', 'tune', ")
+    with pytest.raises(SystemExit) as ex:
+        main(["--version"])
+    assert ex.value.code == 0
+    assert capsys.readouterr().out == f"agclab {ag.__version__}\n"
+    p = build_parser()
+    for argv, func in ((["tune", "--study", "seed-paper"], cmd_tune), (["compare", "a", "b"], cmd_compare),
+                       (["benchmark-optimizers", "--study", "seed-paper", "--out", "b"], cmd_benchmark),
+                       (["reproduce"], cmd_reproduce), (["catalogue-study"], cmd_catalogue),
+                       (["standards-study"], cmd_standards_study), (["robustness"], cmd_robustness),
+                       (["linear"], cmd_linear), (["network"], cmd_network), (["studies"], cmd_studies)):
+        assert p.parse_args(argv).func is func, argv[0]
+
+
 def test_user_error_is_printed_as_one_line_naming_the_command(capsys):
     """An AgclabError: ``agclab COMMAND: error: MESSAGE`` on stderr, nothing on stdout, status 2."""
     code, out, err = run(capsys, "simulate", "--controller", "pi", "--band", "zz")
@@ -746,7 +796,8 @@ def test_frequency_event_rocof_over_half_a_second():
 
 
 def test_simulate_refusals_before_any_work(capsys, monkeypatch):
-    """--stride < 1 and --ipfc on a system without FACTS: exit 2, one line naming the option."""
+    """--stride < 1, --substeps < 1 and --ipfc on a system without FACTS: exit 2, one line
+    naming the option."""
     import agclab.kernel.cache as kc
 
     monkeypatch.setattr(kc, "get_kernels", lambda *a, **k: (_ for _ in ()).throw(AssertionError("kernel")))
@@ -756,6 +807,10 @@ def test_simulate_refusals_before_any_work(capsys, monkeypatch):
     assert code == 2 and err == "agclab simulate: error: --ipfc: the system 'two-area-nonreheat' has no FACTS devices\n"
     code, out, err = run(capsys, "linear", "--controller", "pi", "--study", "two-area-nonreheat", "--ipfc")
     assert code == 2 and err == "agclab linear: error: --ipfc: the system 'two-area-nonreheat' has no FACTS devices\n"
+    # --substeps is checked with the horizon and dt, before the system is even read
+    monkeypatch.setattr(cs, "system_from_args", lambda *a, **k: (_ for _ in ()).throw(AssertionError("system")))
+    code, out, err = run(capsys, "simulate", "--controller", "pi", "--substeps", "0")
+    assert code == 2 and err == "agclab simulate: error: substeps must be a positive integer, got 0\n"
 
 
 def test_simulate_controller_options_reach_the_spec(monkeypatch):

@@ -233,21 +233,26 @@ def lin_pass(em, ind: str, lanes: str) -> list[str]:
     and lane in a loop over the blocks' rows, docs/benchmarks.md)."""
     if not em.blocks:
         return []
-    R = BlockRow
     lines = []
     for st in range(4):
         lines.append(f"{'if' if st == 0 else 'elif'} st == {st}:" if st < 3 else "else:")
         lines.append(f"    for b in range({lanes}):")
         for o in range(len(em.blocks)):
-            w = lambda r: em.w(em.block_row(o, r))  # noqa: E731
-            lines.append(f"        u_ = {w(R.U)}")
-            lines.append(f"        {w(R.U0 + st)} = u_")
-            for q, (s_, j) in enumerate(_D_ROWS):
-                if j == st:
-                    lines.append(f"        {w(R.YS1 + s_ - 1)} += {w(R.D10 + q)} * u_")
-            if st < 3:
-                lines.append(f"        {w(R.Y)} = {w(R.YS1 + st)}")
+            lines += _pass_body(st, lambda r, o=o: em.w(em.block_row(o, r)), "        ")
     return [ind + ln for ln in lines]
+
+
+def _pass_body(st: int, ref, ind: str) -> list[str]:
+    """One block's lines of :func:`lin_pass` after stage ``st``; ``ref(row)`` is the text
+    of the block's row (a literal work-array entry, or an offset from ``LIN_RUNS``)."""
+    R = BlockRow
+    lines = [f"{ind}u_ = {ref(R.U)}", f"{ind}{ref(R.U0 + st)} = u_"]
+    for q, (s_, j) in enumerate(_D_ROWS):
+        if j == st:
+            lines.append(f"{ind}{ref(R.YS1 + s_ - 1)} += {ref(R.D10 + q)} * u_")
+    if st < 3:
+        lines.append(f"{ind}{ref(R.Y)} = {ref(R.YS1 + st)}")
+    return lines
 
 
 def lin_update(em, ind: str, lanes: str) -> list[str]:
@@ -303,13 +308,7 @@ def lin_pass_loop(em, ind: str) -> list[str]:
     for st in range(4):
         lines.append(f"    {'if' if st == 0 else 'elif'} st == {st}:" if st < 3 else "    else:")
         lines.append("        for b in range(bu_):")
-        lines.append(f"            u_ = W[{r[R.U]} + b]")
-        lines.append(f"            W[{r[R.U0 + st]} + b] = u_")
-        for q, (s_, j) in enumerate(_D_ROWS):
-            if j == st:
-                lines.append(f"            W[{r[R.YS1 + s_ - 1]} + b] += W[{r[R.D10 + q]} + b] * u_")
-        if st < 3:
-            lines.append(f"            W[{r[R.Y]} + b] = W[{r[R.YS1 + st]} + b]")
+        lines += _pass_body(st, lambda row: f"W[{r[row]} + b]", "            ")
     return [ind + ln for ln in lines]
 
 

@@ -86,10 +86,13 @@ def toml_keys() -> str:
     from agclab.model import UNIT_DEFAULTS
 
     rows = [("top level", config._TOP), ("`[[areas]]`", config._AREA), ("`[[areas.units]]`", config._UNIT),
-            ("`[[lines]]`", config._LINE), ("`[[facts]]`", config._FACTS)]
+            ("`[[lines]]`", config._LINE), ("`[[facts]]`", config._FACTS_KEYS)]
     out = ["| table | keys |", "|---|---|"]
     for table, keys in rows:
         out.append(f"| {table} | {', '.join(f'`{k}`' for k in sorted(keys))} |")
+    # a FACTS device's parameters are its kind's (a key the kind does not declare is refused)
+    out[-1] = out[-1][:-2] + (", and the parameters its kind declares (the built-ins': "
+                              + ", ".join(f"`{k}`" for k in sorted(config._FACTS_PARAMS)) + "; `kb = 0` for any kind) |")
     out += ["", "Unit parameters and their defaults (`agclab.model.UNIT_DEFAULTS`; a parameter left "
                 "out takes its default):", "", "| unit kind | parameters (default) |", "|---|---|"]
     for kind, params in UNIT_DEFAULTS.items():

@@ -572,3 +572,38 @@ def test_synopses_match_help():
         code, help_text = _agclab(f"agclab {command} --help")
         missing = [o for o in options if not _mentions(help_text, o)]
         assert not missing, f"{where}: agclab {command} --help does not list {missing}"
+
+
+def test_the_pages_generated_from_the_code_render():
+    """docs/hooks/generated.py renders ``cli.md`` and ``toml.md``'s key tables from the code
+    when mkdocs builds the site (``make docs``); a name it reads that the code lost (the
+    ``config._FACTS`` of 2026-12-24) failed only the docs build, after the whole suite had
+    passed.  Here both renderings run, in a fresh interpreter (the hook puts this tree's
+    ``src`` first on the path and would drop an agclab imported from elsewhere), with
+    mkdocs's ``File`` stubbed (the hook needs it only to add the page): every table of the
+    TOML page and every subcommand of the CLI page must be there."""
+    import subprocess
+
+    code = (
+        "import importlib.util, sys, types\n"
+        "for name in ('mkdocs', 'mkdocs.structure', 'mkdocs.structure.files'):\n"
+        "    sys.modules.setdefault(name, types.ModuleType(name))\n"
+        "sys.modules['mkdocs.structure.files'].File = getattr(sys.modules['mkdocs.structure.files'], 'File', object)\n"
+        f"spec = importlib.util.spec_from_file_location('generated_hook', {str(ROOT / 'docs/hooks/generated.py')!r})\n"
+        "hook = importlib.util.module_from_spec(spec); spec.loader.exec_module(hook)\n"
+        "toml, cli = hook.toml_keys(), hook.cli_reference()\n"
+        "print(toml); print('=====CLI====='); print(cli)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    toml, cli = out.stdout.split("=====CLI=====")
+    for table in ("top level", "`[[areas]]`", "`[[areas.units]]`", "`[[lines]]`", "`[[facts]]`"):
+        assert f"| {table} | " in toml, table
+    assert "| `[[facts]]` | `kind`, `line`, `name`, `src`, and the parameters its kind declares" in toml
+    for unit in ("reheat", "nonreheat", "hydro", "gas"):      # by name (the page showed class reprs)
+        assert f"| `{unit}` | " in toml, unit
+    assert "<class" not in toml
+    from agclab.cli import build_parser
+
+    commands = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction").choices
+    for name in commands:
+        assert f"agclab {name}" in cli, name

@@ -83,6 +83,7 @@ def toml_keys() -> str:
     """Tables of the keys agclab.config accepts, and each unit kind's parameters."""
     _this_tree()
     from agclab import config
+    from agclab.components.registry import spec_of
     from agclab.model import UNIT_DEFAULTS
 
     rows = [("top level", config._TOP), ("`[[areas]]`", config._AREA), ("`[[areas.units]]`", config._UNIT),
@@ -96,7 +97,7 @@ def toml_keys() -> str:
     out += ["", "Unit parameters and their defaults (`agclab.model.UNIT_DEFAULTS`; a parameter left "
                 "out takes its default):", "", "| unit kind | parameters (default) |", "|---|---|"]
     for kind, params in UNIT_DEFAULTS.items():
-        name = getattr(kind, "value", kind)
+        name = spec_of(kind)  # the kind is its component class; its name is the registry's
         out.append(f"| `{name}` | {', '.join(f'`{k}` = {v:g}' for k, v in params.items())} |")
     return "\n".join(out) + "\n"
 

@@ -74,10 +74,7 @@ class ControllerSpec(Placement):
             resolve(Role.CONTROLLER, kind)  # a controller class with equations
         except ComponentError as e:
             raise OptionError(str(e)) from None
-        given = {**dict(named_pairs(options or (), "options")), **named}
-        params = kind.declared_parameters()
-        self._settle(kind, {k: v for k, v in given.items() if k in params},
-                     {k: v for k, v in given.items() if k not in params})
+        self._settle_given(kind, {**dict(named_pairs(options or (), "options")), **named})
 
     def _rebuilt(self, given: Mapping[str, Any]) -> "ControllerSpec":
         return ControllerSpec(self.cls, options=given)

@@ -122,10 +122,7 @@ class _Placed(Placement):
     def _place(self, cls: type, given: Any) -> None:
         """Split ``given`` (a mapping or (name, value) pairs) into the class's parameters and
         options and settle them (:meth:`Placement._settle`)."""
-        pairs = _named(given)
-        params = cls.declared_parameters()
-        self._settle(cls, [(k, v) for k, v in pairs if k in params],
-                     [(k, v) for k, v in pairs if k not in params])
+        self._settle_given(cls, _named(given))
 
     def _given_text(self) -> str:
         return "".join(f", {k}={(v.value if isinstance(v, Enum) else v)!r}" for k, v in sorted(self.given().items()))

@@ -19,7 +19,7 @@ from .components.base import Component
 from .components.registry import spec_of
 from .errors import ComponentError, ConfigError, OptionError
 
-__all__ = ["Placement", "named_pairs"]
+__all__ = ["Placement", "named_pairs", "split_given"]
 
 
 def named_pairs(named: Any, what: str = "values") -> tuple[tuple[str, Any], ...]:
@@ -36,6 +36,14 @@ def named_pairs(named: Any, what: str = "values") -> tuple[tuple[str, Any], ...]
     except (TypeError, ValueError):
         raise OptionError(f"{what}: expected a mapping of names to values, got {named!r}") from None
     return out
+
+
+def split_given(cls: Any, given: Any) -> tuple[tuple, tuple]:
+    """``given`` (a mapping or (name, value) pairs) as (values, options): the names ``cls``
+    declares as parameters, and the rest (its options, or names it refuses)."""
+    pairs = named_pairs(given, "values")
+    params = cls.declared_parameters() if isinstance(cls, type) and issubclass(cls, Component) else {}
+    return tuple((k, v) for k, v in pairs if k in params), tuple((k, v) for k, v in pairs if k not in params)
 
 
 @dataclass(frozen=True)
@@ -96,6 +104,11 @@ class Placement:
         object.__setattr__(self, "options", options)
         self.component()
 
+    def _settle_given(self, cls: Any, given: Any) -> None:
+        """:meth:`_settle` of ``given`` (a mapping or (name, value) pairs), each name a
+        parameter of ``cls`` or else one of its options (:func:`split_given`)."""
+        self._settle(cls, *split_given(cls, given))
+
     # what a refusal reads as: the model's placements name the field (ConfigError)
     def _unknown(self, wrong: list[str]) -> Exception:
         params, opts = self.cls.declared_parameters(), self.cls.declared_options()
@@ -109,9 +122,7 @@ class Placement:
 
     def _rebuilt(self, given: Mapping[str, Any]) -> "Placement":
         """A placement of the same class (and location) with ``given`` as its values."""
-        params = self.cls.declared_parameters()
-        return type(self)(self.cls, {k: v for k, v in given.items() if k in params},
-                          {k: v for k, v in given.items() if k not in params})
+        return type(self)(self.cls, *split_given(self.cls, given))
 
     @property
     def kind(self) -> type:

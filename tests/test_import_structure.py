@@ -111,7 +111,8 @@ def test_the_reader_sees_function_level_imports_and_finds_a_cycle():
 
 
 def private_imports() -> list[str]:
-    """``from M import _name`` where ``M`` is in another package than the importing module.
+    """``from M import _name`` where ``M`` is in another package than the importing module
+    (absolute or relative: ``from ..tuning.bounds import _x`` in ``agclab.cli`` counts).
 
     A module's package is its parent (``agclab.tuning.study`` -> ``agclab.tuning``; a
     package's ``__init__`` is in that package).  The root package's private utility
@@ -124,10 +125,14 @@ def private_imports() -> list[str]:
     for m, p in mods.items():
         mine = m if p.name == "__init__.py" else m.rpartition(".")[0]
         for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
-            if not (isinstance(node, ast.ImportFrom) and not node.level and node.module
-                    and node.module.split(".")[0] == "agclab"):
+            if not isinstance(node, ast.ImportFrom):
                 continue
-            src = node.module
+            src = node.module or ""
+            if node.level:  # relative (from ..tuning.bounds import x): the same module written shorter
+                up = mine.split(".")[: len(mine.split(".")) - node.level + 1]
+                src = ".".join(up + ([src] if src else []))
+            if src.split(".")[0] != "agclab":
+                continue
             theirs = src if mods.get(src) is not None and mods[src].name == "__init__.py" else src.rpartition(".")[0]
             for a in node.names:
                 dunder = a.name.startswith("__") and a.name.endswith("__")  # __version__ is public

@@ -420,14 +420,14 @@ def params_from_args(args, layout, system, controller: str | None, ipfc: bool) -
 
 def _check_valid(compiled, x, where) -> None:
     """Refuse a decision value outside its parameter's declared valid range."""
-    from ..tuning.bounds import _describe, decision_params, in_valid_range
+    from ..tuning.bounds import describe_valid_range, decision_params, in_valid_range
 
     decl = decision_params(compiled)
     for n, v in zip(compiled.layout.names, x):
         p = decl.get(n)
         if not in_valid_range(p, float(v)):
             r = p.describe_range()
-            raise ParameterError(f"{where}: {n} = {float(v):g} is outside its valid range {_describe(p)}; "
+            raise ParameterError(f"{where}: {n} = {float(v):g} is outside its valid range {describe_valid_range(p)}; "
                                  f"give a value {'in ' if r[:1] in '[(' else ''}{r}")
 
 

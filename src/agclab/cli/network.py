@@ -60,9 +60,9 @@ def network_command(args) -> dict[str, Any]:
     ss = open_case(args.case)
     rm = reduce_case(ss, args.case, _tie_model(args))
     step = parse_step(args.step or f"{_default_pq(ss)}:0.5", args.at)
-    from ..network.agc import _step_area
+    from ..network.agc import load_step_area
 
-    _, step_area = _step_area(ss, rm, step)
+    _, step_area = load_step_area(ss, rm, step)
     doc: dict[str, Any] = {"case": args.case, "tie_model": rm.tie_model}
     if args.export_toml:
         from .._io import atomic_write_text

@@ -46,7 +46,7 @@ from .wiring import Role, inputs_of, outputs_of
 __all__ = ["ParamKind", "Section", "Param", "Option", "State", "Component", "Role",
            "Controller", "GeneratingUnit", "Facts", "AreaDynamics", "TieLineDynamics",
            "Storage", "Source", "Modifier", "RateLimiter", "GovernorModel", "SignalDelay",
-           "Trace", "trace"]
+           "Trace", "trace", "AttributeView"]
 
 
 class ParamKind(enum.Enum):
@@ -564,7 +564,7 @@ class SignalDelay(Modifier):
 
 
 # ----------------------------------------------------------------------------- tracing
-class _View:
+class AttributeView:
     """Attribute access to a fixed set of names (a clear error for any other)."""
 
     __slots__ = ("_items", "_what", "_owner", "_hooks")
@@ -658,8 +658,8 @@ def trace(comp: Component, label: str, p: Mapping[str, E.Expr], x: Mapping[str, 
         Python error inside the equations.
     """
     owner = f"component {type(comp).__qualname__} ({label})"
-    pv = _View(p, "parameter or derived coefficient", owner, hooks)
-    xv, uv = _View(x, "state", owner), _View(u, "input", owner)
+    pv = AttributeView(p, "parameter or derived coefficient", owner, hooks)
+    xv, uv = AttributeView(x, "state", owner), AttributeView(u, "input", owner)
     dx = _Sink(tuple(x), "state", owner)
     y = _Sink(type(comp).outputs, "output", owner)
     try:

@@ -190,6 +190,6 @@ def _held_name(prefix: str, name: str) -> str:
 
 
 def _ro(items, label):
-    from ..components.base import _View
+    from ..components.base import AttributeView
 
-    return _View(items, "parameter or derived coefficient", f"component ({label})")
+    return AttributeView(items, "parameter or derived coefficient", f"component ({label})")

@@ -29,7 +29,7 @@ from ..errors import NetworkError
 from .case import ReducedModel, corridor_inflow_b, corridor_outflow, open_case, reduce_case
 
 __all__ = ["LoadStep", "AreaMetrics", "Trajectories", "NetworkRun", "run_network", "run_reduced", "metrics",
-           "oscillation_hz", "controller_values", "tie_mode"]
+           "oscillation_hz", "controller_values", "tie_mode", "load_step_area"]
 
 
 @dataclass(frozen=True)
@@ -101,7 +101,12 @@ def _controllers(cs, x, substeps=40):
     return out
 
 
-def _step_area(ss, rm: ReducedModel, step: LoadStep) -> tuple[int, int]:
+def load_step_area(ss, rm: ReducedModel, step: LoadStep) -> tuple[int, int]:
+    """``(k, area)``: the step's PQ load as ANDES's row index and the 0-based area of its bus.
+
+    Raises :class:`~agclab.errors.NetworkError` naming the case's loads when ``step.pq`` is
+    not one of them.
+    """
     from .case import bus_areas
 
     if step.pq not in list(ss.PQ.idx.v):
@@ -134,7 +139,7 @@ def run_network(case: str, cs, x, step: LoadStep, horizon: float = 60.0, agc_per
     ss = open_case(case)
     rm = reduce_case(ss, case)
     setup = time.perf_counter() - t0
-    k_pq, step_area = _step_area(ss, rm, step)
+    k_pq, step_area = load_step_area(ss, rm, step)
     n = rm.system.n_areas
     f0, Sb = rm.f0, rm.Sb
     ctrls = _controllers(cs, x) if control else []

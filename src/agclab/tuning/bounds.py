@@ -30,7 +30,7 @@ from typing import Any, ClassVar, Mapping, Sequence
 
 from agclab.errors import BoundsError
 
-__all__ = ["BoundSpec", "FixSpec", "TuningInputs", "ResolvedInputs", "decision_params", "in_valid_range",
+__all__ = ["BoundSpec", "FixSpec", "TuningInputs", "ResolvedInputs", "decision_params", "in_valid_range", "describe_valid_range",
            "resolve_inputs", "apply_inputs", "apply_to_studies", "request_args", "check_problem_values",
            "tuning_record"]
 
@@ -147,7 +147,7 @@ def in_valid_range(param, value: float) -> bool:
     return True
 
 
-def _describe(param) -> str:
+def describe_valid_range(param) -> str:
     """``> 0 (s, device time constant)``: the valid range with the unit and meaning."""
     what = ", ".join(t for t in (param.unit, param.info) if t)
     why = getattr(param, "why", "")
@@ -221,7 +221,7 @@ def resolve_inputs(compiled, layers: Sequence[TuningInputs], *, tune: Sequence[s
             for n in hit:
                 p = decl.get(n)
                 if not in_valid_range(p, v):
-                    raise BoundsError(f"{spec.where}: {n} = {_fmt(v)} is outside its valid range {_describe(p)}; "
+                    raise BoundsError(f"{spec.where}: {n} = {_fmt(v)} is outside its valid range {describe_valid_range(p)}; "
                                       f"give a value {p.describe_range()}")
                 lf[n] = (v, spec)
         lb: dict[str, tuple[float, float, BoundSpec]] = {}
@@ -246,7 +246,7 @@ def resolve_inputs(compiled, layers: Sequence[TuningInputs], *, tune: Sequence[s
                         j = names.index(n)
                         raise BoundsError(
                             f"{spec.where}: {n}'s {which} bound {_fmt(v)} is outside its valid range "
-                            f"{_describe(p)}; give bounds within {p.describe_range()} (default "
+                            f"{describe_valid_range(p)}; give bounds within {p.describe_range()} (default "
                             f"{_fmt(float(lay.lower[j]))}:{_fmt(float(lay.upper[j]))})")
                 lb[n] = (lo, hi, spec)
         for n, f in lf.items():
@@ -306,11 +306,11 @@ def check_problem_values(compiled, bounds: Mapping[str, tuple[float, float]], fi
         for which, v in (("lower", lo), ("upper", hi)):
             if not in_valid_range(p, float(v)):
                 raise BoundsError(f"bounds: {n!r} {which} bound {_fmt(float(v))} is outside its valid range "
-                                  f"{_describe(p)}; give bounds within {p.describe_range()}")
+                                  f"{describe_valid_range(p)}; give bounds within {p.describe_range()}")
     for n, v in fixed.items():
         p = decl.get(n)
         if not in_valid_range(p, float(v)):
-            raise BoundsError(f"fixed: {n!r} = {_fmt(float(v))} is outside its valid range {_describe(p)}; "
+            raise BoundsError(f"fixed: {n!r} = {_fmt(float(v))} is outside its valid range {describe_valid_range(p)}; "
                               f"give a value {p.describe_range()}")
 
 

@@ -76,10 +76,9 @@ from agclab.tuning.base import (
     BoundHandling,
     ProgressCallback,
     TuningError,
-    accepts_thresholds as _accepts_thresholds,
     apply_bounds,
 )
-from agclab.tuning.driver import PopulationSearch, drive, population_steps, variable_names
+from agclab.tuning.driver import PopulationSearch, run_steps, population_steps, variable_names
 from agclab.tuning.optimizer import GenerationSettings, _is_int
 from agclab.tuning.result import Optimizer, RunResult
 
@@ -356,19 +355,11 @@ def _scale_factor(settings: DESettings, rng: np.random.Generator, g: int, n: int
 # --------------------------------------------------------------------------- run
 
 
-def differential_evolution(
-    objective: Callable[..., Any],
-    lower: Any,
-    upper: Any,
-    settings: DESettings | None = None,
-    *,
-    seed: int | np.random.Generator | None = None,
-    names: Sequence[str] | None = None,
-    init: Any = None,
-    callback: ProgressCallback | None = None,
-    accepts_thresholds: bool | None = None,
-) -> RunResult:
+def differential_evolution(objective: Callable[..., Any], lower: Any, upper: Any,
+                           settings: DESettings | None = None, **options: Any) -> RunResult:
     """Minimise a batched objective with differential evolution.
+
+    :func:`~agclab.tuning.driver.run_steps` of :func:`de_steps`.
 
     Parameters
     ----------
@@ -379,49 +370,35 @@ def differential_evolution(
         Finite bounds; the population never leaves them.
     settings : DESettings, optional
         Defaults to the paper's DE/rand/1/bin.
-    seed : int or numpy.random.Generator, optional
-        Seed of ``numpy.random.default_rng``; the same seed gives the same run.
-    names : sequence of str, optional
-        Variable names (default ``x0, x1, ...``).
-    init : array_like, shape (k, D), optional
-        Vectors that replace the first k random initial members (clipped into the
-        bounds; k <= NP); the random draws are made regardless.
-    callback : callable, optional
-        Called with a :class:`~agclab.tuning.base.GenerationInfo` after the initial
-        population and every generation; returning True stops the run.
-    accepts_thresholds : bool, optional
-        Force whether ``objective`` receives ``thresholds=``; detected when None.
+    **options
+        Keyword only, as :func:`~agclab.tuning.driver.run_steps`: ``seed`` (int or
+        Generator; the same seed gives the same run), ``names`` (variable names),
+        ``init`` (array (k, D): vectors that replace the first k random initial members,
+        k <= NP), ``callback`` (called with a :class:`~agclab.tuning.base.GenerationInfo`
+        after every generation; True stops the run), ``accepts_thresholds`` (force whether
+        ``objective`` receives ``thresholds=``).
 
     Returns
     -------
     RunResult
     """
-    use_thr = _accepts_thresholds(objective) if accepts_thresholds is None else bool(accepts_thresholds)
-    return drive(de_steps(lower, upper, settings, seed=seed, names=names, init=init,
-                          callback=callback), objective, use_thr)
+    return run_steps(de_steps, objective, lower, upper, settings, **options)
 
 
-def de_steps(
-    lower: Any,
-    upper: Any,
-    settings: DESettings | None = None,
-    *,
-    seed: int | np.random.Generator | None = None,
-    names: Sequence[str] | None = None,
-    init: Any = None,
-    callback: ProgressCallback | None = None,
-) -> Generator[tuple[np.ndarray, np.ndarray | None], np.ndarray, RunResult]:
+def de_steps(lower: Any, upper: Any, settings: DESettings | None = None, *, init: Any = None,
+             **options: Any) -> Generator[tuple[np.ndarray, np.ndarray | None], np.ndarray, RunResult]:
     """Differential evolution as an ask/tell generator (what :func:`differential_evolution`
     runs).
 
     Yields ``(X, thresholds)``: the candidates to evaluate and, for trials, their
     parents' values (``None`` for the initial population); receives their values
     (``+inf`` for infeasible, NaN already replaced); returns the :class:`RunResult`.
-    Parameters as :func:`differential_evolution`.
+    ``init`` and the keyword ``options`` (``seed``, ``names``, ``callback``) as
+    :func:`~agclab.tuning.driver.run_steps`.
     """
     s = settings if settings is not None else DESettings()
     return (yield from population_steps(lambda rng, lo, hi: _DESearch(rng, lo, hi, s, init), Optimizer.DE, s,
-                                        lower, upper, seed=seed, names=names, callback=callback))
+                                        lower, upper, **options))
 
 
 def de_trials(rng: np.random.Generator, X: np.ndarray, fX: np.ndarray, g: int,

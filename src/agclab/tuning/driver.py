@@ -42,6 +42,7 @@ from agclab.tuning.base import (
     ProgressCallback,
     StopReason,
     TuningError,
+    accepts_thresholds as takes_thresholds,  # the keyword of run_steps has the function's name
     agclab_version,
     check_bounds,
     evaluate,
@@ -50,7 +51,7 @@ from agclab.tuning.base import (
 from agclab.tuning.result import RunResult
 
 __all__ = ["Search", "PopulationSearch", "run_generations", "population_steps", "initial_population", "variable_names",
-           "drive", "record_steps"]
+           "drive", "record_steps", "run_steps"]
 
 Request = tuple[np.ndarray, "np.ndarray | None"]
 
@@ -272,6 +273,48 @@ def variable_names(names: Sequence[str] | None, D: int) -> tuple[str, ...]:
 
 
 # --------------------------------------------------------------------------- one run
+
+
+def run_steps(steps: Callable[..., Generator[Request, Any, Any]], objective: Callable[..., Any], lower: Any,
+              upper: Any, settings: Any = None, *, seed: int | np.random.Generator | None = None,
+              names: Sequence[str] | None = None, init: Any = None, callback: ProgressCallback | None = None,
+              accepts_thresholds: bool | None = None) -> Any:
+    """Minimise a batched objective with an ask/tell optimiser (what
+    :func:`~agclab.tuning.de.differential_evolution` and
+    :func:`~agclab.tuning.pso.particle_swarm` run).
+
+    Parameters
+    ----------
+    steps : callable
+        ``steps(lower, upper, settings, seed=, names=, init=, callback=)``, the optimiser's
+        generator: :func:`~agclab.tuning.de.de_steps` or :func:`~agclab.tuning.pso.pso_steps`.
+    objective : callable
+        ``objective(X) -> (P,)`` or ``objective(X, thresholds=t) -> (P,)``; values
+        may be ``+inf``.  See :mod:`agclab.tuning.base` for the threshold contract.
+    lower, upper : array_like, shape (D,)
+        Finite bounds; the population never leaves them.
+    settings : DESettings or PSOSettings, optional
+        The optimiser's settings (None: its defaults, the paper's DE/rand/1/bin for DE).
+    seed : int or numpy.random.Generator, optional
+        Seed of ``numpy.random.default_rng``; the same seed gives the same run.
+    names : sequence of str, optional
+        Variable names (default ``x0, x1, ...``).
+    init : array_like, shape (k, D), optional
+        Vectors that replace the first k random initial members (clipped into the
+        bounds; k <= the population); the random draws are made regardless.
+    callback : callable, optional
+        Called with a :class:`~agclab.tuning.base.GenerationInfo` after the initial
+        population and every generation; returning True stops the run.
+    accepts_thresholds : bool, optional
+        Force whether ``objective`` receives ``thresholds=``; detected when None.
+
+    Returns
+    -------
+    RunResult
+    """
+    use_thr = takes_thresholds(objective) if accepts_thresholds is None else bool(accepts_thresholds)
+    return drive(steps(lower, upper, settings, seed=seed, names=names, init=init, callback=callback), objective,
+                 use_thr)
 
 
 def drive(steps, objective: Callable[..., Any], use_thresholds: bool):

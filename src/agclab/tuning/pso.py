@@ -52,11 +52,10 @@ from agclab.tuning.base import (
     BoundHandling,
     ProgressCallback,
     TuningError,
-    accepts_thresholds as _accepts_thresholds,
     apply_bounds,
 )
 from agclab.tuning.de import _finite
-from agclab.tuning.driver import PopulationSearch, drive, population_steps
+from agclab.tuning.driver import PopulationSearch, run_steps, population_steps
 from agclab.tuning.optimizer import GenerationSettings, _is_int
 from agclab.tuning.result import Optimizer, RunResult
 
@@ -238,47 +237,27 @@ def pso_position(
 # --------------------------------------------------------------------------- run
 
 
-def particle_swarm(
-    objective: Callable[..., Any],
-    lower: Any,
-    upper: Any,
-    settings: PSOSettings | None = None,
-    *,
-    seed: int | np.random.Generator | None = None,
-    names: Sequence[str] | None = None,
-    init: Any = None,
-    callback: ProgressCallback | None = None,
-    accepts_thresholds: bool | None = None,
-) -> RunResult:
+def particle_swarm(objective: Callable[..., Any], lower: Any, upper: Any,
+                   settings: PSOSettings | None = None, **options: Any) -> RunResult:
     """Minimise a batched objective with particle swarm optimisation.
 
-    Parameters are those of :func:`agclab.tuning.de.differential_evolution`, with
-    :class:`PSOSettings`.
+    :func:`~agclab.tuning.driver.run_steps` of :func:`pso_steps`; the parameters are those
+    of :func:`agclab.tuning.de.differential_evolution`, with :class:`PSOSettings`.
 
     Returns
     -------
     RunResult
     """
-    use_thr = _accepts_thresholds(objective) if accepts_thresholds is None else bool(accepts_thresholds)
-    return drive(pso_steps(lower, upper, settings, seed=seed, names=names, init=init,
-                           callback=callback), objective, use_thr)
+    return run_steps(pso_steps, objective, lower, upper, settings, **options)
 
 
-def pso_steps(
-    lower: Any,
-    upper: Any,
-    settings: PSOSettings | None = None,
-    *,
-    seed: int | np.random.Generator | None = None,
-    names: Sequence[str] | None = None,
-    init: Any = None,
-    callback: ProgressCallback | None = None,
-) -> Generator[tuple[np.ndarray, np.ndarray | None], np.ndarray, RunResult]:
+def pso_steps(lower: Any, upper: Any, settings: PSOSettings | None = None, *, init: Any = None,
+              **options: Any) -> Generator[tuple[np.ndarray, np.ndarray | None], np.ndarray, RunResult]:
     """PSO as an ask/tell generator (what :func:`particle_swarm` runs); the protocol of
     :func:`agclab.tuning.de.de_steps` (thresholds: the particles' personal bests)."""
     s = settings if settings is not None else PSOSettings()
     return (yield from population_steps(lambda rng, lo, hi: _PSOSearch(rng, lo, hi, s, init), Optimizer.PSO, s,
-                                        lower, upper, seed=seed, names=names, callback=callback))
+                                        lower, upper, **options))
 
 
 def pso_equation(rng: np.random.Generator, X: np.ndarray, V: np.ndarray, P: np.ndarray,

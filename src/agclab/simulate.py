@@ -568,20 +568,11 @@ class TrajectoryResult:
 
         Parameters
         ----------
-        candidates : sequence of int, optional
-            Which candidates (columns) to draw (default: all).
-        labels, colors : sequence of str, optional
-            Legend label and colour per drawn candidate.
-        groups : sequence of str
-            Panels, top to bottom: ``"df"`` (Hz), ``"tie"`` (line flows), ``"ace"``,
-            ``"u"`` (AGC signals), ``"ptie"``, ``"load"``, ``"storage"``, ``"sources"``.
-        title : str, optional
-        show_load : bool
-            Add a panel with the load disturbance at the bottom.
-        path : path, optional
-            Save there (with a suffix: that format; without: PNG and SVG).
-        units : Units or {"pu", "mw"}
-            Power signals in pu of their rating (default) or in MW.
+        candidates, labels, colors, groups, title, show_load, path, units
+            As :func:`agclab.plotting.response_plot`, which documents them: the candidates
+            (columns) to draw, a legend label and colour for each, the panels top to bottom
+            (``"df"``, ``"tie"``, ``"ace"``, ``"u"``, ``"ptie"``, ``"load"``, ``"storage"``,
+            ``"sources"``), the title, a load panel, where to save, and pu or MW.
 
         Returns
         -------

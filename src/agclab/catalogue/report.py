@@ -9,7 +9,7 @@ import numpy as np
 
 from agclab.catalogue.study import CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.studies.report import VERDICTS, placer, wall_text, write_study_report
+from agclab.studies.report import findings_section, placer, wall_text, write_study_report
 
 __all__ = ["build_report", "FIGURE_IDS", "TABLE_IDS", "COLORS"]
 
@@ -127,24 +127,18 @@ def _document(data, figs: dict[str, FigureRef]) -> Document:
           "lower.")
 
     fig = placer(doc, figs)
-    doc.h(1, "Findings")
-    verdicts = VERDICTS
-    rows = []
-    for f in R["findings"]:
+    def row(f):
         fid = f.get("figure")
         c = R["comparisons"][f["id"]]
-        rows.append([f["claim"], verdicts[f["holds"]], c["median_a"], c["median_b"], c["p_holm"],
-                     c.get("note") or "", c["a12"],
-                     Link(_LINK_TEXT.get(fid, fid), fid) if fid in figs else None])
-    held = sum(1 for f in R["findings"] if f["holds"] is True)
-    doc.table(Table("claims", f"The claims on agclab's seed plant: {held} of {len(rows)} hold",
-                    ["claim", "verdict", "median A", "median B", "p (Holm)", "note", "P(A < B)",
-                     "the figure that decides it"], rows,
-                    "A is the configuration the claim names first, B the second; medians of the final ITAE over "
-                    "the runs; P(A < B): Vargha-Delaney's A12. The paragraphs below give the numbers."))
-    doc.ul(R["overview"])
-    for f in R["findings"]:
-        doc.p(f"**{f['claim']}** — {verdicts[f['holds']]}. {f['text']}")
+        return [c["median_a"], c["median_b"], c["p_holm"], c.get("note") or "", c["a12"],
+                Link(_LINK_TEXT.get(fid, fid), fid) if fid in figs else None]
+
+    findings_section(doc, R["findings"], row=row, overview=R["overview"],
+                     columns=["verdict", "median A", "median B", "p (Holm)", "note", "P(A < B)",
+                              "the figure that decides it"],
+                     title=lambda held, shown: f"The claims on agclab's seed plant: {held} of {len(shown)} hold",
+                     note="A is the configuration the claim names first, B the second; medians of the final ITAE "
+                          "over the runs; P(A < B): Vargha-Delaney's A12. The paragraphs below give the numbers.")
 
     doc.h(1, "The tuned configurations")
     rows = []

@@ -11,7 +11,7 @@ from agclab.reproduce.study import CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS
 from agclab.studies.kit import StudyData
 from agclab.studies.report import (  # noqa: F401 - SPEC_FILE, spec_text: names of this module too
     SPEC_FILE,
-    VERDICTS,
+    findings_section,
     placer,
     spec_text,
     wall_text,
@@ -242,23 +242,15 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
           "so they are qualitative targets, never fitted.")
 
     fig = placer(doc, figs)
-    doc.h(1, "Findings")
-    verdicts = VERDICTS
-    rows = []
-    for f in R["findings"]:
-        if f["claim"].startswith("(not in the paper)"):
-            continue
+    def row(f):
         fid = f.get("figure")
-        title = figs[fid].title if fid in figs else None
-        rows.append([f["claim"], verdicts[f["holds"]],
-                     Link(title.split(":")[0] if title else fid, fid) if fid in figs else None])
-    held = sum(1 for f in R["findings"] if f["holds"] is True and not f["claim"].startswith("(not in the paper)"))
-    doc.table(Table("claims", f"The paper's claims on agclab's model: {held} of {len(rows)} hold",
-                    ["claim", "on agclab's model", "the figure that decides it"], rows,
-                    "Each verdict is computed from this study's numbers (findings.py); the paragraphs "
-                    "below give the numbers."))
-    for f in R["findings"]:
-        doc.p(f"**{f['claim']}** — {verdicts[f['holds']]}. {f['text']}")
+        return [Link(figs[fid].title.split(":")[0] if figs[fid].title else fid, fid) if fid in figs else None]
+
+    findings_section(doc, R["findings"], row=row, columns=["on agclab's model", "the figure that decides it"],
+                     in_table=lambda f: not f["claim"].startswith("(not in the paper)"),
+                     title=lambda held, shown: f"The paper's claims on agclab's model: {held} of {len(shown)} hold",
+                     note="Each verdict is computed from this study's numbers (findings.py); the paragraphs "
+                          "below give the numbers.")
 
     # --- Table 16 and statistics
     doc.h(1, "Tuned controllers: ITAE, statistics over runs, DE against PSO")

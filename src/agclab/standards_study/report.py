@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.studies.report import write_study_report
+from agclab.studies.report import findings_section, write_study_report
 from agclab.standards_study.configs import CONFIGS, ts_key
 
 __all__ = ["build_report", "figure_ids", "TABLE_IDS", "COLORS"]
@@ -144,19 +144,13 @@ def _document(data, figs: dict[str, FigureRef]) -> Document:
           + (" is an assumed value (the worked example of docs/standards.md), not a NERC-published one" if
              S["epsilon10_assumed"] else "") + ".")
 
-    doc.h(1, "Findings")
-    rows = []
-    for f in R["findings"]:
-        fid = f.get("figure")
-        rows.append([f["claim"], f["verdict"], f["criterion"], Link(fid, fid) if fid in figs else None])
-    held = sum(1 for f in R["findings"] if f["holds"] is True)
-    undecided = sum(1 for f in R["findings"] if f["holds"] is None)
-    doc.table(Table("claims", f"The claims: {held} of {len(rows)} hold, {undecided} could not be checked",
-                    ["claim", "verdict", "criterion", "figure"], rows,
-                    "'too few runs': the rank test needs at least 5 runs a side; 'undecided': too few configurations "
-                    "have a score (a diverged loop has none). The paragraphs below give the numbers."))
-    for f in R["findings"]:
-        doc.p(f"**{f['claim']}** — {f['verdict']}. {f['text']}")
+    findings_section(doc, R["findings"], columns=["verdict", "criterion", "figure"], verdict=lambda f: f["verdict"],
+                     row=lambda f: [f["criterion"], Link(f["figure"], f["figure"]) if f.get("figure") in figs else None],
+                     title=lambda held, shown: (f"The claims: {held} of {len(shown)} hold, "
+                                                f"{sum(1 for f in shown if f['holds'] is None)} could not be checked"),
+                     note="'too few runs': the rank test needs at least 5 runs a side; 'undecided': too few "
+                          "configurations have a score (a diverged loop has none). The paragraphs below give the "
+                          "numbers.")
 
     doc.h(1, "Rankings")
     rk = R["rankings"]

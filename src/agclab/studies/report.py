@@ -14,12 +14,14 @@ import time
 from pathlib import Path
 
 from agclab._io import atomic_write_text, make_out_dir
-from agclab.report import Document
+from typing import Callable, Sequence
+
+from agclab.report import Document, Table
 from agclab.report.bundle import write_bundle
 from agclab.studies.kit import utc
 
 __all__ = ["VERDICTS", "wall_text", "SPEC_FILE", "cite_spec", "link_citations", "spec_text", "placer",
-           "write_study_report"]
+           "findings_section", "write_study_report"]
 
 
 #: A finding's verdict in words, by its ``holds`` (None: the test could not decide).
@@ -83,6 +85,28 @@ def placer(doc: Document, figs: dict):
             doc.figure(figs[fid])
 
     return fig
+
+
+def findings_section(doc: Document, findings: Sequence[dict], *, columns: Sequence[str],
+                     row: Callable[[dict], list], title: Callable[[int, list], str], note: str,
+                     verdict: Callable[[dict], str] = lambda f: VERDICTS[f["holds"]],
+                     in_table: Callable[[dict], bool] = lambda f: True, overview: Sequence[str] = ()) -> None:
+    """The "Findings" section a study's report opens with.
+
+    A table ``claims``: one row per finding ``in_table`` (the claim, ``verdict(f)``, then
+    ``row(f)``; ``columns`` names the columns after "claim"), titled ``title(held, shown)``
+    with ``held`` the shown findings that hold; then the ``overview`` list, if any, and one
+    paragraph per finding (every one, shown in the table or not) with its numbers.
+    """
+    doc.h(1, "Findings")
+    shown = [f for f in findings if in_table(f)]
+    held = sum(1 for f in shown if f["holds"] is True)
+    doc.table(Table("claims", title(held, shown), ["claim", *columns],
+                    [[f["claim"], verdict(f), *row(f)] for f in shown], note))
+    if overview:
+        doc.ul(overview)
+    for f in findings:
+        doc.p(f"**{f['claim']}** — {verdict(f)}. {f['text']}")
 
 
 def write_study_report(data, out, figures, document) -> dict:

@@ -1,4 +1,5 @@
-"""Checks of the numbers a model or a configuration is given, each naming its field.
+"""Checks of the numbers a model or a configuration is given, each naming its field, and
+of the names a user picks from an enum (:func:`parse_choice`).
 
 A number is an ``int`` or ``float`` (NumPy's too), not a ``bool``; it must be finite, and
 where asked, > 0 (``positive``) or >= 0 (``nonneg``).  A refusal is a
@@ -8,13 +9,16 @@ where asked, > 0 (``positive``) or >= 0 (``nonneg``).  A refusal is a
 from __future__ import annotations
 
 import math
-from typing import Any
+from enum import Enum
+from typing import Any, TypeVar
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import ConfigError, OptionError
 
-__all__ = ["check_number", "check_positive", "check_finite"]
+__all__ = ["check_number", "check_positive", "check_finite", "parse_choice"]
+
+E = TypeVar("E", bound=Enum)
 
 
 def check_number(value: Any, fld: str, *, positive: bool = False, nonneg: bool = False) -> float:
@@ -45,3 +49,18 @@ def check_positive(value: Any, fld: str, *, allow_zero: bool = False) -> float:
 def check_finite(value: Any, fld: str) -> float:
     """``float(value)`` if it is a finite number; see :func:`check_number`."""
     return check_number(value, fld)
+
+
+def parse_choice(cls: type[E], text: Any, noun: str) -> E:
+    """The member of the enum ``cls`` whose value is ``text`` (stripped, any case).
+
+    Raises
+    ------
+    OptionError
+        ``unknown <noun> 'text'; allowed: a, b, c`` (the members' values in order).
+    """
+    try:
+        return cls(str(text).strip().lower())
+    except ValueError:
+        allowed = ", ".join(str(m.value) for m in cls)
+        raise OptionError(f"unknown {noun} {text!r}; allowed: {allowed}") from None

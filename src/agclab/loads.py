@@ -27,7 +27,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .errors import LoadError, OptionError
+from .checks import parse_choice
+from .errors import LoadError
 
 __all__ = [
     "LoadKind",
@@ -60,11 +61,7 @@ class LoadKind(Enum):
 
     @classmethod
     def parse(cls, text: str) -> "LoadKind":
-        try:
-            return cls(str(text).strip().lower())
-        except ValueError:
-            allowed = ", ".join(k.value for k in cls)
-            raise OptionError(f"unknown load scenario {text!r}; allowed: {allowed}") from None
+        return parse_choice(cls, text, "load scenario")
 
 
 #: The scenarios :func:`paper_load` builds (spec section 7), in the paper's order;
@@ -80,11 +77,7 @@ class LoadInterpolation(Enum):
 
     @classmethod
     def parse(cls, text: str) -> "LoadInterpolation":
-        try:
-            return cls(str(text).strip().lower())
-        except ValueError:
-            allowed = ", ".join(k.value for k in cls)
-            raise OptionError(f"unknown load interpolation {text!r}; allowed: {allowed}") from None
+        return parse_choice(cls, text, "load interpolation")
 
 
 @dataclass(frozen=True)

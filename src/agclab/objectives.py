@@ -27,7 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
-from .errors import OptionError
+from .checks import parse_choice
 
 __all__ = ["Objective", "Integrand", "Quadrature"]
 
@@ -72,11 +72,7 @@ class Objective(Enum):
 
     @classmethod
     def parse(cls, text: str) -> "Objective":
-        try:
-            return cls(str(text).strip().lower())
-        except ValueError:
-            allowed = ", ".join(o.value for o in cls)
-            raise OptionError(f"unknown objective {text!r}; allowed: {allowed}") from None
+        return parse_choice(cls, text, "objective")
 
 
 _ORDER = [Objective.ITAE, Objective.IAE, Objective.ITSE, Objective.ISE, Objective.ITAE_FT,

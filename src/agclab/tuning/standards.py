@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from agclab.components import signals
+from agclab.checks import parse_choice
 from agclab.errors import OptionError
 
 __all__ = ["StandardsObjective", "StandardsSettings", "NAMES", "MIN_HORIZON_S", "MIN_LOAD_SPAN_S",
@@ -65,11 +66,7 @@ class StandardsObjective(Enum):
 
     @classmethod
     def parse(cls, text: str) -> "StandardsObjective":
-        try:
-            return cls(str(text).strip().lower())
-        except ValueError:
-            raise OptionError(f"unknown standards objective {text!r}; allowed: "
-                              f"{', '.join(o.value for o in cls)}") from None
+        return parse_choice(cls, text, "standards objective")
 
 
 #: the names of the standards objectives (``--objective cps1``)

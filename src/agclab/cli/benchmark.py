@@ -10,6 +10,7 @@ from agclab.errors import OptionError
 
 from .common import OBJECTIVE_CHOICES as _OBJECTIVES
 from .common import (add_loop_args, add_parallel_args, add_tuning_load_args, tuning_inputs_from_args)
+from .common import command_parser
 
 __all__ = ["add_benchmark_parser", "cmd_benchmark", "DEFAULT_OPTIMIZERS"]
 
@@ -17,17 +18,15 @@ DEFAULT_OPTIMIZERS = "de,pso,nevergrad:NGOpt,pymoo:GA,cma"
 
 
 def add_benchmark_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "benchmark-optimizers",
-        help="compare optimisers fairly: same problem, budget and run seeds; rank tests; a report",
-        description=(
-            "Tune one problem with every listed optimiser under the same evaluation budget and the "
-            "same run seeds, then write OUT/report.html, report.md, results.json and tables/*.csv: "
-            "best, median and IQR per optimiser, best-so-far curves against evaluations, box plots, "
-            "a Friedman test over all optimisers, pairwise Mann-Whitney U tests with Holm's correction, "
-            "Vargha-Delaney A12 and the wall time per run. Each optimiser's runs are a resumable study "
-            "in OUT/runs/<optimiser>/."),
-    )
+    """compare optimisers fairly: same problem, budget and run seeds; rank tests; a report
+
+    Tune one problem with every listed optimiser under the same evaluation budget and the same run
+    seeds, then write OUT/report.html, report.md, results.json and tables/*.csv: best, median and
+    IQR per optimiser, best-so-far curves against evaluations, box plots, a Friedman test over all
+    optimisers, pairwise Mann-Whitney U tests with Holm's correction, Vargha-Delaney A12 and the
+    wall time per run. Each optimiser's runs are a resumable study in OUT/runs/<optimiser>/.
+    """
+    p = command_parser(subparsers, "benchmark-optimizers", add_benchmark_parser.__doc__)
     add_loop_args(p, required=True, facts="put the system's FACTS devices in the loop and tune them", tuned=True)
     p.add_argument("--optimizers", default=DEFAULT_OPTIMIZERS, metavar="A,B,...",
                    help=f"comma-separated optimiser labels as tune's --optimizer takes them (default "

@@ -6,22 +6,24 @@ import argparse
 
 from agclab.cli.common import add_time_args
 from agclab.cli.reproduce import add_report_flags, add_study_flags, study_options
+from .common import command_parser
 
 __all__ = ["add_catalogue_parser", "cmd_catalogue"]
 
 
 def add_catalogue_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "catalogue-study",
-        help="tune PID, FPID, FOPID, TID (+ IPFC) and FPID with and without RFB under the step and wind and "
-             "solar; write report.html/report.md/results.json",
-        description="On the seed-paper plant, tune PID, FPID, FOPID and TID, each with IPFC, under the paper's "
-                    "step load, and FPID + IPFC with and without an RFB in each area under the step load and under "
-                    "the wind and solar fluctuations of the built-in study seed-paper-res, each by the paper's DE "
-                    "over N seeded runs (resumable, one study folder per configuration in OUT/runs/); then write "
-                    "the report: a table of the claims and whether they hold, best/median/IQR/worst per "
-                    "configuration, box plots of the runs, rank tests (Mann-Whitney U with Holm's correction, "
-                    "A12), the responses of each configuration's best, every sentence from the measured numbers.")
+    """tune PID, FPID, FOPID, TID (+ IPFC) and FPID with and without RFB under the step and wind and
+    solar; write report.html/report.md/results.json
+
+    On the seed-paper plant, tune PID, FPID, FOPID and TID, each with IPFC, under the paper's step
+    load, and FPID + IPFC with and without an RFB in each area under the step load and under the
+    wind and solar fluctuations of the built-in study seed-paper-res, each by the paper's DE over N
+    seeded runs (resumable, one study folder per configuration in OUT/runs/); then write the report:
+    a table of the claims and whether they hold, best/median/IQR/worst per configuration, box plots
+    of the runs, rank tests (Mann-Whitney U with Holm's correction, A12), the responses of each
+    configuration's best, every sentence from the measured numbers.
+    """
+    p = command_parser(subparsers, "catalogue-study", add_catalogue_parser.__doc__)
     add_study_flags(p, quick=(3, 20, 20), out="results/catalogue", runs_of="per configuration",
                     workers_help="local worker processes (default: one per core; this process for small budgets)")
     add_time_args(p)

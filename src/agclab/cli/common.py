@@ -8,6 +8,7 @@ and component classes.
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import math
 from pathlib import Path
@@ -28,7 +29,8 @@ __all__ = ["Parser", "one_line", "CONTROLLER_CHOICES", "TUNABLE_CONTROLLER_CHOIC
            "STORAGE_CHOICES", "add_bounds_args", "parse_bound", "parse_fix", "tuning_inputs_from_args",
            "tuning_layers", "display_label", "add_facts_arg", "facts_note", "add_load_csv_mode_arg",
            "load_csv_from_args",
-           "add_loop_args", "add_time_args", "add_interconnection_args", "add_parallel_args", "add_tuning_load_args"]
+           "add_loop_args", "add_time_args", "add_interconnection_args", "add_parallel_args", "add_tuning_load_args",
+           "command_parser"]
 
 
 def _choices(enum) -> tuple[str, ...]:
@@ -241,6 +243,15 @@ def controller_label(spec, system) -> str:
         return getattr(spec, "label", None) or spec.name
     names = [a.controller.name for a in system.areas]
     return names[0] if len(set(names)) == 1 else ",".join(names)
+
+
+def command_parser(subparsers, name: str, doc: str | None) -> argparse.ArgumentParser:
+    """The parser of subcommand ``name``, its texts from ``doc``, the docstring of the function
+    that adds it: the first paragraph is the help ``agclab --help`` lists beside the name, the
+    others the description ``agclab NAME --help`` prints (argparse wraps both to the terminal).
+    Under ``python -OO`` (no docstrings) the command has neither."""
+    paras = [" ".join(t.split()) for t in inspect.cleandoc(doc or "").split("\n\n") if t.strip()]
+    return subparsers.add_parser(name, help=paras[0] if paras else None, description=" ".join(paras[1:]) or None)
 
 
 def add_params_args(p) -> None:

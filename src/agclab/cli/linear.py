@@ -10,16 +10,19 @@ import sys
 from ..errors import OptionError
 from .common import (add_loop_args, controller_label, controllers_from_args, display_label, params_from_args,
                      plant_from_args, system_from_args)
+from .common import command_parser
 
 __all__ = ["add_linear_parser", "cmd_linear"]
 
 
 def add_linear_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "linear", help="closed-loop eigenvalues, damping ratios and the least damped mode",
-        description="For a linear configuration (no GRC, no delay, a non-fuzzy controller) build the "
-                    "closed-loop state matrix from the simulator's own equations and report its "
-                    "eigenvalues, damping ratios, the least damped mode and the stability verdict.")
+    """closed-loop eigenvalues, damping ratios and the least damped mode
+
+    For a linear configuration (no GRC, no delay, a non-fuzzy controller) build the closed-loop
+    state matrix from the simulator's own equations and report its eigenvalues, damping ratios, the
+    least damped mode and the stability verdict.
+    """
+    p = command_parser(subparsers, "linear", add_linear_parser.__doc__)
     add_loop_args(p, controller="secondary controller in every area (a linear one: FPID is nonlinear)")
     p.add_argument("--json", action="store_true", help="print one strict JSON object to stdout")
     return p

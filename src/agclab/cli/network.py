@@ -16,6 +16,7 @@ from typing import Any
 
 from ..errors import NetworkError, OptionError
 from .common import add_controller_arg, add_params_args, display_label, finite_or_none
+from .common import command_parser
 
 __all__ = ["add_network_parser", "network_command", "cmd_network", "parse_step"]
 
@@ -508,12 +509,14 @@ def cmd_network(args) -> int:
 
 
 def add_network_parser(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser(
-        "network", help="run a controller as the AGC of an ANDES network beside agclab's reduced model",
-        description="Derive agclab's reduced model of an ANDES case (one area per ANDES Area: inertia, damping, "
-                    "droops, TGOV1 reheat stages, the corridor's synchronising coefficient), optionally write it as "
-                    "TOML, and run a controller as the sampled AGC of ANDES's time-domain simulation and on the "
-                    "reduced model, side by side. Needs ANDES: pip install 'agclab[network]'.")
+    """run a controller as the AGC of an ANDES network beside agclab's reduced model
+
+    Derive agclab's reduced model of an ANDES case (one area per ANDES Area: inertia, damping,
+    droops, TGOV1 reheat stages, the corridor's synchronising coefficient), optionally write it as
+    TOML, and run a controller as the sampled AGC of ANDES's time-domain simulation and on the
+    reduced model, side by side. Needs ANDES: pip install 'agclab[network]'.
+    """
+    p = command_parser(sub, "network", add_network_parser.__doc__)
     p.add_argument("--case", default="kundur", metavar="NAME|FILE",
                    help="kundur (default), ieee39, or an ANDES case file with an Area model")
     add_controller_arg(p, "the AGC of every area")

@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 import argparse
+from .common import command_parser
 
 __all__ = ["add_reproduce_parser", "cmd_reproduce", "add_study_flags", "add_report_flags", "study_options"]
 
 
 def add_reproduce_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "reproduce",
-        help="run the reference paper's whole study and write report.html/report.md/results.json",
-        description="Run the study of Feleke et al. (2023) on the built-in seed-paper system: DE-tuned I, PI and "
-                    "FPID with IPFC, PSO-tuned PID with IPFC (best of N runs each), FPID under ITAE/IAE/ITSE/ISE, "
-                    "the paper's published gains, random loads and the uncontrolled loop; then write the report "
-                    "with the paper's values beside agclab's.")
+    """run the reference paper's whole study and write report.html/report.md/results.json
+
+    Run the study of Feleke et al. (2023) on the built-in seed-paper system: DE-tuned I, PI and FPID
+    with IPFC, PSO-tuned PID with IPFC (best of N runs each), FPID under ITAE/IAE/ITSE/ISE, the
+    paper's published gains, random loads and the uncontrolled loop; then write the report with the
+    paper's values beside agclab's.
+    """
+    p = command_parser(subparsers, "reproduce", add_reproduce_parser.__doc__)
     add_study_flags(p, quick=(5, 30, 40), out="results/seed-paper", runs_of="per configuration",
                     quick_note=", shared structures): about a minute", algorithm="",
                     workers_help="local worker processes")

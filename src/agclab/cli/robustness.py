@@ -11,20 +11,22 @@ from ..errors import OptionError
 from .common import (LOAD_CHOICES, OBJECTIVE_CHOICES, add_loop_args, add_time_args, add_units_arg, controller_label,
                      controllers_from_args, display_label, load_from_args, params_from_args, parse_band,
                      plant_from_args, system_from_args, units_from_args)
+from .common import command_parser
 
 __all__ = ["add_robustness_parser", "cmd_robustness"]
 
 
 
 def add_robustness_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "robustness", help="vary plant parameters around a tuned controller (one at a time, Monte Carlo)",
-        description="For one decision vector (a tune result, named parameters, or the paper's gains for "
-                    "seed-paper), change every parameter of the areas, of the units present (reheat: Tg, Tt, "
-                    "Tr, Kr, R; hydro and gas their own) and the lines' T one at a time by "
-                    "-50/-25/+25/+50 % in every area, and draw thousands of random plants (every entry "
-                    "uniform within +-spread) simulated in one batched call; report the distribution of "
-                    "the objectives and of the time-domain metrics, and the worst case.")
+    """vary plant parameters around a tuned controller (one at a time, Monte Carlo)
+
+    For one decision vector (a tune result, named parameters, or the paper's gains for seed-paper),
+    change every parameter of the areas, of the units present (reheat: Tg, Tt, Tr, Kr, R; hydro and
+    gas their own) and the lines' T one at a time by -50/-25/+25/+50 % in every area, and draw
+    thousands of random plants (every entry uniform within +-spread) simulated in one batched call;
+    report the distribution of the objectives and of the time-domain metrics, and the worst case.
+    """
+    p = command_parser(subparsers, "robustness", add_robustness_parser.__doc__)
     add_loop_args(p)
     p.add_argument("--samples", type=int, default=10000, metavar="N", help="Monte Carlo plants (default 10000; 0: none)")
     p.add_argument("--spread", type=float, default=25.0, metavar="PERCENT",

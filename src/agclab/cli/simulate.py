@@ -13,6 +13,7 @@ from ..errors import OptionError
 from .common import (LOAD_CHOICES, add_interconnection_args, add_load_csv_mode_arg, add_loop_args, add_time_args,
                      add_units_arg, controller_label, controllers_from_args, display_label, finite_or_none,
                      load_from_args, params_from_args, parse_band, plant_from_args, system_from_args, units_from_args)
+from .common import command_parser
 
 __all__ = ["add_simulate_parser", "simulate_command", "cmd_simulate"]
 
@@ -323,13 +324,14 @@ def cmd_simulate(args) -> int:
 
 
 def add_simulate_parser(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser(
-        "simulate", help="simulate one controller setting and report objectives and metrics",
-        description="Simulate the closed loop for one decision vector (RK4, fixed step) and report "
-                    "ITAE/IAE/ITSE/ISE and the settling time, undershoot and overshoot of every "
-                    "frequency, ACE and tie-line flow. Without --params/--params-file the seed-paper "
-                    "study uses the paper's published gains (FPID: Tables 6+7, I: 8+9, PI: 10+11), "
-                    "other systems the layout's defaults.")
+    """simulate one controller setting and report objectives and metrics
+
+    Simulate the closed loop for one decision vector (RK4, fixed step) and report ITAE/IAE/ITSE/ISE
+    and the settling time, undershoot and overshoot of every frequency, ACE and tie-line flow.
+    Without --params/--params-file the seed-paper study uses the paper's published gains (FPID:
+    Tables 6+7, I: 8+9, PI: 10+11), other systems the layout's defaults.
+    """
+    p = command_parser(sub, "simulate", add_simulate_parser.__doc__)
     add_loop_args(p, facts="put the system's FACTS devices (IPFCs) in the loop")
     lg = p.add_mutually_exclusive_group()
     lg.add_argument("--load", choices=LOAD_CHOICES, default="step",

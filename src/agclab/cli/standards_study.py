@@ -6,6 +6,7 @@ import argparse
 
 from agclab.cli.common import add_interconnection_args, add_time_args
 from agclab.cli.reproduce import add_report_flags, add_study_flags, study_options
+from .common import command_parser
 
 __all__ = ["add_standards_study_parser", "cmd_standards_study"]
 
@@ -20,18 +21,20 @@ def _periods(text: str) -> tuple[float, ...]:
 
 
 def add_standards_study_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "standards-study",
-        help="tune I, PI, PID, FPID (with and without IPFC) by ITAE on the step, score them by NERC CPS1/CPS2/BAAL "
-             "on a sampled regulation hour, tune for CPS1 directly; write report.html/report.md/results.json",
-        description="On the seed-paper plant, tune I, PI, PID and FPID, each without and with the IPFC, by the "
-                    "paper's DE for ITAE on the paper's step (continuous AGC, N seeded runs, resumable study folders "
-                    "in OUT/runs/); score every run's best on a seeded regulation run (--horizon, default an hour) "
-                    "with the AGC sampled every T_s (--agc-periods, default 2 and 4 s): CPS1 (worst area), CPS2 "
-                    "against L10, BAAL, a diverged loop reported as such; then tune each for CPS1 on that run at "
-                    "each T_s and score it the same way. The report says whether the ITAE ranking survives "
-                    "(Kendall's tau-b), whether CPS1 tuning improves CPS1 (Mann-Whitney U, Holm), with per-minute "
-                    "CF, ACE vs BAAL and 10-minute ACE vs L10 plots.")
+    """tune I, PI, PID, FPID (with and without IPFC) by ITAE on the step, score them by NERC
+    CPS1/CPS2/BAAL on a sampled regulation hour, tune for CPS1 directly; write
+    report.html/report.md/results.json
+
+    On the seed-paper plant, tune I, PI, PID and FPID, each without and with the IPFC, by the
+    paper's DE for ITAE on the paper's step (continuous AGC, N seeded runs, resumable study folders
+    in OUT/runs/); score every run's best on a seeded regulation run (--horizon, default an hour)
+    with the AGC sampled every T_s (--agc-periods, default 2 and 4 s): CPS1 (worst area), CPS2
+    against L10, BAAL, a diverged loop reported as such; then tune each for CPS1 on that run at each
+    T_s and score it the same way. The report says whether the ITAE ranking survives (Kendall's
+    tau-b), whether CPS1 tuning improves CPS1 (Mann-Whitney U, Holm), with per-minute CF, ACE vs
+    BAAL and 10-minute ACE vs L10 plots.
+    """
+    p = command_parser(subparsers, "standards-study", add_standards_study_parser.__doc__)
     add_study_flags(p, quick=(2, 8, 4), out="results/standards", runs_of="per tuning")
     p.add_argument("--horizon", type=float, default=3600.0, metavar="SECONDS",
                    help="the regulation run scored and CPS1-tuned on (default 3600; at least 120)")

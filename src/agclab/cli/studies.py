@@ -5,15 +5,18 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from .common import command_parser
 
 __all__ = ["add_studies_parser", "cmd_studies"]
 
 
 def add_studies_parser(subparsers) -> argparse.ArgumentParser:
-    p = subparsers.add_parser(
-        "studies", help="list the built-in studies (--study NAME) with a one-line description",
-        description="List the built-in studies that --study NAME accepts, each with its description "
-                    "(the TOML files in agclab/data; copy one as a starting point for --config).")
+    """list the built-in studies (--study NAME) with a one-line description
+
+    List the built-in studies that --study NAME accepts, each with its description (the TOML files
+    in agclab/data; copy one as a starting point for --config).
+    """
+    p = command_parser(subparsers, "studies", add_studies_parser.__doc__)
     p.add_argument("--json", action="store_true",
                    help="print one JSON object: {\"studies\": [{\"name\", \"description\", \"areas\", "
                         "\"file\"}, ...]}")

@@ -18,6 +18,7 @@ from .common import OBJECTIVE_CHOICES as _OBJECTIVES
 from .common import (add_interconnection_args, add_loop_args, add_parallel_args, add_tuning_load_args,
                      controllers_from_args, load_csv_from_args, plant_from_args, study_load, system_from_args,
                      tuning_layers)
+from .common import command_parser
 #: the standards objectives (agclab.tuning.standards: computed from a trajectory record)
 _STANDARDS = ("cps1",)
 _STRATEGIES = {"rand1bin": "RAND_1_BIN", "best1bin": "BEST_1_BIN",
@@ -26,23 +27,18 @@ _FMODES = ("constant", "dither", "dither-individual", "fuzzy")
 
 
 def add_tune_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``tune`` subcommand to an ``argparse`` subparsers object."""
-    p = subparsers.add_parser(
-        "tune",
-        help="tune a controller (and FACTS devices) with DE, PSO, nevergrad, pymoo or cma over many "
-             "seeded runs",
-        description=(
-            "Tune the controller gains (and, with --ipfc, the IPFC parameters) of a system by "
-            "differential evolution (default: the paper's DE/rand/1/bin, NP = 50, 100 "
-            "generations, F = 0.5, CR = 0.98), PSO, or an optimiser of nevergrad, pymoo or cma "
-            "(pip install 'agclab[optimizers]'), over N independent seeded runs. Each "
-            "finished run is appended to OUT/runs.jsonl; OUT/best.json holds the best gains "
-            "for 'agclab simulate --params-file'. With --objectives (two or three objectives) "
-            "it runs a Pareto optimiser (pymoo's NSGA-II for two, NSGA-III for three) and writes "
-            "the front to OUT/pareto.json and OUT/pareto.png/.svg, and its knee point to "
-            "OUT/best.json."
-        ),
-    )
+    """tune a controller (and FACTS devices) with DE, PSO, nevergrad, pymoo or cma over many seeded
+    runs
+
+    Tune the controller gains (and, with --ipfc, the IPFC parameters) of a system by differential
+    evolution (default: the paper's DE/rand/1/bin, NP = 50, 100 generations, F = 0.5, CR = 0.98),
+    PSO, or an optimiser of nevergrad, pymoo or cma (pip install 'agclab[optimizers]'), over N
+    independent seeded runs. Each finished run is appended to OUT/runs.jsonl; OUT/best.json holds
+    the best gains for 'agclab simulate --params-file'. With --objectives (two or three objectives)
+    it runs a Pareto optimiser (pymoo's NSGA-II for two, NSGA-III for three) and writes the front to
+    OUT/pareto.json and OUT/pareto.png/.svg, and its knee point to OUT/best.json.
+    """
+    p = command_parser(subparsers, "tune", add_tune_parser.__doc__)
     add_loop_args(p, required=True, facts="put the system's FACTS devices in the loop and tune their parameters",
                   tuned=True)
     p.add_argument("--optimizer", default=None, metavar="NAME",
@@ -114,17 +110,13 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def add_compare_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``compare`` subcommand."""
-    p = subparsers.add_parser(
-        "compare",
-        help="test whether two studies' runs differ (Mann-Whitney U, with effect size)",
-        description=(
-            "Compare the final objectives of the runs in two 'agclab tune --out' folders with a "
-            "two-sided Mann-Whitney U (Wilcoxon rank-sum) test; the effect size is the "
-            "probability that a run of A ends lower than a run of B (Vargha-Delaney A) and "
-            "the rank-biserial correlation."
-        ),
-    )
+    """test whether two studies' runs differ (Mann-Whitney U, with effect size)
+
+    Compare the final objectives of the runs in two 'agclab tune --out' folders with a two-sided
+    Mann-Whitney U (Wilcoxon rank-sum) test; the effect size is the probability that a run of A ends
+    lower than a run of B (Vargha-Delaney A) and the rank-biserial correlation.
+    """
+    p = command_parser(subparsers, "compare", add_compare_parser.__doc__)
     p.add_argument("dir_a", metavar="DIR_A", help="first study folder")
     p.add_argument("dir_b", metavar="DIR_B", help="second study folder")
     p.add_argument("--alpha", type=float, default=0.05, help="significance level (default 0.05)")

@@ -70,6 +70,17 @@ def test_subset_bounds_and_fixed(system):
     assert full["area1.K1"] == 1.0 and full["area2.K3"] == 1.1 and full["ipfc1.T"] == 0.3
     assert full["area3.K4"] == 0.7 and full["area2.K1"] == cs.layout.default[4]
     assert p.params([1.0, 1.1, 0.3]) == {"area1.K1": 1.0, "area2.K3": 1.1, "ipfc1.T": 0.3}
+    # a population of another width is refused naming the tuned variables (the layout's own
+    # check names only the width); one vector is a population of one
+    with pytest.raises(ParameterError) as e:
+        p.full([[1.0, 1.1]])
+    assert str(e.value) == "population must have shape (P, 3) (area1.K1, area2.K3, ipfc1.T), got (1, 2)"
+    with pytest.raises(ParameterError) as e:
+        cs.layout.population(np.zeros((2, 3, 1)))
+    assert str(e.value) == "population must have shape (P, 21), got (2, 3, 1)"
+    assert np.array_equal(p.full([1.0, 1.1, 0.3]), F)
+    X = cs.layout.population(np.asfortranarray(np.ones((2, 21))))
+    assert X.flags.c_contiguous and X.dtype == np.float64 and X.shape == (2, 21)
     ref = simulate_population(cs, F, p.load, horizon=H).objective(Objective.ITAE)
     assert p([[1.0, 1.1, 0.3]])[0] == ref[0]
     for bad in [dict(tune=["nope"]), dict(tune=[]), dict(bounds={"area1.K2": (0, 1)}),

@@ -9,7 +9,24 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["DecisionLayout"]
+__all__ = ["DecisionLayout", "as_population"]
+
+
+def as_population(X, size: int, names: Sequence[str] = ()) -> np.ndarray:
+    """``X`` as a C-contiguous float array of shape (P, size); one vector (size,) is P = 1.
+
+    Raises
+    ------
+    ParameterError
+        Any other shape (the message names the variables when ``names`` are given).
+    """
+    X = np.asarray(X, dtype=float)
+    if X.ndim == 1:
+        X = X[None, :]
+    if X.ndim != 2 or X.shape[1] != size:
+        which = f" ({', '.join(names)})" if names else ""
+        raise ParameterError(f"population must have shape (P, {size}){which}, got {X.shape}")
+    return np.ascontiguousarray(X)
 
 
 @dataclass(frozen=True)
@@ -77,14 +94,7 @@ class DecisionLayout:
 
     def population(self, X) -> np.ndarray:
         """Validate and return a population as a C-contiguous float array (P, D)."""
-        X = np.asarray(X, dtype=float)
-        if X.ndim == 1:
-            X = X[None, :]
-        if X.ndim != 2 or X.shape[1] != self.size:
-            raise ParameterError(
-                f"population must have shape (P, {self.size}), got {X.shape}"
-            )
-        return np.ascontiguousarray(X)
+        return as_population(X, self.size)
 
     def as_dict(self, x) -> dict[str, float]:
         """Named parameters of one vector, in layout order."""

@@ -50,6 +50,7 @@ import numpy as np
 
 from agclab.components import signals
 from agclab.errors import ParameterError
+from agclab.layout import as_population
 from agclab.tuning.base import TuningError
 
 __all__ = ["Aggregate", "TuningProblem", "build_problem"]
@@ -311,13 +312,7 @@ class TuningProblem:
 
     def full(self, X: Any) -> np.ndarray:
         """Full decision vectors (P, D_full) from tuned ones (P, d) or (d,)."""
-        X = np.asarray(X, dtype=float)
-        if X.ndim == 1:
-            X = X[None, :]
-        if X.ndim != 2 or X.shape[1] != self.dimension:
-            raise ParameterError(
-                f"population must have shape (P, {self.dimension}) ({', '.join(self.names)}), got {X.shape}"
-            )
+        X = as_population(X, self.dimension, self.names)
         F = np.tile(self.base, (X.shape[0], 1))
         F[:, self.columns] = X
         return F

@@ -37,8 +37,8 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable, ClassVar, Mapping
 
-import numpy as np
 
+from ..checks import check_number
 from ..errors import ComponentError, ConfigError
 from . import expr as E
 from .wiring import Role, inputs_of, outputs_of
@@ -64,8 +64,21 @@ class Section(enum.Enum):
     SHAPE = "shape"        #: after every device (membership-function shapes)
 
 
+class _Declaration:
+    """What :class:`Param` and :class:`Option` share: a descriptor that, read on a
+    component, gives the component's value of the declared name (on the class: the
+    declaration itself)."""
+
+    _store: ClassVar[str]  # the component's dict of values of this kind of declaration
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        return getattr(obj, self._store)[self.name]
+
+
 @dataclass(frozen=True)
-class Param:
+class Param(_Declaration):
     """A numeric parameter of a component (declared as a class attribute).
 
     Parameters
@@ -102,20 +115,12 @@ class Param:
     section: Section = Section.MAIN
     name: str = ""
     why: str = ""
-
-    def __get__(self, obj, objtype=None):
-        if obj is None:
-            return self
-        return obj._values[self.name]
+    _store: ClassVar[str] = "_values"
 
     def check(self, value: Any, fld: str | None = None) -> float:
         """``float(value)`` if it is a valid value of this parameter, else :class:`ConfigError`."""
         fld = fld or self.name
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise ConfigError(f"expected a number, got {value!r}", field=fld)
-        v = float(value)
-        if not math.isfinite(v):
-            raise ConfigError(f"must be finite, got {value!r}", field=fld)
+        v = check_number(value, fld)
         if self.low is not None:
             if self.low_open and not v > self.low:
                 raise ConfigError(f"must be > {self.low:g}, got {value!r}{self._why()}", field=fld)
@@ -144,7 +149,7 @@ class Param:
 
 
 @dataclass(frozen=True)
-class Option:
+class Option(_Declaration):
     """A structural, non-numeric choice of a component (a mode, a flag, a rule base).
 
     ``choices`` is an :class:`enum.Enum` class or a tuple of allowed values; ``kind`` a
@@ -157,11 +162,7 @@ class Option:
     choices: Any = None
     kind: type | None = None
     name: str = ""
-
-    def __get__(self, obj, objtype=None):
-        if obj is None:
-            return self
-        return obj._options[self.name]
+    _store: ClassVar[str] = "_options"
 
     def parse(self, value: Any, fld: str | None = None) -> Any:
         """Validate ``value`` (a string becomes the enum member with that value)."""

@@ -882,8 +882,14 @@ def test_linear_text_output_is_the_modal_analysis(capsys):
     m = _modal("pi", params)
     lines = out.splitlines()
     assert lines[0] == f"seed-paper: PI: stable, spectral abscissa {m.spectral_abscissa:.5g} 1/s"
-    assert lines[1].startswith("1 structural zero mode (eigenvalue 0, left out of the verdict): P")
-    assert lines[1].endswith("an integrator whose gain is 0 keeps its state.")
+    from agclab.verdict import eigen_verdicts
+
+    zero = eigen_verdicts(_compiled("pi"), np.asarray([params], dtype=float))[0].zero_modes
+    assert len(zero) == 1 and zero[0].startswith("P")      # the ring's loop flow
+    assert lines[1] == ("1 structural zero mode (eigenvalue 0, left out of the verdict): " + zero[0]
+                        + ". A zero mode is a quantity the loop conserves and no load excites: a meshed ring "
+                        "of tie-lines keeps a weighted sum of its line flows (a loop flow), an integrator "
+                        "whose gain is 0 keeps its state.")
     k = m.least_damped
     z = m.eigenvalues[k]
     assert lines[2] == (f"least damped mode: {z.real:.5g} +- {abs(z.imag):.5g}j, damping {m.damping[k]:.4g}, "
@@ -898,6 +904,8 @@ def test_linear_text_output_is_the_modal_analysis(capsys):
         assert float(cells[0]) == pytest.approx(z.real, rel=1e-4, abs=1e-12)
         if z.imag > 0:
             assert cells[1] == "+-" and float(cells[2].rstrip("j")) == pytest.approx(z.imag, rel=1e-4)
+        else:                                               # a real eigenvalue: no "+- 0j"
+            assert len(cells) == 3, row
         assert cells[-2] == ("-" if d != d else f"{d:.4f}")
         assert float(cells[-1]) == pytest.approx(abs(z.imag) / (2 * math.pi), abs=6e-5)
     assert rows[-1].split()[-2] == "-"                     # the zero mode: NaN damping
@@ -938,6 +946,71 @@ def test_linear_json_is_strict_and_complete(capsys):
 
     assert _strict({"a": [1.0, math.nan, (math.inf, 2)], "b": -math.inf, "c": "x"}) == \
         {"a": [1.0, None, [None, 2]], "b": None, "c": "x"}
+
+
+def test_linear_with_facts_storage_sources_and_the_areas_own_controllers(capsys, tmp_path):
+    """``agclab linear`` builds the loop the options name, which needs no compiled kernel
+    (agclab.linear evaluates the simulator's equations in plain Python): with ``--ipfc``
+    the FACTS devices and the paper's Tables 10+11 (PI with IPFC), "+ FACTS" in the
+    headline; on seed-paper-res ``--storage smes`` one SMES per area and its sources,
+    ``--storage none`` and ``--no-sources`` without them; without
+    ``--controller`` each area's ``[areas.controller]`` of the ``--config`` file, named
+    "pi,i,pi".  Each document's eigenvalues and states are agclab.linear's for that loop."""
+    from agclab.linear import modal_analysis
+
+    def spectrum(doc, cp, x):
+        m = modal_analysis(cp, np.asarray(x, dtype=float))
+        want = json.loads(json.dumps(m.to_dict(), allow_nan=True).replace("NaN", "null"))
+        assert doc["states"] == list(cp.state_names)
+        assert doc["eigenvalues"] == want["eigenvalues"] and doc["spectral_abscissa"] == want["spectral_abscissa"]
+
+    table11 = [1.9999, 1.9847, 1.5061, 1.7695, 1.8295, 1.1954,                 # Table 10 (PI)
+               0.4524, 1.9999, 1.8535, 1.9718, 0.0012, 1.2057, 0.4383, 0.0043, 0.001]   # Table 11 (IPFC)
+    code, out, err = run(capsys, "linear", "--controller", "pi", "--ipfc", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    cp = _compiled("pi", ipfc=True)
+    assert doc["ipfc"] is True and doc["controller"] == "pi"
+    assert doc["params"] == dict(zip(cp.layout.names, table11))
+    assert [n for n in doc["states"] if n.startswith("ipfc")] == ["ipfc1.x", "ipfc2.x", "ipfc3.x"]
+    spectrum(doc, cp, table11)
+    code, out, err = run(capsys, "linear", "--controller", "pi", "--ipfc")
+    assert code == 0 and out.splitlines()[0].startswith("seed-paper: PI + FACTS: "), out
+
+    res = ag.load_builtin("seed-paper-res")                  # its RFBs are nonlinear (a limiter): SMES
+    smes = ag.model.storage_in_every_area(res, "smes")
+    pi = ag.controller_spec(ag.controller_class("pi"))
+    x = [0.1, 0.3] * 3
+    xs = x + [0.5, 0.3] * 3                                  # and each SMES's K, T
+    for extra, cp, given in ((("--storage", "smes"), ag.compile_system(smes, pi, facts=False), xs),
+                             (("--storage", "none"), ag.compile_system(res, pi, facts=False, storage=False), x),
+                             (("--storage", "smes", "--no-sources"),
+                              ag.compile_system(smes, pi, facts=False, sources=False), xs)):
+        code, out, err = run(capsys, "linear", "--study", "seed-paper-res", "--controller", "pi",
+                             "--params", ",".join(map(str, given)), "--json", *extra)
+        assert code == 0, err
+        doc = json.loads(out)
+        spectrum(doc, cp, given)
+        assert any(n.startswith("smes1.") for n in doc["states"]) is (extra[1] == "smes"), extra
+        assert any(n.startswith("wind1.") for n in doc["states"]) is ("--no-sources" not in extra), extra
+
+    f = tmp_path / "own.toml"
+    text = SEED_TOML
+    for i, kind in enumerate(("pi", "i", "pi")):            # a controller table after each area's R
+        head, sep, rest = text.partition(f'name = "area{i + 1}"')
+        rest = rest.replace("R = 2.4\n", f'R = 2.4\n  [areas.controller]\n  kind = "{kind}"\n', 1)
+        text = head + sep + rest
+    f.write_text(text)
+    own = [0.2, 0.4, 0.3, 0.1, 0.5]                          # area1 KP, KI; area2 KI; area3 KP, KI
+    code, out, err = run(capsys, "linear", "--config", str(f), "--params", ",".join(map(str, own)), "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    cp = ag.compile_system(ag.load_system(f), None, facts=False)
+    assert doc["controller"] == "pi,i,pi" and list(doc["params"]) == ["area1.KP", "area1.KI", "area2.KI",
+                                                                     "area3.KP", "area3.KI"]
+    spectrum(doc, cp, own)
+    code, out, err = run(capsys, "linear", "--config", str(f), "--params", ",".join(map(str, own)))
+    assert code == 0 and out.splitlines()[0].startswith("seed-paper: PI,I,PI: "), out
 
 
 def test_studies_lists_every_study_aligned(capsys):

@@ -249,7 +249,8 @@ def test_harvest_passes_on_finished_unwritten_groups():
 
 
 def test_processes_give_the_same_runs(problem, tmp_path):
-    a = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, lockstep=1)
+    a = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, workers=1, lockstep=1)
+    # lockstep groups of 2 + 2 in two worker processes against one run at a time in this one
     b = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, workers=2, out=tmp_path)
     assert strip(a.records()) == strip(b.records())
     assert strip(lines(tmp_path)) == strip(a.records())
@@ -263,10 +264,13 @@ def test_processes_give_the_same_runs(problem, tmp_path):
 def test_lockstep_groups_give_the_same_runs(problem, optimizer, settings):
     """Runs evaluated together in one simulator call per generation (lockstep) are
     bit-identical to runs made one after the other: lanes never interact and each run
-    has its own generator.  Groups of 3 + 2 and one group of 5."""
-    one = run_study(problem, optimizer, settings, runs=5, seed=3, lockstep=1)
+    has its own generator.  Groups of 3 + 2 and one group of 5, in this process (``workers=1``:
+    with the default of one worker per core the groups would be split between processes,
+    3 + 2 for ``lockstep=5`` on 2 cores, and every study would start a pool; lockstep groups
+    in worker processes are test_processes_give_the_same_runs's)."""
+    one = run_study(problem, optimizer, settings, runs=5, seed=3, workers=1, lockstep=1)
     for k in (3, 5):
-        grp = run_study(problem, optimizer, settings, runs=5, seed=3, lockstep=k)
+        grp = run_study(problem, optimizer, settings, runs=5, seed=3, workers=1, lockstep=k)
         assert strip(grp.records()) == strip(one.records())
 
 

@@ -15,7 +15,9 @@ Each Markdown file's fenced blocks are taken in order:
   wrote) and must exit with status 0.  Budgets are cut the same way for every command:
   ``tune`` runs 2 runs of NP 6 x 2 generations over 5 s in this process (a budget of
   evaluations for the other optimisers), ``benchmark-optimizers`` 2 runs of 60
-  evaluations per optimiser over 5 s, ``robustness`` 20 Monte Carlo plants over 5 s.  The files a command names but no example writes are
+  evaluations per optimiser over 5 s, ``robustness`` 20 Monte Carlo plants over 5 s, ``network``
+  10 s on both models instead of 60 (one ``--controller`` run of kundur: 15.5 s for 60 s
+  simulated, 8.7 s for 10 s; tests/test_network.py checks the numbers).  The files a command names but no example writes are
   stand-ins made here: ``my-system.toml`` and ``my.toml`` (the built-in study's TOML),
   ``loads.csv`` (a three-area series), ``best.json`` and ``run.json`` (named
   parameters); a shortened ``tune`` that found no stable best or no front point that
@@ -147,6 +149,8 @@ def shortened(argv: list[str]) -> list[str]:
         for opt, val in (("--runs", "2"), ("--max-evaluations", "60"), ("--pop", "6"), ("--horizon", "5"),
                          ("--workers", "1"), ("--lockstep", "1")):
             _set(argv, opt, val)
+    elif argv[:1] == ["network"] and "--export-toml" not in argv:
+        _set(argv, "--horizon", "10")
     return argv
 
 

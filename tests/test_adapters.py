@@ -20,8 +20,6 @@ MetaModel, which fails under NumPy >= 2.4 (docs/tuning.md).
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -65,11 +63,12 @@ def test_cli_tunes_to_a_finite_best_that_simulate_reproduces(capsys, tmp_path, l
     assert all(r["evaluations"] == 1000 for r in d["runs"])
     best = d["best"]["objective"]
     assert best is not None and np.isfinite(best)
-    p = subprocess.run([sys.executable, "-m", "agclab", "simulate", "--study", "seed-paper", "--controller",
-                        controller, "--ipfc", "--horizon", H, "--params-file", str(out / "best.json"), "--json"],
-                       capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    sim = json.loads(p.stdout)
+    # in this process (the command's code, without a process's start and kernel loading);
+    # tune -> simulate --params-file through a real process: tests/test_tuning_seed_paper.py
+    rc, sim_out, err = run(capsys, "simulate", "--study", "seed-paper", "--controller", controller, "--ipfc",
+                           "--horizon", H, "--params-file", str(out / "best.json"), "--json")
+    assert rc == 0, err
+    sim = json.loads(sim_out)
     assert sim["stable"] is True
     assert sim["objectives"]["itae"] == pytest.approx(best, rel=1e-9)
     # the same seed repeats the study to the bit; resume finds nothing to do

@@ -272,7 +272,7 @@ def test_claims_follow_forced_numbers(quick, force):
 # --------------------------------------------------------------------------- resume
 
 
-def test_resume_gives_the_same_results(quick, tmp_path):
+def test_resume_gives_the_same_results(quick, tmp_path, capsys):
     out, R, _ = quick
     b = tmp_path / "b"
     shutil.copytree(out, b)
@@ -281,9 +281,11 @@ def test_resume_gives_the_same_results(quick, tmp_path):
         p = b / "runs" / key / "runs.jsonl"
         p.write_text(p.read_text().splitlines()[0] + "\n")
     (b / "results.json").unlink()
-    p = agclab(*ARGS, "--out", b)                          # without --resume: refused, nothing lost
-    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1 and "--resume" in p.stderr, p.stderr
-    assert "Traceback" not in p.stderr
+    # the two refusals in this process (the command's own checks, before any work); the
+    # resume itself as a user runs it
+    code, _, err = _run(capsys, *ARGS, "--out", b)         # without --resume: refused, nothing lost
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "--resume" in err, err
+    assert "Traceback" not in err
     p = agclab(*ARGS, "--resume", "--no-svg", "--out", b)
     assert p.returncode == 0, p.stderr[-3000:]
     c = json.loads((b / "results.json").read_text())
@@ -292,9 +294,9 @@ def test_resume_gives_the_same_results(quick, tmp_path):
     for s in (sa, sc):
         s["report"]["figures"] = None                      # SVG skipped in the resumed one
     assert sc == sa
-    p = agclab(*ARGS, "--resume", "--pop", "21", "--out", b)   # other settings: refused, not mixed
-    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, p.stderr
-    assert "differ" in p.stderr or "different" in p.stderr, p.stderr
+    code, _, err = _run(capsys, *ARGS, "--resume", "--pop", "21", "--out", b)   # other settings: refused, not mixed
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert "differ" in err or "different" in err, err
 
 
 # --------------------------------------------------------------------------- bad options

@@ -248,10 +248,19 @@ def test_a_growing_oscillation_has_no_settling_time():
 
 # ------------------------------------------------------------------ the CLI's JSON
 def _simulate_json(*args):
-    p = subprocess.run([sys.executable, "-m", "agclab", "simulate", "--study", "seed-paper", "--json", *args],
-                       capture_output=True, text=True, timeout=600)
-    assert p.returncode == 0, p.stderr
-    return json.loads(p.stdout)
+    """``agclab simulate --study seed-paper --json ARGS`` in this process (agclab.cli.main: the
+    command's code without a process's start and kernel loading; the installed entry point in
+    a real process is tests/test_cli_simulate.py's)."""
+    import contextlib
+    import io
+
+    from agclab.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["simulate", "--study", "seed-paper", "--json", *args])
+    assert code == 0, err.getvalue()
+    return json.loads(out.getvalue())
 
 
 def test_simulate_json_reports_the_eigenvalue_verdict():

@@ -149,6 +149,22 @@ CLI_TESTS = (["tests/test_cli_mutants.py"]
                 "tests/test_ext_linear.py::test_linear_and_robustness_cli_through_main",
                 "tests/test_ext_linear.py::test_nonlinear_configurations_are_refused"])
 
+#: ``agclab tune`` and ``compare`` (issue 19, item 5): their option parsing and mapping to the
+#: problem and the optimiser's settings, the refusals and the printing helpers
+#: (``cli/tune.py``); the tests that reach its parsing and refuse or build the request
+#: without tuning (no whole tuning run, no subprocess; each under a second with the warm
+#: kernel cache) and ``tests/test_tune_cli_mutants.py``
+CLI_TUNE_TESTS = (["tests/test_tune_cli_mutants.py"]
+                  + [f"tests/test_tuning_cli.py::{t}" for t in (
+                      "test_user_errors_are_one_line_and_status_2", "test_lead_cli_wires_tune")]
+                  + [f"tests/test_cli_sweep.py::{t}" for t in (
+                      "test_tune_invalid_stratum",
+                      "test_tune_two_objectives_with_a_single_objective_optimiser_is_refused")]
+                  + ["tests/test_tune_standards.py::test_too_short_exits_2_with_one_line",
+                     "tests/test_adapters.py::test_unknown_names_exit_2_with_the_valid_ones",
+                     "tests/test_cli_mutants.py::test_tune_and_benchmark_need_a_system",
+                     "tests/test_cli_mutants.py::test_the_top_level_parser"])
+
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "metrics": (["src/agclab/metrics.py"], ["tests/test_metrics.py"]),
@@ -188,6 +204,8 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "adapters": (["src/agclab/tuning/adapters/*.py"], ADAPTER_TESTS),
     # the argparse help texts are not mutated (see NO_MUTATE_KEYWORDS)
     "cli": (CLI_FILES, CLI_TESTS),
+    # agclab tune's options (cli/tune.py; its help texts are not mutated either)
+    "cli-tune": (["src/agclab/cli/tune.py"], CLI_TUNE_TESTS),
 }
 
 #: targets whose tests are first reduced to those that need no compiled kernel and start no
@@ -201,7 +219,8 @@ DECLARATIONS = {"declarations"}
 #: (argparse's ``help=``, ``description=``): mutmut makes three mutants of every string
 #: literal, and a help text's would outnumber the code's; a default or a choice written on
 #: the same line as a help text is then not mutated either (docs/testing.md says which)
-NO_MUTATE_KEYWORDS = {"cli": ("help", "description", "workers_help")}
+NO_MUTATE_KEYWORDS = {"cli": ("help", "description", "workers_help"),
+                      "cli-tune": ("help", "description", "workers_help")}
 
 
 def _no_mutate_keywords(path: Path, names) -> None:

@@ -1,0 +1,511 @@
+"""``agclab tune``'s and ``agclab compare``'s options, checked at the level a mutant of
+``cli/tune.py`` changes (issue 19, item 5: ``python tools/mutation.py cli-tune``;
+docs/testing.md explains the run and every surviving mutant).
+
+Each test compares with an expectation written here, independently of the code under
+test: the one-line message a user gets (exit status 2), an option's documented default
+(``agclab tune --help``, docs/tuning.md: DE/rand/1/bin, NP = 50, G = 100, budget NP x
+(G + 1), NSGA-II for two objectives and NSGA-III for three), or the library's own
+constructor called with the documented values (the CLI must add nothing and drop
+nothing).  The study itself is never run: ``run_study`` and ``compare_dirs`` are replaced
+by stand-ins that record what they are handed; the only kernel loaded is seed-paper's PI
+loop, which the other CLI tests load too.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from types import SimpleNamespace
+
+import pytest
+
+import agclab as ag
+from agclab.cli import build_parser, main
+from agclab.cli import tune as ct
+from agclab.errors import OptionError
+from agclab.objectives import Objective
+from agclab.tuning.de import DESettings, FMode, Strategy
+from agclab.tuning.optimizer import settings_for
+from agclab.tuning.pso import PSOSettings, PSOVariant
+from agclab.tuning.standards import StandardsObjective, StandardsSettings
+
+BASE = ["tune", "--study", "seed-paper", "--controller", "pi"]
+ALLOWED = "itae, iae, itse, ise, itae_ft, effort, max_df, cps1"   # docs/tuning.md's objectives
+
+
+def parse(*extra):
+    return build_parser().parse_args([*BASE, *extra])
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def refused(capsys, argv, message, prog="tune"):
+    code, out, err = run(capsys, *argv)
+    assert (code, out, err) == (2, "", f"agclab {prog}: error: {message}\n")
+
+
+# --------------------------------------------------------------------------- the settings
+
+def test_de_is_the_default_with_the_papers_settings():
+    label, s = ct.settings_from_args(parse())
+    assert label == "de" and type(s) is DESettings
+    assert s == DESettings(pop_size=50, generations=100, strategy=Strategy.RAND_1_BIN,
+                           f_mode=FMode.CONSTANT, max_evaluations=None, target=None)
+    label, s = ct.settings_from_args(parse("--optimizer", " de "))
+    assert label == "de" and s == DESettings()
+
+
+@pytest.mark.parametrize("strategy, member", [("rand1bin", Strategy.RAND_1_BIN), ("best1bin", Strategy.BEST_1_BIN),
+                                              ("current-to-best1bin", Strategy.CURRENT_TO_BEST_1_BIN)])
+@pytest.mark.parametrize("f_mode, fm", [("constant", FMode.CONSTANT), ("dither", FMode.DITHER),
+                                        ("dither-individual", FMode.DITHER_INDIVIDUAL), ("fuzzy", FMode.FUZZY)])
+def test_every_de_option_reaches_the_settings(strategy, member, f_mode, fm):
+    label, s = ct.settings_from_args(parse("--optimizer", "de", "--pop", "12", "--generations", "7",
+                                           "--strategy", strategy, "--f-mode", f_mode,
+                                           "--max-evaluations", "60", "--target", "0.25"))
+    assert label == "de"
+    assert s == DESettings(pop_size=12, generations=7, strategy=member, f_mode=fm, max_evaluations=60,
+                           target=0.25)
+
+
+@pytest.mark.parametrize("variant, member", [(None, PSOVariant.INERTIA), ("inertia", PSOVariant.INERTIA),
+                                             ("constriction", PSOVariant.CONSTRICTION)])
+def test_every_pso_option_reaches_the_settings(variant, member):
+    extra = ["--pso-variant", variant] if variant else []
+    label, s = ct.settings_from_args(parse("--optimizer", "pso ", *extra))
+    assert label == "pso" and type(s) is PSOSettings
+    assert s == PSOSettings(swarm_size=50, generations=100, variant=member)
+    label, s = ct.settings_from_args(parse("--optimizer", "pso", "--pop", "9", "--generations", "4",
+                                           "--max-evaluations", "30", "--target", "1.5", *extra))
+    assert s == PSOSettings(swarm_size=9, generations=4, variant=member, max_evaluations=30, target=1.5)
+
+
+def test_another_optimizer_gets_the_batch_and_the_budget_np_times_g_plus_one():
+    label, s = ct.settings_from_args(parse("--optimizer", "cma", "--pop", "8", "--generations", "3"))
+    assert label == "cma" and s == settings_for("cma", pop_size=8, max_evaluations=32, target=None)
+    label, s = ct.settings_from_args(parse("--optimizer", " cma", "--pop", "8", "--generations", "0",
+                                           "--max-evaluations", "40", "--target", "2"))
+    assert label == "cma" and s == settings_for("cma", pop_size=8, max_evaluations=40, target=2.0)
+    label, s = ct.settings_from_args(parse("--optimizer", "cma"))      # 50 x 101
+    assert s == settings_for("cma", pop_size=50, max_evaluations=5050)
+    label, s = ct.settings_from_args(parse("--optimizer", "pymoo:GA", "--pop", "1", "--generations", "5"))
+    assert label == "pymoo:GA" and s == settings_for("pymoo:GA", pop_size=1, max_evaluations=6)
+
+
+@pytest.mark.parametrize("n", [1, 2])
+@pytest.mark.parametrize("pop, gens", [("0", "3"), ("-1", "3"), ("4", "-1")])
+def test_pop_and_generations_refusals(pop, gens, n):
+    opt = ["--optimizer", "cma"] if n == 1 else []
+    with pytest.raises(OptionError) as e:
+        ct.settings_from_args(parse(*opt, "--pop", pop, "--generations", gens), n)
+    assert str(e.value) == f"--pop {pop} / --generations {gens}: need NP >= 1 and G >= 0"
+
+
+def test_the_edges_of_pop_and_generations_are_accepted():
+    assert ct.settings_from_args(parse("--optimizer", "pymoo:GA", "--pop", "1", "--generations", "0"))[1] == \
+        settings_for("pymoo:GA", pop_size=1, max_evaluations=1)
+    assert ct.settings_from_args(parse("--pop", "1", "--generations", "0"), 2)[1] == \
+        settings_for("pymoo:NSGA2", pop_size=1, max_evaluations=1, n_objectives=2)
+
+
+def test_pareto_defaults_nsga2_for_two_and_nsga3_for_three():
+    label, s = ct.settings_from_args(parse("--pop", "6", "--generations", "2"), 2)
+    assert label == "pymoo:NSGA2"
+    assert s == settings_for("pymoo:NSGA2", pop_size=6, max_evaluations=18, n_objectives=2)
+    label, s = ct.settings_from_args(parse(), 3)
+    assert label == "pymoo:NSGA3"
+    assert s == settings_for("pymoo:NSGA3", pop_size=50, max_evaluations=5050, n_objectives=3)
+    label, s = ct.settings_from_args(parse("--optimizer", " pymoo:SPEA2 ", "--pop", "6", "--max-evaluations", "30"), 2)
+    assert label == "pymoo:SPEA2"
+    assert s == settings_for("pymoo:SPEA2", pop_size=6, max_evaluations=30, n_objectives=2)
+
+
+def test_pareto_refuses_a_target():
+    with pytest.raises(OptionError) as e:
+        ct.settings_from_args(parse("--target", "0.5"), 2)
+    assert str(e.value) == "--target: a multi-objective study has no target (it stops on its budget)"
+
+
+# --------------------------------------------------------------------------- the objectives
+
+def test_parse_objectives_maps_the_names():
+    assert ct.parse_objectives("itae,effort") == (Objective.ITAE, Objective.EFFORT)
+    assert ct.parse_objectives(" ITAE , Max_DF ,, ise ,") == (Objective.ITAE, Objective.MAX_DF, Objective.ISE)
+    assert ct.parse_objectives("itae,cps1") == (Objective.ITAE, StandardsObjective.CPS1)
+    assert ct.parse_objectives("CPS1,itae_ft") == (StandardsObjective.CPS1, Objective.ITAE_FT)
+    assert type(ct.parse_objectives("iae,itse")) is tuple
+
+
+@pytest.mark.parametrize("text, message", [
+    ("itae,zz", "--objectives 'itae,zz': unknown objective(s) zz; allowed: " + ALLOWED),
+    ("qq,itae,zz", "--objectives 'qq,itae,zz': unknown objective(s) qq, zz; allowed: " + ALLOWED),
+    ("itae,ITAE", "--objectives 'itae,ITAE': an objective is named twice; allowed: " + ALLOWED),
+    ("itae", "--objectives 'itae': name two or three objectives separated by commas, e.g. itae,effort "
+             f"(allowed: {ALLOWED}); for one objective use --objective"),
+    ("itae,iae,ise,effort", "--objectives 'itae,iae,ise,effort': name two or three objectives separated by "
+                            f"commas, e.g. itae,effort (allowed: {ALLOWED}); for one objective use --objective"),
+])
+def test_parse_objectives_refusals(text, message):
+    with pytest.raises(OptionError) as e:
+        ct.parse_objectives(text)
+    assert str(e.value) == message
+
+
+def test_parse_objective_one_name():
+    assert ct._parse_objective("itae") is Objective.ITAE
+    assert ct._parse_objective("effort") is Objective.EFFORT
+    assert ct._parse_objective("cps1") is StandardsObjective.CPS1
+    assert ct._parse_objective(" CPS1 ") is StandardsObjective.CPS1
+    with pytest.raises(Exception) as e:
+        ct._parse_objective("zz")
+    with pytest.raises(Exception) as e2:
+        Objective.parse("zz")
+    assert str(e.value) == str(e2.value) and type(e.value) is type(e2.value)
+
+
+def test_standards_settings_of_a_command_line():
+    args = parse("--objective", "cps1")
+    assert ct._standards_from_args(args, (StandardsObjective.CPS1,)) == StandardsSettings(
+        interconnection="eastern", epsilon1_hz=None)
+    args = parse("--objective", "cps1", "--interconnection", "western", "--epsilon1", "0.02")
+    assert ct._standards_from_args(args, (StandardsObjective.CPS1,)) == StandardsSettings(
+        interconnection="western", epsilon1_hz=0.02)
+    args = parse("--objectives", "itae,cps1", "--interconnection", "ercot")
+    assert ct._standards_from_args(args, (Objective.ITAE, StandardsObjective.CPS1)) == StandardsSettings(
+        interconnection="ercot", epsilon1_hz=None)
+    assert ct._standards_from_args(parse(), (Objective.ITAE,)) is None
+    assert ct._standards_from_args(parse("--interconnection", "eastern"), (Objective.ITAE,)) is None
+    # a namespace without the options (another command's): no standards, no refusal
+    assert ct._standards_from_args(SimpleNamespace(), (Objective.ITAE,)) is None
+    assert ct._standards_from_args(SimpleNamespace(), (StandardsObjective.CPS1,)) == StandardsSettings()
+
+
+@pytest.mark.parametrize("extra", [["--epsilon1", "0.02"], ["--interconnection", "western"],
+                                   ["--objectives", "itae,effort", "--epsilon1", "0.02"]])
+def test_standards_options_without_a_standards_objective_are_refused(capsys, extra):
+    refused(capsys, [*BASE, *extra], "--interconnection/--epsilon1 apply with a standards objective only "
+                                     "(--objective cps1 or --objectives itae,cps1)")
+
+
+def test_standards_flag_names_the_option_given():
+    assert ct._standards_flag(parse("--objective", "cps1")) == "--objective cps1"
+    assert ct._standards_flag(parse("--objectives", "itae,cps1")) == "--objectives itae,cps1"
+    assert ct._standards_flag(SimpleNamespace(objective="cps1")) == "--objective cps1"
+
+
+# --------------------------------------------------------------------------- cmd_tune's refusals
+
+@pytest.mark.parametrize("extra, message", [
+    (["--resume"], "--resume needs --out DIR (the folder of the study to resume)"),
+    (["--knee-tol", "0"], "--knee-tol: 0; need a positive number (Hz and pu at the horizon)"),
+    (["--knee-tol", "-0.5"], "--knee-tol: -0.5; need a positive number (Hz and pu at the horizon)"),
+    (["--knee-tol", "nan"], "--knee-tol: nan; need a positive number (Hz and pu at the horizon)"),
+    (["--knee-tol", "inf"], "--knee-tol: inf; need a positive number (Hz and pu at the horizon)"),
+    (["--runs", "0"], "--runs: 0; need an integer >= 1"),
+    (["--runs", "-3"], "--runs: -3; need an integer >= 1"),
+    (["--workers", "0"], "--workers: 0; need an integer >= 1"),
+    (["--lockstep", "0"], "--lockstep: 0; need an integer >= 1 (runs per group)"),
+    (["--objective", "cps1", "--horizon", "60"],
+     "--objective cps1: --horizon 60 s is too short for CPS1 (clock-minute averages); pass --horizon 120 "
+     "or more (e.g. --load regulation --horizon 3600)"),
+    (["--objectives", "ITAE, CPS1", "--horizon", "119.5"],
+     "--objectives ITAE, CPS1: --horizon 119.5 s is too short for CPS1 (clock-minute averages); pass "
+     "--horizon 120 or more (e.g. --load regulation --horizon 3600)"),
+    (["--objective", "cps1", "--horizon", "120", "--target", "-100"],
+     "--target with --objective cps1: a standards score has no target; leave --target out (the run stops "
+     "on its budget)"),
+    (["--objectives", "itae,cps1", "--horizon", "200", "--target", "1"],
+     "--target with --objectives itae,cps1: a standards score has no target; leave --target out (the run "
+     "stops on its budget)"),
+    (["--objective", "cps1", "--horizon", "150", "--load", "step"],
+     "--objective cps1: the load (step 0.1/0.01/0.2 pu at t = 0) stops changing at 0 s, a step response, "
+     "not regulation for CPS1 to score; pass --load regulation (or random, or a --load-csv series of at "
+     "least 60 s)"),
+    (["--objectives", "itae,cps1", "--horizon", "150", "--load", "step"],
+     "--objectives itae,cps1: the load (step 0.1/0.01/0.2 pu at t = 0) stops changing at 0 s, a step "
+     "response, not regulation for CPS1 to score; pass --load regulation (or random, or a --load-csv "
+     "series of at least 60 s)"),
+    (["--objective", "iae", "--objectives", "itae,effort"],
+     "--objective and --objectives: give one objective or a list, not both"),
+])
+def test_tune_refusals_are_one_line(capsys, monkeypatch, extra, message):
+    monkeypatch.setattr("agclab.tuning.study.run_study", _no_study)
+    refused(capsys, [*BASE, *extra], message)
+
+
+def _no_study(*a, **k):
+    raise AssertionError("run_study reached")
+
+
+def test_problem_refusals(capsys, monkeypatch):
+    monkeypatch.setattr("agclab.tuning.study.run_study", _no_study)
+    refused(capsys, ["tune", "--study", "two-area-nonreheat", "--controller", "pi", "--ipfc"],
+            "--ipfc: the system 'two-area-nonreheat' has no FACTS devices")
+    refused(capsys, [*BASE[:-1], "none"], "--controller none has nothing to tune; choose a controller or add "
+                                          "--ipfc (or storage devices)")
+    known = "Tg, Tt, Tr, Kr, Tp, Kp, R, B, T"
+    refused(capsys, [*BASE, "--robust", "Tg, zz"],
+            "--robust: unknown plant parameter 'zz'; generic names: B, Kp, Kr, R, T, Tg, Tp, Tr, Tt, or full "
+            f"names such as area1.Kp; or all ({known})")
+    for change in ("0", "100", "-5", "150"):
+        refused(capsys, [*BASE, "--robust", "Tg", "--robust-change", change],
+                f"--robust-change must be a percentage in (0, 100), got {float(change)!r}")
+
+
+def test_controller_none_is_allowed_with_ipfc():
+    p = ct.problem_from_args(build_parser().parse_args(["tune", "--study", "seed-paper", "--controller", "none",
+                                                        "--ipfc"]))
+    assert p.names and all(not n.endswith(("KP", "KI")) for n in p.names)
+
+
+# --------------------------------------------------------------------------- the problem
+
+def _library_problem(**kw):
+    from agclab.loads import LoadKind
+    from agclab.tuning.problem import build_problem
+    from agclab.cli.common import study_load
+
+    system = ag.load_builtin("seed-paper")
+    load = study_load(LoadKind.parse(kw.pop("load", "step")), system, seed=kw.pop("load_seed", 0),
+                      horizon=kw.get("horizon", 50.0))
+    return build_problem(system, ag.controller_spec("pi"), load=load, **kw)
+
+
+def _same(a, b):
+    assert a.identity() == b.identity()
+    for f in ("names", "objective", "objectives", "horizon", "dt", "early_termination", "standards", "plants",
+              "aggregate", "fixed", "tune"):
+        assert getattr(a, f) == getattr(b, f), f
+    assert a.load.label == b.load.label
+    assert list(a.lower) == list(b.lower) and list(a.upper) == list(b.upper)
+
+
+def test_the_default_problem_is_the_librarys():
+    _same(ct.problem_from_args(parse()), _library_problem(objective=Objective.ITAE))
+
+
+def test_every_problem_option_reaches_the_problem():
+    got = ct.problem_from_args(parse("--objective", "iae", "--horizon", "20", "--dt", "0.02",
+                                     "--no-early-termination", "--load", "random", "--load-seed", "4"))
+    _same(got, _library_problem(objective=Objective.IAE, horizon=20.0, dt=0.02, early_termination=False,
+                                load="random", load_seed=4))
+    got = ct.problem_from_args(parse("--objectives", "itae,effort", "--horizon", "10"))
+    _same(got, _library_problem(objective=Objective.ITAE, objectives=(Objective.ITAE, Objective.EFFORT),
+                                horizon=10.0))
+    got = ct.problem_from_args(parse("--ipfc", "--horizon", "5"))
+    _same(got, _library_problem(facts=True, objective=Objective.ITAE, horizon=5.0))
+
+
+def test_a_standards_objective_reaches_the_problem():
+    got = ct.problem_from_args(parse("--objective", "cps1", "--load", "regulation", "--horizon", "120",
+                                     "--interconnection", "western"))
+    _same(got, _library_problem(objective=StandardsObjective.CPS1, load="regulation", horizon=120.0,
+                                standards=StandardsSettings(interconnection="western")))
+    got = ct.problem_from_args(parse("--objectives", "itae,cps1", "--load", "regulation", "--horizon", "120"))
+    _same(got, _library_problem(objective=Objective.ITAE, objectives=(Objective.ITAE, StandardsObjective.CPS1),
+                                load="regulation", horizon=120.0, standards=StandardsSettings()))
+
+
+@pytest.mark.parametrize("robust, names", [("Tg, Kp,", ("Tg", "Kp")), (" ALL ", None), ("all", None),
+                                           ("area1.Kp", ("area1.Kp",))])
+@pytest.mark.parametrize("change, aggregate", [(None, "worst"), ("10", "mean")])
+def test_robust_options_reach_the_problem(robust, names, change, aggregate):
+    from dataclasses import replace
+
+    from agclab.robustness import default_parameters, robust_plants
+    from agclab.tuning.problem import Aggregate
+
+    extra = (["--robust-change", change] if change else []) + (["--aggregate", aggregate] if change else [])
+    got = ct.problem_from_args(parse("--robust", robust, "--horizon", "5", *extra))
+    base = _library_problem(objective=Objective.ITAE, horizon=5.0)
+    names = names or default_parameters(base.compiled)
+    c = float(change) / 100 if change else 0.25
+    want = replace(base, plants=tuple(robust_plants(base.compiled, names, (-c, c))), aggregate=Aggregate(aggregate))
+    _same(got, want)
+    assert len(got.plants) > 1
+
+
+def test_tune_mf_is_passed_to_the_controller():
+    got = ct.problem_from_args(build_parser().parse_args(["tune", "--study", "seed-paper", "--controller", "fpid",
+                                                          "--tune-mf", "--horizon", "5"]))
+    assert {"area1.a_e1", "area1.a_e2", "area1.a_y"} <= set(got.names)
+    got = ct.problem_from_args(build_parser().parse_args(["tune", "--study", "seed-paper", "--controller", "fpid",
+                                                          "--horizon", "5"]))
+    assert not {"area1.a_e1", "area1.a_e2", "area1.a_y"} & set(got.names)
+
+
+# --------------------------------------------------------------------------- what cmd_tune hands run_study
+
+class _Study:
+    def __init__(self, doc, runs=3, resumed=0):
+        self.doc, self.runs, self.resumed = doc, [None] * runs, resumed
+
+    def to_dict(self):
+        return self.doc
+
+
+DOC = {"optimizer": "de", "evaluations": 1234, "wall_s": 2.345, "out": None,
+       "problem": {"system": "seed-paper", "controllers": ["pi"], "devices": [], "objective": "itae",
+                   "horizon": 50.0},
+       "summary": {"n": 3, "best": 0.123456789, "mean": 0.2, "median": 0.19, "std": 0.05, "worst": 0.3},
+       "best": {"run": 1, "seed": 7, "objective": 0.123456789, "stable": True, "verdict": "stable",
+                "spectral_abscissa": -0.123456, "params": {"area1.KP": 0.5, "area1.KI": 0.3141592}}}
+
+
+def _capture(monkeypatch, doc=DOC):
+    seen = {}
+
+    def fake(problem, **kw):
+        seen.update(kw, problem=problem)
+        return _Study(doc)
+
+    monkeypatch.setattr("agclab.tuning.study.run_study", fake)
+    return seen
+
+
+def test_cmd_tune_hands_run_study_every_option(capsys, monkeypatch, tmp_path):
+    seen = _capture(monkeypatch)
+    out = tmp_path / "o"
+    code, so, err = run(capsys, *BASE, "--runs", "4", "--seed", "9", "--out", str(out), "--workers", "1",
+                        "--lockstep", "2", "--knee-tol", "0.01", "--pop", "6", "--generations", "2", "--json")
+    assert code == 0, err
+    assert json.loads(so) == DOC and so.endswith("}\n") and so.count("\n") == 1
+    problem = seen.pop("problem")
+    _same(problem, _library_problem(objective=Objective.ITAE))
+    assert seen == {"settings": DESettings(pop_size=6, generations=2), "runs": 4, "seed": 9, "out": str(out),
+                    "resume": False, "workers": 1, "dask": None, "reporter": None, "lockstep": 2,
+                    "knee_tol": 0.01}
+    seen.clear()
+    out.mkdir()
+    code, so, err = run(capsys, *BASE, "--out", str(out), "--resume", "--json")
+    assert code == 0, err
+    seen.pop("problem")
+    assert seen == {"settings": DESettings(), "runs": 30, "seed": 0, "out": str(out), "resume": True,
+                    "workers": None, "dask": None, "reporter": None, "lockstep": None, "knee_tol": 1e-3}
+
+
+def test_cmd_tune_defaults_and_a_pareto_request(capsys, monkeypatch):
+    seen = _capture(monkeypatch)
+    code, so, err = run(capsys, *BASE, "--objectives", "itae,effort", "--pop", "4", "--generations", "1", "--json",
+                        "--dask", "local")
+    assert code == 0, err
+    assert seen["settings"] == settings_for("pymoo:NSGA2", pop_size=4, max_evaluations=8, n_objectives=2)
+    assert seen["dask"] == "local" and seen["workers"] is None
+    assert seen["problem"].objectives == (Objective.ITAE, Objective.EFFORT)
+
+
+def test_cmd_tune_refuses_before_any_work(capsys, monkeypatch, tmp_path):
+    monkeypatch.setattr("agclab.tuning.study.run_study", _no_study)
+    f = tmp_path / "file"
+    f.write_text("x")
+    code, out, err = run(capsys, *BASE, "--out", str(f))
+    assert code == 2 and out == "" and err.count("\n") == 1 and str(f) in err
+    code, out, err = run(capsys, *BASE, "--bounds", "KP=1")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "--bounds" in err
+    code, out, err = run(capsys, *BASE, "--dt", "0")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "dt" in err
+
+
+def test_cmd_tune_prints_the_study_table(capsys, monkeypatch):
+    _capture(monkeypatch)
+    code, out, err = run(capsys, *BASE)
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].strip() == "DE on seed-paper: pi, ITAE over 50 s"
+    row = [c for c in lines[4].replace("│", " ").split()]
+    assert row == ["3", "0.123457", "0.2", "0.19", "0.05", "0.3"]
+    assert "best run 1 (seed 7): ITAE = 0.123457, stable (spectral abscissa -0.1235 1/s)" in lines
+    assert "1,234 evaluations in 3 runs; 2.35 s wall" in lines
+    assert any(l.replace("│", " ").split() == ["area1.KI", "0.314159"] for l in lines)
+    assert not any(l.startswith("results in") for l in lines)
+
+
+# --------------------------------------------------------------------------- the printing helpers
+
+def test_fmt_and_the_optimizer_titles():
+    assert ct._fmt(None) == "unstable"
+    assert ct._fmt(0.123456789) == "0.123457"
+    assert ct._fmt(1234567.0) == "1.23457e+06"
+    assert ct._fmt(2.0) == "2"
+    assert [ct._optimizer_title(x) for x in ("de", "pso", "cma", "nevergrad:NGOpt", "pymoo:GA", "DE")] == \
+        ["DE", "PSO", "CMA", "nevergrad:NGOpt", "pymoo:GA", "DE"]
+
+
+def test_runs_line():
+    d = {"evaluations": 1234567, "wall_s": 12.345}
+    assert ct._runs_line(d, SimpleNamespace(runs=[1, 2, 3], resumed=0)) == \
+        "1,234,567 evaluations in 3 runs; 12.35 s wall"
+    assert ct._runs_line(d, SimpleNamespace(runs=[1, 2, 3, 4, 5], resumed=2)) == \
+        "1,234,567 evaluations in 5 runs (2 resumed, 3 run now); 12.35 s wall"
+
+
+def test_params_table():
+    from rich.console import Console
+
+    con = Console(record=True, width=60, highlight=False)
+    t = ct._params_table({"area1.KP": 0.123456789, "area2.KI": 12345678.0}, title="knee point")
+    assert t.title == "knee point"
+    con.print(t)
+    lines = [l for l in con.export_text().splitlines() if l.strip()]
+    assert lines[0].strip() == "knee point"
+    cells = [l.replace("│", " ").replace("┃", " ").split() for l in lines]
+    assert ["parameter", "value"] in cells
+    assert ["area1.KP", "0.123457"] in cells and ["area2.KI", "1.23457e+07"] in cells
+    # the values are right-aligned: both end in the same column
+    vals = [l for l in lines if "area1.KP" in l or "area2.KI" in l]
+    assert len({l.rstrip().rstrip("│").rstrip().__len__() for l in vals}) == 1
+    assert ct._params_table({}).title is None
+
+
+# --------------------------------------------------------------------------- compare
+
+@pytest.mark.parametrize("alpha", ["0", "1", "-0.1", "1.5", "nan"])
+def test_compare_refuses_an_alpha_outside_0_1(capsys, alpha):
+    refused(capsys, ["compare", "a", "b", "--alpha", alpha], f"--alpha: {float(alpha)}; need a number in (0, 1)",
+            prog="compare")
+
+
+class _Comparison:
+    def __init__(self, doc):
+        self.doc = doc
+
+    def to_dict(self):
+        return self.doc
+
+    def verdict(self):
+        return "the verdict line"
+
+
+CMP = {"objective": "itae", "info": ["one info"], "warnings": ["one warning"],
+       "a": {"summary": {"n": 3, "best": 0.1234567, "median": 0.2, "mean": 0.25, "worst": None}},
+       "b": {"summary": {"n": 4, "best": 1.0, "median": 2.0, "mean": 3.0, "worst": 4.0}}}
+
+
+def test_compare_hands_the_alpha_and_prints(capsys, monkeypatch):
+    seen = {}
+
+    def fake(a, b, alpha):
+        seen.update(a=a, b=b, alpha=alpha)
+        return _Comparison(CMP)
+
+    monkeypatch.setattr("agclab.tuning.compare.compare_dirs", fake)
+    code, out, err = run(capsys, "compare", "A1", "B1", "--json")
+    assert code == 0 and seen == {"a": "A1", "b": "B1", "alpha": 0.05}
+    assert json.loads(out) == CMP and out.count("\n") == 1 and out.endswith("}\n")
+    code, out, err = run(capsys, "compare", "A1", "B1", "--alpha", "0.1")
+    assert code == 0 and seen["alpha"] == 0.1
+    lines = out.splitlines()
+    assert lines[0].strip() == "ITAE: A = A1, B = B1"
+    rows = [l.replace("│", " ").split() for l in lines]
+    assert ["A", "3", "0.123457", "0.2", "0.25", "unstable"] in rows
+    assert ["B", "4", "1", "2", "3", "4"] in rows
+    assert lines[-3:] == ["the verdict line", "info: one info", "note: one warning"]
+    monkeypatch.setattr("agclab.tuning.compare.compare_dirs", lambda a, b, alpha: _Comparison(
+        {**CMP, "objective": None, "info": [], "warnings": []}))
+    code, out, err = run(capsys, "compare", "A1", "B1")
+    assert out.splitlines()[0].strip() == "objective: A = A1, B = B1" and out.splitlines()[-1] == "the verdict line"

@@ -416,9 +416,8 @@ def test_cmd_tune_prints_the_study_table(capsys, monkeypatch):
     code, out, err = run(capsys, *BASE)
     assert code == 0, err
     lines = out.splitlines()
-    assert lines[0].strip() == "DE on seed-paper: pi, ITAE over 50 s"
-    row = [c for c in lines[4].replace("│", " ").split()]
-    assert row == ["3", "0.123457", "0.2", "0.19", "0.05", "0.3"]
+    assert _title(lines) == "DE on seed-paper: pi, ITAE over 50 s"
+    assert _row(lines) == ["3", "0.123457", "0.2", "0.19", "0.05", "0.3"]
     assert "best run 1 (seed 7): ITAE = 0.123457, stable (spectral abscissa -0.1235 1/s)" in lines
     assert "1,234 evaluations in 3 runs; 2.35 s wall" in lines
     assert any(l.replace("│", " ").split() == ["area1.KI", "0.314159"] for l in lines)
@@ -500,7 +499,7 @@ def test_compare_hands_the_alpha_and_prints(capsys, monkeypatch):
     code, out, err = run(capsys, "compare", "A1", "B1", "--alpha", "0.1")
     assert code == 0 and seen["alpha"] == 0.1
     lines = out.splitlines()
-    assert lines[0].strip() == "ITAE: A = A1, B = B1"
+    assert _title(lines) == "ITAE: A = A1, B = B1"
     rows = [l.replace("│", " ").split() for l in lines]
     assert ["A", "3", "0.123457", "0.2", "0.25", "unstable"] in rows
     assert ["B", "4", "1", "2", "3", "4"] in rows
@@ -509,3 +508,221 @@ def test_compare_hands_the_alpha_and_prints(capsys, monkeypatch):
         {**CMP, "objective": None, "info": [], "warnings": []}))
     code, out, err = run(capsys, "compare", "A1", "B1")
     assert out.splitlines()[0].strip() == "objective: A = A1, B = B1" and out.splitlines()[-1] == "the verdict line"
+
+
+# --------------------------------------------------------------------------- the study's and the front's text
+
+def _title(lines):
+    """A rich table's title (wrapped to the table's width) as one line."""
+    head = []
+    for line in lines:
+        if line.lstrip().startswith("┏"):
+            break
+        head.append(line.strip())
+    return " ".join(head)
+
+
+def _row(lines):
+    """The cells of a rich table's first row (the line below the header's rule)."""
+    i = next(i for i, line in enumerate(lines) if line.lstrip().startswith("┡"))
+    return lines[i + 1].replace("│", " ").split()
+
+
+def _study_text(capsys, monkeypatch, doc, runs=3, resumed=0):
+    monkeypatch.setenv("COLUMNS", "300")        # no line is wrapped
+    ct._print_study(doc, _Study(doc, runs, resumed))
+    return capsys.readouterr().out.splitlines()
+
+
+def test_study_text_with_devices_an_out_folder_and_no_verdict(capsys, monkeypatch):
+    doc = {**DOC, "optimizer": "nevergrad:NGOpt", "out": "res",
+           "problem": {**DOC["problem"], "controllers": ["pi", "i"], "devices": ["ipfc", "rfb"], "horizon": 12.5},
+           "best": {k: v for k, v in DOC["best"].items() if k not in ("verdict", "spectral_abscissa")}}
+    lines = _study_text(capsys, monkeypatch, doc, runs=5, resumed=2)
+    assert _title(lines) == "nevergrad:NGOpt on seed-paper: pi+i + ipfc, rfb, ITAE over 12.5 s"
+    assert "best run 1 (seed 7): ITAE = 0.123457" in lines
+    assert lines[-2:] == ["1,234 evaluations in 5 runs (2 resumed, 3 run now); 2.35 s wall",
+                          "results in res/ (runs.jsonl, summary.json, best.json)"]
+    doc["best"] = {**DOC["best"], "spectral_abscissa": None}
+    assert "best run 1 (seed 7): ITAE = 0.123457, stable" in _study_text(capsys, monkeypatch, doc)
+
+
+def test_study_text_without_a_stable_best(capsys, monkeypatch):
+    doc = {**DOC, "out": "res", "best": {**DOC["best"], "stable": False, "verdict": "unstable"},
+           "summary": {**DOC["summary"], "best": None, "worst": None}}
+    lines = _study_text(capsys, monkeypatch, doc)
+    assert _row(lines) == ["3", "unstable", "0.2", "0.19", "0.05", "unstable"]
+    assert lines[-3:] == ["no run found a stable best (the lowest ITAE is unstable by its verdict); nothing is "
+                          "written as a result (no best.json)",
+                          "1,234 evaluations in 3 runs; 2.35 s wall", "runs in res/ (runs.jsonl, summary.json)"]
+    doc["out"] = None
+    lines = _study_text(capsys, monkeypatch, doc)
+    assert lines[-1] == "1,234 evaluations in 3 runs; 2.35 s wall"
+    assert not any("area1.KP" in l for l in lines)
+
+
+def test_study_text_of_a_standards_score(capsys, monkeypatch):
+    doc = {**DOC, "problem": {**DOC["problem"], "objective": "cps1", "standards": {"interconnection": "eastern"},
+                              "horizon": 120.0},
+           "summary": {"n": 3, "best": -180.0, "mean": -150.0, "median": -151.0, "std": 9.0, "worst": -120.0},
+           "summary_cps1": {"n": 3, "best": 180.0, "mean": 150.0, "median": 151.0, "std": 9.0, "worst": 120.0},
+           "best": {**DOC["best"], "objective": -180.0, "cps1": 180.0,
+                    "standards": {"cps1_areas": {"area1": 180.0, "area2": 190.123456, "area3": None}}}}
+    lines = _study_text(capsys, monkeypatch, doc)
+    assert _title(lines) == "DE on seed-paper: pi, CPS1 of the worst area (%, higher is better) over 120 s"
+    assert _row(lines) == ["3", "180", "150", "151", "9", "120"]
+    assert ("best run 1 (seed 7): CPS1 = 180 % (worst area), stable (spectral abscissa -0.1235 1/s); per area: "
+            "area1 180, area2 190.12") in lines
+    doc["best"] = {**doc["best"], "standards": None}
+    assert "best run 1 (seed 7): CPS1 = 180 % (worst area), stable (spectral abscissa -0.1235 1/s)" in \
+        _study_text(capsys, monkeypatch, doc)
+    # a standards problem whose summary has no standards table: the objective's
+    doc = {**doc, "summary_cps1": None, "best": {**DOC["best"]}}
+    lines = _study_text(capsys, monkeypatch, doc)
+    assert _title(lines) == "DE on seed-paper: pi, CPS1 over 120 s"
+    assert _row(lines) == ["3", "-180", "-150", "-151", "9", "-120"]
+
+
+PARETO = {"optimizer": "pymoo:NSGA2", "evaluations": 60, "wall_s": 1.0, "out": None, "objectives": ["itae", "effort"],
+          "problem": {"system": "seed-paper", "controllers": ["pi"], "devices": ["ipfc"], "objective": "itae",
+                      "horizon": 20.0},
+          "summary": {"n": 2, "front_size": 5, "run_front_sizes": [3, 4], "settling_points": 4,
+                      "ideal": {"itae": 0.1234567, "effort": 2.0}, "nadir": {"itae": 0.5, "effort": 9.87654321}},
+          "pareto": [{}], "best": {"constraint": {"tolerance": 0.001}},
+          "knee": {"run": 1, "objectives": {"itae": 0.25, "effort": 4.5}, "params": {"area1.KP": 0.75}}}
+
+
+def _pareto_text(capsys, monkeypatch, doc):
+    monkeypatch.setenv("COLUMNS", "300")
+    ct._print_pareto(doc, _Study(doc, 2))
+    return capsys.readouterr().out.splitlines()
+
+
+def test_pareto_text(capsys, monkeypatch):
+    lines = _pareto_text(capsys, monkeypatch, PARETO)
+    assert lines[0] == "pymoo:NSGA2 on seed-paper: pi + ipfc, ITAE vs EFFORT over 20 s"
+    assert _title(lines[1:]) == "Pareto front: 5 non-dominated points from 2 run(s) (per run: 3, 4)"
+    rows = [l.replace("│", " ").replace("┃", " ").split() for l in lines]
+    assert ["ITAE", "EFFORT"] in rows
+    assert ["ideal", "0.123457", "2"] in rows and ["nadir", "0.5", "9.87654"] in rows
+    assert ["knee", "(run", "1)", "0.25", "4.5"] in rows
+    assert ("4 of 5 front points settle (stable, |df| and |ACE| at the horizon within 0.001); the knee is chosen "
+            "among them") in lines
+    assert "knee point" in [l.strip() for l in lines] and ["area1.KP", "0.75"] in rows
+    assert lines[-1] == "60 evaluations in 2 runs; 1.00 s wall"
+    lines = _pareto_text(capsys, monkeypatch, {**PARETO, "out": "f"})
+    assert lines[-1] == ("results in f/ (pareto.json, pareto.png/.svg, best.json = the knee, runs.jsonl, "
+                         "summary.json)")
+
+
+def test_pareto_text_without_a_knee_or_a_front(capsys, monkeypatch):
+    doc = {**PARETO, "knee": None, "best": None, "problem": {**PARETO["problem"], "devices": []}}
+    lines = _pareto_text(capsys, monkeypatch, doc)
+    assert lines[0] == "pymoo:NSGA2 on seed-paper: pi, ITAE vs EFFORT over 20 s"
+    assert not any(l.replace("│", " ").split()[:1] == ["knee"] for l in lines)
+    assert ("4 of 5 front points settle (stable, |df| and |ACE| at the horizon within the tolerance); the knee "
+            "is chosen among them") in lines
+    assert "no point of the front settles: no knee, nothing is written as a result (no best.json)" in lines
+    assert "knee point" not in [l.strip() for l in lines]
+    summary = {k: v for k, v in PARETO["summary"].items() if k != "settling_points"}
+    lines = _pareto_text(capsys, monkeypatch, {**doc, "summary": summary})
+    assert not any("front points settle" in l for l in lines)
+    lines = _pareto_text(capsys, monkeypatch, {**doc, "pareto": [], "out": "f"})
+    assert lines[1:] == ["no stable candidate in any run: the front is empty (no best.json)",
+                         "60 evaluations in 2 runs; 1.00 s wall",
+                         "results in f/ (pareto.json, pareto.png/.svg, best.json = the knee, runs.jsonl, "
+                         "summary.json)"]
+
+
+def test_cmd_tune_prints_the_front_and_plots_it_with_out(capsys, monkeypatch, tmp_path):
+    _capture(monkeypatch, PARETO)
+    plotted = []
+    monkeypatch.setattr("agclab.plot_pareto.save_pareto_plot", lambda res, out: plotted.append(out))
+    monkeypatch.setenv("COLUMNS", "300")
+    code, out, err = run(capsys, *BASE, "--objectives", "itae,effort")
+    assert code == 0, err
+    assert out.splitlines()[0] == "pymoo:NSGA2 on seed-paper: pi + ipfc, ITAE vs EFFORT over 20 s"
+    assert plotted == []
+    code, out, err = run(capsys, *BASE, "--objectives", "itae,effort", "--out", str(tmp_path / "o"), "--json")
+    assert code == 0 and plotted == [str(tmp_path / "o")]
+    _capture(monkeypatch, {**PARETO, "pareto": []})
+    code, out, err = run(capsys, *BASE, "--objectives", "itae,effort", "--out", str(tmp_path / "p"), "--json")
+    assert code == 0 and plotted == [str(tmp_path / "o")]
+    _capture(monkeypatch, DOC)
+    code, out, err = run(capsys, *BASE, "--out", str(tmp_path / "q"), "--json")
+    assert code == 0 and plotted == [str(tmp_path / "o")]
+
+
+# --------------------------------------------------------------------------- the live line
+
+def test_live_reporter_line(monkeypatch):
+    now = [100.0]
+    monkeypatch.setattr(ct.time, "perf_counter", lambda: now[0])
+    r = ct.LiveReporter("de pi")
+    assert (r.label, r.best_name, r.live) == ("de pi", "", None)
+    r.total, r.done, r.G, r.active, r.evals_done, r.best, r.t0 = 4, 1, 10, {}, 0, math.inf, 98.0
+    assert r._render().plain == "de pi  runs 1/4    best -  0 eval/s  2.0 s"
+    r.generation(0, 3, 2000, 5.0)
+    r.generation(2, 5, 1000, 7.0)
+    assert r.best == 5.0
+    assert r._render().plain == "de pi  runs 1/4  gen 3-5/10  best 5  1,500 eval/s  2.0 s"
+    r.generation(2, 3, 1000, 4.25)
+    assert r._render().plain == "de pi  runs 1/4  gen 3/10  best 4.25  1,500 eval/s  2.0 s"
+    r.run_done({"run": "2", "evaluations": 1100.0, "objective": 1.5})
+    assert (r.done, r.evals_done, r.best, sorted(r.active)) == (2, 1100, 1.5, [0])
+    r.run_done({"run": 0, "evaluations": 10, "objective": None})
+    assert (r.done, r.evals_done, r.best, r.active) == (3, 1110, 1.5, {})
+    r.run_done({"run": 5, "evaluations": 10, "objective": 9.0})
+    assert r.best == 1.5
+    r.t0 = now[0]
+    assert r._render().plain == "de pi  runs 4/4    best 1.5  0 eval/s  0.0 s"
+    r2 = ct.LiveReporter("x", "itae")
+    r2.total, r2.done, r2.G, r2.active, r2.evals_done, r2.best, r2.t0 = 1, 0, 2, {0: (1, 9, 0.5)}, 0, 0.5, 99.0
+    assert r2._render().plain == "x  runs 0/1  gen 1/2  best itae 0.5  9 eval/s  1.0 s"
+    r2.close()
+    assert r2.live is None
+
+
+def test_live_reporter_start_refresh_close(monkeypatch):
+    made = []
+
+    class FakeLive:
+        def __init__(self, renderable, **kw):
+            self.kw, self.updates, self.started, self.stopped = kw, [renderable.plain], 0, 0
+            made.append(self)
+
+        def start(self):
+            self.started += 1
+
+        def update(self, renderable, refresh):
+            self.updates.append((renderable.plain, refresh))
+
+        def stop(self):
+            self.stopped += 1
+
+    import rich.live
+
+    monkeypatch.setattr(rich.live, "Live", FakeLive)
+    now = [50.0]
+    monkeypatch.setattr(ct.time, "perf_counter", lambda: now[0])
+    r = ct.LiveReporter("lbl")
+    r.start(6, 2, SimpleNamespace(generations=8, expected_evaluations=900))
+    (live,) = made
+    assert (r.total, r.done, r.G, r.per_run, r.active, r.evals_done, r.best, r.t0, r._last) == \
+        (6, 2, 8, 900, {}, 0, math.inf, 50.0, 0.0)
+    assert live.started == 1 and live.updates == ["lbl  runs 2/6    best -  0 eval/s  0.0 s"]
+    assert live.kw["transient"] is True and live.kw["auto_refresh"] is False
+    assert live.kw["refresh_per_second"] == 8 and live.kw["console"].stderr
+    now[0] = 50.05      # less than 0.1 s after the last refresh (at 0): none
+    r._last = 50.0
+    r.generation(0, 1, 100, 3.0)
+    assert len(live.updates) == 1
+    now[0] = 50.2
+    r.generation(0, 2, 200, 2.0)
+    assert live.updates[-1] == ("lbl  runs 2/6  gen 2/8  best 2  1,000 eval/s  0.2 s", True) and r._last == 50.2
+    now[0] = 50.21
+    r.run_done({"run": 0, "evaluations": 200, "objective": 2.0})     # forced
+    assert live.updates[-1][0].startswith("lbl  runs 3/6    best 2  ") and len(live.updates) == 3
+    r.close()
+    r.close()
+    assert live.stopped == 1 and r.live is None

@@ -726,3 +726,28 @@ def test_live_reporter_start_refresh_close(monkeypatch):
     r.close()
     r.close()
     assert live.stopped == 1 and r.live is None
+
+
+def test_bounds_and_fix_reach_the_problem():
+    got = ct.problem_from_args(parse("--bounds", "area*.KP=0.1:0.5", "--fix", "area2.KI=0.3", "--horizon", "5"))
+    assert got.names == ("area1.KP", "area1.KI", "area2.KP", "area3.KP", "area3.KI")
+    kp = [i for i, n in enumerate(got.names) if n.endswith(".KP")]
+    assert [float(got.lower[i]) for i in kp] == [0.1] * 3 and [float(got.upper[i]) for i in kp] == [0.5] * 3
+    assert got.fixed == {"area2.KI": 0.3}
+
+
+@pytest.mark.parametrize("extra, label, best_name", [
+    ([], "de pi", ""),
+    (["--ipfc", "--optimizer", "pso"], "pso pi+ipfc", ""),
+    (["--objectives", "itae,effort"], "pymoo:NSGA2 pi itae,effort", "itae"),
+    (["--objective", "cps1", "--load", "regulation", "--horizon", "120"], "de pi", "-cps1"),
+])
+def test_a_terminal_gets_the_live_line(capsys, monkeypatch, extra, label, best_name):
+    import sys
+
+    seen = _capture(monkeypatch, PARETO if "--objectives" in extra else DOC)
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: True)
+    code, out, err = run(capsys, *BASE, *extra, "--json")
+    assert code == 0, err
+    r = seen["reporter"]
+    assert type(r) is ct.LiveReporter and (r.label, r.best_name, r.live) == (label, best_name, None)

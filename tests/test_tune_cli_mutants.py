@@ -361,8 +361,8 @@ def _capture(monkeypatch, doc=DOC):
     seen = {}
 
     def fake(problem, **kw):
-        seen.update(kw, problem=problem)
-        return _Study(doc)
+        seen.update(kw, problem=problem, result=_Study(doc))
+        return seen["result"]
 
     monkeypatch.setattr("agclab.tuning.study.run_study", fake)
     return seen
@@ -376,6 +376,7 @@ def test_cmd_tune_hands_run_study_every_option(capsys, monkeypatch, tmp_path):
     assert code == 0, err
     assert json.loads(so) == DOC and so.endswith("}\n") and so.count("\n") == 1
     problem = seen.pop("problem")
+    seen.pop("result")
     _same(problem, _library_problem(objective=Objective.ITAE))
     assert seen == {"settings": DESettings(pop_size=6, generations=2), "runs": 4, "seed": 9, "out": str(out),
                     "resume": False, "workers": 1, "dask": None, "reporter": None, "lockstep": 2,
@@ -384,7 +385,7 @@ def test_cmd_tune_hands_run_study_every_option(capsys, monkeypatch, tmp_path):
     out.mkdir()
     code, so, err = run(capsys, *BASE, "--out", str(out), "--resume", "--json")
     assert code == 0, err
-    seen.pop("problem")
+    seen.pop("problem"), seen.pop("result")
     assert seen == {"settings": DESettings(), "runs": 30, "seed": 0, "out": str(out), "resume": True,
                     "workers": None, "dask": None, "reporter": None, "lockstep": None, "knee_tol": 1e-3}
 
@@ -635,7 +636,7 @@ def test_pareto_text_without_a_knee_or_a_front(capsys, monkeypatch):
 
 
 def test_cmd_tune_prints_the_front_and_plots_it_with_out(capsys, monkeypatch, tmp_path):
-    _capture(monkeypatch, PARETO)
+    seen = _capture(monkeypatch, PARETO)
     plotted = []
     monkeypatch.setattr("agclab.plot_pareto.save_pareto_plot", lambda res, out: plotted.append(out))
     monkeypatch.setenv("COLUMNS", "300")
@@ -643,8 +644,10 @@ def test_cmd_tune_prints_the_front_and_plots_it_with_out(capsys, monkeypatch, tm
     assert code == 0, err
     assert out.splitlines()[0] == "pymoo:NSGA2 on seed-paper: pi + ipfc, ITAE vs EFFORT over 20 s"
     assert plotted == []
+    monkeypatch.setattr("agclab.plot_pareto.save_pareto_plot",
+                        lambda res, out: plotted.append(out) if res is seen["result"] else None)
     code, out, err = run(capsys, *BASE, "--objectives", "itae,effort", "--out", str(tmp_path / "o"), "--json")
-    assert code == 0 and plotted == [str(tmp_path / "o")]
+    assert code == 0 and plotted == [str(tmp_path / "o")]        # the study's result is plotted
     _capture(monkeypatch, {**PARETO, "pareto": []})
     code, out, err = run(capsys, *BASE, "--objectives", "itae,effort", "--out", str(tmp_path / "p"), "--json")
     assert code == 0 and plotted == [str(tmp_path / "o")]
@@ -751,3 +754,91 @@ def test_a_terminal_gets_the_live_line(capsys, monkeypatch, extra, label, best_n
     assert code == 0, err
     r = seen["reporter"]
     assert type(r) is ct.LiveReporter and (r.label, r.best_name, r.live) == (label, best_name, None)
+
+
+def _header_and_alignment(lines, header):
+    """The header cells of a rich table are ``header``; every row's cells end where their
+    column's header ends (right-aligned columns, as docs/tuning.md's tables)."""
+    i = next(i for i, line in enumerate(lines) if line.lstrip().startswith("┏"))
+    head = lines[i + 1]
+    assert head.replace("┃", " ").split() == header
+    rule = lines[i + 2]
+    ends = [j for j, ch in enumerate(rule) if ch in "╇┩"]          # the column borders
+    for row in lines[i + 3:]:
+        if not row.lstrip().startswith("│"):
+            break
+        for end in ends:
+            assert row[end] == "│" and row[end - 2] != " ", (row, end)   # one space of padding, then the value
+
+
+def test_study_and_compare_tables_have_their_headers_right_aligned(capsys, monkeypatch):
+    lines = _study_text(capsys, monkeypatch, DOC)
+    _header_and_alignment(lines, ["runs", "best", "mean", "median", "std", "worst"])
+    monkeypatch.setattr("agclab.tuning.compare.compare_dirs", lambda a, b, alpha: _Comparison(CMP))
+    monkeypatch.setenv("COLUMNS", "300")
+    code, out, err = run(capsys, "compare", "A1", "B1")
+    lines = out.splitlines()
+    i = next(i for i, line in enumerate(lines) if line.lstrip().startswith("┏"))
+    assert lines[i].count("┳") == 5          # six columns, the first without a header
+    _header_and_alignment(lines, ["runs", "best", "median", "mean", "worst"])
+
+
+def test_pareto_table_is_right_aligned_and_names_every_controller_and_device(capsys, monkeypatch):
+    doc = {**PARETO, "problem": {**PARETO["problem"], "controllers": ["pi", "fpid"], "devices": ["ipfc", "rfb"]}}
+    lines = _pareto_text(capsys, monkeypatch, doc)
+    assert lines[0] == "pymoo:NSGA2 on seed-paper: pi+fpid + ipfc, rfb, ITAE vs EFFORT over 20 s"
+    i = next(i for i, line in enumerate(lines) if line.lstrip().startswith("┏"))
+    rule = lines[i + 2]
+    ends = [j for j, ch in enumerate(rule) if ch in "╇┩"][1:]
+    for row in lines[i + 3:i + 6]:
+        for end in ends:
+            assert row[end] == "│" and row[end - 2] != " ", (row, end)
+
+
+def test_live_line_with_three_runs_at_different_generations(monkeypatch):
+    monkeypatch.setattr(ct.time, "perf_counter", lambda: 3.0)
+    r = ct.LiveReporter("de pi")
+    r.total, r.done, r.G, r.evals_done, r.best, r.t0 = 3, 0, 9, 0, math.inf, 1.0
+    r.active = {0: (2, 10, 1.0), 1: (4, 10, 1.0), 2: (7, 10, 1.0)}
+    r.best = 1.0
+    assert r._render().plain == "de pi  runs 0/3  gen 2-7/9  best 1  15 eval/s  2.0 s"
+    r.active = {0: (3, 10, 1.0), 1: (3, 10, 1.0), 2: (5, 10, 1.0)}
+    assert r._render().plain == "de pi  runs 0/3  gen 3-5/9  best 1  15 eval/s  2.0 s"
+
+
+def test_the_first_of_the_objectives_is_the_problems_objective():
+    got = ct.problem_from_args(parse("--objectives", "effort,itae", "--horizon", "5"))
+    _same(got, _library_problem(objective=Objective.EFFORT, objectives=(Objective.EFFORT, Objective.ITAE),
+                                horizon=5.0))
+    assert got.objective is Objective.EFFORT
+
+
+def test_load_csv_reaches_the_problem(tmp_path):
+    import numpy as np
+    from agclab.loads import LoadInterpolation
+
+    f = tmp_path / "load.csv"
+    f.write_text("t,a1,a2,a3\n0,0,0,0\n1,0.1,0,0\n50,0.1,0,0\n")
+    for extra, mode, label in (([], LoadInterpolation.LINEAR, "CSV load.csv"),
+                               (["--load-csv-mode", "hold"], LoadInterpolation.HOLD, "CSV load.csv, sample-and-hold")):
+        got = ct.problem_from_args(parse("--load-csv", str(f), "--horizon", "5", *extra))
+        want = ag.load_csv(f, 3, mode)
+        assert got.load.label == want.label == label
+        np.testing.assert_array_equal(got.load.times, want.times)
+        np.testing.assert_array_equal(got.load.values, want.values)
+        np.testing.assert_array_equal(got.load.slopes, want.slopes)
+
+
+def test_lockstep_one_is_one_run_at_a_time(capsys, monkeypatch):
+    seen = _capture(monkeypatch)
+    code, out, err = run(capsys, *BASE, "--lockstep", "1", "--json")
+    assert code == 0, err
+    assert seen["lockstep"] == 1
+
+
+def test_a_benchmark_command_line_builds_the_same_problem():
+    """``agclab benchmark-optimizers`` builds its problem with the same function: its
+    namespace has no --objectives, --robust or standards options."""
+    args = build_parser().parse_args(["benchmark-optimizers", "--study", "seed-paper", "--controller", "pi",
+                                      "--out", "b", "--horizon", "5"])
+    _same(ct.problem_from_args(args), _library_problem(objective=Objective.ITAE, horizon=5.0))

@@ -149,6 +149,24 @@ CLI_TESTS = (["tests/test_cli_mutants.py"]
                 "tests/test_ext_linear.py::test_linear_and_robustness_cli_through_main",
                 "tests/test_ext_linear.py::test_nonlinear_configurations_are_refused"])
 
+#: the study commands' modules (issue 19, item 5): their shared flags and option mapping
+#: (reproduce.py), the refusals before any study and the printed summaries
+CLI_STUDY_FILES = ["src/agclab/cli/reproduce.py", "src/agclab/cli/catalogue.py",
+                   "src/agclab/cli/standards_study.py", "src/agclab/cli/benchmark.py",
+                   "src/agclab/cli/robustness.py"]
+#: their fast tests: the refusals (before any kernel or study) and the parsers; the study
+#: runners are stand-ins in test_study_cli_mutants.py; no whole study, no subprocess
+CLI_STUDY_TESTS = (["tests/test_study_cli_mutants.py",
+                    "tests/test_cli_sweep.py::test_study_commands_refuse_one_bad_option",
+                    "tests/test_cli_mutants.py::test_the_top_level_parser",
+                    "tests/test_catalogue_study.py::test_bad_options_exit_2_with_one_line",
+                    "tests/test_catalogue_study.py::test_out_that_is_a_file",
+                    "tests/test_catalogue_study.py::test_quick_budget_and_options",
+                    "tests/test_standards_study.py::test_bad_options_exit_2_with_one_line",
+                    "tests/test_standards_study.py::test_unfinished_study_needs_resume",
+                    "tests/test_hardening.py::test_studies_beyond_memory_are_refused",
+                    "tests/test_ext_robustness.py::test_cli"])
+
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "metrics": (["src/agclab/metrics.py"], ["tests/test_metrics.py"]),
@@ -188,6 +206,7 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "adapters": (["src/agclab/tuning/adapters/*.py"], ADAPTER_TESTS),
     # the argparse help texts are not mutated (see NO_MUTATE_KEYWORDS)
     "cli": (CLI_FILES, CLI_TESTS),
+    "cli-studies": (CLI_STUDY_FILES, CLI_STUDY_TESTS),
 }
 
 #: targets whose tests are first reduced to those that need no compiled kernel and start no
@@ -201,7 +220,8 @@ DECLARATIONS = {"declarations"}
 #: (argparse's ``help=``, ``description=``): mutmut makes three mutants of every string
 #: literal, and a help text's would outnumber the code's; a default or a choice written on
 #: the same line as a help text is then not mutated either (docs/testing.md says which)
-NO_MUTATE_KEYWORDS = {"cli": ("help", "description", "workers_help")}
+NO_MUTATE_KEYWORDS = {"cli": ("help", "description", "workers_help"),
+                      "cli-studies": ("help", "description", "workers_help", "quick_note")}
 
 
 def _no_mutate_keywords(path: Path, names) -> None:

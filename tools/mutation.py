@@ -216,6 +216,10 @@ KERNEL_FREE = {"model", "components", "declarations", "catalogue", "devices"}
 #: targets mutated by tools/mutation_declarations.py instead of mutmut (mutmut mutates only
 #: the bodies of functions and methods, not class-level declarations)
 DECLARATIONS = {"declarations"}
+#: extra ``[tool.mutmut]`` settings of a target: a cli-studies mutant that drops an option (a
+#: refused --horizon, --alpha, ...) lets a whole study start; mutmut's default CPU limit,
+#: 30 x (the tests' time + 1 s), would spend half a minute on each of those
+MUTMUT_EXTRA = {"cli-studies": "timeout_multiplier = 1.0\n"}
 #: targets whose copies get ``# pragma: no mutate`` on the lines of these keyword arguments
 #: (argparse's ``help=``, ``description=``): mutmut makes three mutants of every string
 #: literal, and a help text's would outnumber the code's; a default or a choice written on
@@ -278,7 +282,8 @@ def prepare(target: str, rev: str | None, tests: list[str], keep: bool = False) 
              f'source_paths = ["src"]\n'
              f"only_mutate = {_toml_list(files)}\n"
              f"pytest_add_cli_args_test_selection = {_toml_list(tests)}\n"
-             f'pytest_add_cli_args = {_toml_list(["-p", "no:cacheprovider", "-q", *extra])}\n')
+             f'pytest_add_cli_args = {_toml_list(["-p", "no:cacheprovider", "-q", *extra])}\n'
+             + MUTMUT_EXTRA.get(target, ""))
     (work / "pyproject.toml").write_text(text)
     return work
 

@@ -504,3 +504,47 @@ def test_robustness_print_variants(capsys, monkeypatch):
     lines = [ln.rstrip() for ln in capsys.readouterr().out.splitlines()]
     assert "Monte Carlo: 32 plants (+-25 %), 2 unstable; none stable" in lines
     assert not any(ln.startswith("wrote") for ln in lines)
+
+
+@pytest.fixture
+def rob_out(monkeypatch):
+    """robustness to its output: the study's stand-in returns a result whose ``to_dict`` is a
+    small document; the plot's stand-in records where it was asked to draw."""
+    import matplotlib.figure
+
+    import agclab.cli.robustness as cr
+    import agclab.compiled as comp
+    import agclab.plot_robustness as pr
+    import agclab.robustness as rb
+
+    seen = {"units": [], "plots": [], "printed": []}
+    result = SimpleNamespace(to_dict=lambda units: seen["units"].append(units) or {"objective": "itae", "nominal": 0.5})
+    monkeypatch.setattr(comp, "compile_system", lambda system, spec, **kw: SimpleNamespace(system=system))
+    monkeypatch.setattr(rb, "robustness_study", lambda *a, **kw: result)
+    monkeypatch.setattr(cr, "params_from_args", lambda *a: "x")
+    monkeypatch.setattr(pr, "robustness_plot", lambda res, path: seen["plots"].append((res, path))
+                        or matplotlib.figure.Figure())
+    monkeypatch.setattr(cr, "_print", lambda doc, args: seen["printed"].append(doc))
+    seen["result"] = result
+    return seen
+
+
+def test_robustness_writes_and_prints_the_document(rob_out, tmp_path, capsys):
+    import json
+
+    from agclab.cli.robustness import cmd_robustness
+
+    out = tmp_path / "rob"
+    # docs/robustness.md: robustness.json and robustness.png in --out; --json prints one object
+    assert cmd_robustness(parse("robustness", "--controller", "pi", "--ipfc", "--units", "mw", "--json",
+                                "--out", out)) == 0
+    doc = {"objective": "itae", "nominal": 0.5, "system": "seed-paper", "controller": "pi", "ipfc": True}
+    assert capsys.readouterr().out == json.dumps(doc) + "\n"
+    assert (out / "robustness.json").read_text() == json.dumps(doc, indent=2) + "\n"
+    assert rob_out["plots"] == [(rob_out["result"], out / "robustness.png")]
+    from agclab.units import Units
+
+    assert rob_out["units"] == [Units.MW] and rob_out["printed"] == []
+    assert cmd_robustness(parse("robustness", "--controller", "pi")) == 0
+    assert rob_out["printed"] == [dict(doc, ipfc=False)] and capsys.readouterr().out == ""
+    assert len(rob_out["plots"]) == 1 and rob_out["units"][1] in (None, Units.PU)

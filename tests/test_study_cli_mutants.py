@@ -161,7 +161,7 @@ def test_periods():
         assert str(ex.value) == f"--agc-periods: {bad!r}; need comma-separated AGC cycles in s, e.g. 2,4"
 
 
-def _standards_result(*ts_verdicts, holds=(True, False)):
+def _standards_result(*ts_verdicts, holds=(True, True, None)):
     fs = [{"id": f"x{i}", "holds": h, "verdict": "-"} for i, h in enumerate(holds)]
     fs += [{"id": f"survives_itae_tuned_ts{t}", "holds": v == "survives", "verdict": v} for t, v in ts_verdicts]
     return {"mode": "quick", "run_info": {"wall_s": 349.5}, "findings": fs}
@@ -186,7 +186,7 @@ def test_standards_study_hands_its_options_and_prints_one_line(monkeypatch, caps
                                              interconnection="western", epsilon1=0.03, epsilon10=0.01, alpha=0.1,
                                              **dict(_DEFAULTS, quick=True, out="s"))]
     assert capsys.readouterr().out == (
-        "agclab standards-study: quick study in 350 s; 2/4 claims hold; the ITAE ranking survives CPS1 "
+        "agclab standards-study: quick study in 350 s; 3/5 claims hold; the ITAE ranking survives CPS1 "
         "(T_s 2 s: survives; T_s 4 s: does not survive); report: s/report.html\n")
 
 
@@ -238,8 +238,9 @@ def bench(monkeypatch, tmp_path):
 
     def problem(args):
         seen["problem_args"] = args
-        return SimpleNamespace(compiled=SimpleNamespace(controllers=[SimpleNamespace(name="pi"),
+        seen["the_problem"] = SimpleNamespace(compiled=SimpleNamespace(controllers=[SimpleNamespace(name="pi"),
                                                                      SimpleNamespace(name="fpid")]))
+        return seen["the_problem"]
 
     def benchmark(problem, specs, **kw):
         seen.update(problem=problem, specs=specs, kw=kw)
@@ -247,11 +248,13 @@ def bench(monkeypatch, tmp_path):
 
     def report(R, out, formats):
         seen["report"] = (out, formats)
+        seen["report_R"] = R
 
     monkeypatch.setattr(tune, "problem_from_args", problem)
     monkeypatch.setattr(bm, "benchmark_optimizers", benchmark)
     monkeypatch.setattr(rep, "write_report", report)
     monkeypatch.setattr(sys, "argv", ["agclab", "benchmark-optimizers", "--out", "my dir"])
+    monkeypatch.setenv("COLUMNS", "300")     # rich's width: the summary's lines are not wrapped
     seen["out"] = str(tmp_path / "b")
     return seen
 
@@ -268,6 +271,8 @@ def test_benchmark_hands_the_documented_defaults(bench, capsys):
     assert bench["kw"] == dict(runs=30, seed=0, out=out, resume=False, workers=None, dask=None, lockstep=1,
                                reporter=None, alpha=0.05, command="agclab benchmark-optimizers --out 'my dir'")
     assert bench["report"] == (out, ("png", "svg"))
+    assert bench["problem"] is bench["the_problem"] and bench["report_R"] == _bench_result()
+    assert capsys.readouterr().out.splitlines()[-1] == f"report: {out}/report.html (62 s)"
 
 
 def test_benchmark_hands_every_option(bench, monkeypatch):
@@ -327,6 +332,15 @@ def test_benchmark_refusals(bench, argv, message):
     assert "kw" not in bench and "problem_args" not in bench
 
 
+def test_benchmark_bounds_text_is_refused_before_the_problem(bench):
+    from agclab.cli.benchmark import cmd_benchmark
+    from agclab.errors import AgclabError
+
+    with pytest.raises(AgclabError, match="--bounds"):
+        cmd_benchmark(parse(*_BENCH, bench["out"], "--bounds", "zz"))
+    assert "problem_args" not in bench and "kw" not in bench
+
+
 def test_benchmark_summary(capsys, monkeypatch):
     from agclab.cli.benchmark import _print_summary
 
@@ -381,16 +395,18 @@ def rob(monkeypatch):
 
     def compile_system(system, spec, **kw):
         seen["compile"] = kw
+        seen["compile_args"] = (system, spec)
         return SimpleNamespace(system=system)
 
     def study(cs, x, load, **kw):
         seen.update(kw)
         seen["compile_facts"] = seen.pop("compile")["facts"]
+        seen.pop("compile_args"), seen.pop("params_args")
         raise _Stop
 
     monkeypatch.setattr(comp, "compile_system", compile_system)
     monkeypatch.setattr(rb, "robustness_study", study)
-    monkeypatch.setattr(cr, "params_from_args", lambda *a: "x")
+    monkeypatch.setattr(cr, "params_from_args", lambda *a: seen.setdefault("params_args", a) and "x")
     return seen
 
 
@@ -405,6 +421,48 @@ def test_robustness_hands_the_documented_defaults(rob):
     assert rob == dict(objective=Objective.parse("itae"), params=None, changes=[-0.5, -0.25, 0.25, 0.5],
                        samples=10000, spread=0.25, seed=0, horizon=50.0, dt=0.01, metrics=True,
                        metric_samples=None, band=None, compile_facts=False)
+
+
+def test_robustness_compiles_the_plant_and_controller_of_the_command(monkeypatch):
+    """``compile_system`` gets the system, the controllers, the storage and the sources the
+    command line names (agclab.cli.common's own readers), ``params_from_args`` the label."""
+    import agclab.cli.common as common
+    import agclab.cli.robustness as cr
+    import agclab.compiled as comp
+    import agclab.robustness as rb
+
+    seen = {}
+
+    def compile_system(system, spec, **kw):
+        seen["compile"] = (system, spec, kw)
+        return "cs"
+
+    def params(*a):
+        seen["params"] = a
+        return "x"
+
+    def study(cs, x, load, **kw):
+        seen["study"] = (cs, x, load)
+        raise _Stop
+
+    monkeypatch.setattr(comp, "compile_system", compile_system)
+    monkeypatch.setattr(cr, "params_from_args", params)
+    monkeypatch.setattr(rb, "robustness_study", study)
+    argv = ("robustness", "--study", "seed-paper", "--controller", "fpid", "--ipfc", "--storage", "rfb",
+            "--load", "random", "--seed", 3)
+    with pytest.raises(_Stop):
+        cr.cmd_robustness(parse(*argv))
+    a = parse(*argv)
+    system = common.system_from_args(a)
+    spec = common.controllers_from_args(a, system)
+    plant, storage, sources = common.plant_from_args(a, system)
+    assert seen["compile"][1] == spec and seen["compile"][0].name == plant.name
+    assert seen["compile"][2].keys() == {"facts", "storage", "sources"} and seen["compile"][2]["facts"] is True
+    assert seen["compile"][2]["storage"] == storage and storage is not None
+    assert seen["compile"][2]["sources"] == sources
+    label = common.controller_label(spec, plant)
+    assert seen["params"][1:] == ("cs", seen["compile"][0], label, True) and label == "fpid"
+    assert seen["study"][:2] == ("cs", "x")
 
 
 def test_robustness_hands_every_option(rob):

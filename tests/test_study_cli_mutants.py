@@ -87,13 +87,13 @@ def test_reproduce_hands_its_options_and_prints_one_line(monkeypatch, capsys):
     def stand_in(o):
         seen.append(o)
         return {"mode": "quick", "run_info": {"wall_s": 12.4},
-                "findings": _findings(True, False, None, True)
+                "findings": _findings(True, False, None, True, True)
                 + _findings(True, True, prefix="(not in the paper) ")}
 
     monkeypatch.setattr(rp, "reproduce", stand_in)
     assert cmd_reproduce(parse("reproduce", "--quick", "--structures", "native", "--out", "r")) == 0
     assert seen == [rp.ReproduceOptions(structures="native", **dict(_DEFAULTS, quick=True, out="r"))]
-    assert capsys.readouterr().out == ("agclab reproduce: quick study in 12 s; 2/4 of the paper's claims hold; "
+    assert capsys.readouterr().out == ("agclab reproduce: quick study in 12 s; 3/5 of the paper's claims hold; "
                                        "report: r/report.html\n")
     cmd_reproduce(parse("reproduce"))
     # --structures defaults to None (the study picks: shared with --quick, native otherwise)

@@ -164,6 +164,23 @@ CLI_TUNE_TESTS = (["tests/test_tune_cli_mutants.py"]
                      "tests/test_adapters.py::test_unknown_names_exit_2_with_the_valid_ones",
                      "tests/test_cli_mutants.py::test_tune_and_benchmark_need_a_system",
                      "tests/test_cli_mutants.py::test_the_top_level_parser"])
+#: the study commands' modules (issue 19, item 5): their shared flags and option mapping
+#: (reproduce.py), the refusals before any study and the printed summaries
+CLI_STUDY_FILES = ["src/agclab/cli/reproduce.py", "src/agclab/cli/catalogue.py",
+                   "src/agclab/cli/standards_study.py", "src/agclab/cli/benchmark.py",
+                   "src/agclab/cli/robustness.py"]
+#: their fast tests: the refusals (before any kernel or study) and the parsers; the study
+#: runners are stand-ins in test_study_cli_mutants.py; no whole study, no subprocess
+CLI_STUDY_TESTS = (["tests/test_study_cli_mutants.py",
+                    "tests/test_cli_sweep.py::test_study_commands_refuse_one_bad_option",
+                    "tests/test_cli_mutants.py::test_the_top_level_parser",
+                    "tests/test_catalogue_study.py::test_bad_options_exit_2_with_one_line",
+                    "tests/test_catalogue_study.py::test_out_that_is_a_file",
+                    "tests/test_catalogue_study.py::test_quick_budget_and_options",
+                    "tests/test_standards_study.py::test_bad_options_exit_2_with_one_line",
+                    "tests/test_standards_study.py::test_unfinished_study_needs_resume",
+                    "tests/test_hardening.py::test_studies_beyond_memory_are_refused",
+                    "tests/test_ext_robustness.py::test_cli"])
 
 #: target -> (files to mutate, test files that exercise them)
 TARGETS: dict[str, tuple[list[str], list[str]]] = {
@@ -206,6 +223,7 @@ TARGETS: dict[str, tuple[list[str], list[str]]] = {
     "cli": (CLI_FILES, CLI_TESTS),
     # agclab tune's options (cli/tune.py; its help texts are not mutated either)
     "cli-tune": (["src/agclab/cli/tune.py"], CLI_TUNE_TESTS),
+    "cli-studies": (CLI_STUDY_FILES, CLI_STUDY_TESTS),
 }
 
 #: targets whose tests are first reduced to those that need no compiled kernel and start no
@@ -215,12 +233,17 @@ KERNEL_FREE = {"model", "components", "declarations", "catalogue", "devices"}
 #: targets mutated by tools/mutation_declarations.py instead of mutmut (mutmut mutates only
 #: the bodies of functions and methods, not class-level declarations)
 DECLARATIONS = {"declarations"}
+#: extra ``[tool.mutmut]`` settings of a target: a cli-studies mutant that drops an option (a
+#: refused --horizon, --alpha, ...) lets a whole study start; mutmut's default CPU limit,
+#: 30 x (the tests' time + 1 s), would spend half a minute on each of those
+MUTMUT_EXTRA = {"cli-studies": "timeout_multiplier = 1.0\n"}
 #: targets whose copies get ``# pragma: no mutate`` on the lines of these keyword arguments
 #: (argparse's ``help=``, ``description=``): mutmut makes three mutants of every string
 #: literal, and a help text's would outnumber the code's; a default or a choice written on
 #: the same line as a help text is then not mutated either (docs/testing.md says which)
 NO_MUTATE_KEYWORDS = {"cli": ("help", "description", "workers_help"),
-                      "cli-tune": ("help", "description", "workers_help")}
+                      "cli-tune": ("help", "description", "workers_help"),
+                      "cli-studies": ("help", "description", "workers_help", "quick_note")}
 
 
 def _no_mutate_keywords(path: Path, names) -> None:
@@ -277,7 +300,8 @@ def prepare(target: str, rev: str | None, tests: list[str], keep: bool = False) 
              f'source_paths = ["src"]\n'
              f"only_mutate = {_toml_list(files)}\n"
              f"pytest_add_cli_args_test_selection = {_toml_list(tests)}\n"
-             f'pytest_add_cli_args = {_toml_list(["-p", "no:cacheprovider", "-q", *extra])}\n')
+             f'pytest_add_cli_args = {_toml_list(["-p", "no:cacheprovider", "-q", *extra])}\n'
+             + MUTMUT_EXTRA.get(target, ""))
     (work / "pyproject.toml").write_text(text)
     return work
 

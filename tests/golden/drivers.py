@@ -13,6 +13,14 @@ honours the threshold contract (every strategy, scale-factor mode and bound rule
 cuts, target and callback stops), lockstep, and the ask/tell path (the example's
 (1 + lambda)-ES, nevergrad, cma, pymoo GA and NSGA-II).
 
+The runs of the third-party libraries (:data:`LIBRARY_CASES`: nevergrad, cma, pymoo) are
+pinned by their requests themselves instead of a digest, and compared to 1e-12 relative
+(``tests/test_golden_drivers.py``): those libraries compute their candidates with numpy's
+float64 ``power``, ``exp`` and ``log``, whose loops are SVML approximations on AVX-512 CPUs
+(up to 4 ulp from the C library's), so their requests are not the same to the bit on every
+machine (pymoo's GA's differed in the last bits between two machines, with the same best,
+histories and events); what agclab's driver does with them still shows at 1e-12.
+
 Regenerate with ``python -m tests.golden.drivers`` (only when a change of the numbers
 is intended).
 """
@@ -30,6 +38,8 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 PATH = HERE / "drivers.json"
+#: the cases whose candidates a third-party library computes (pinned to 1e-12, see above)
+LIBRARY_CASES = frozenset({"nevergrad-TwoPointsDE", "cma", "pymoo-GA", "pymoo-NSGA2"})
 
 
 class Recorder:
@@ -39,6 +49,7 @@ class Recorder:
         self.f = f
         self.h = hashlib.sha256()
         self.calls = 0
+        self.requests: list = []          # [X rows, thresholds or None] per call
         self.accepts_thresholds = thresholds
         if n_objectives != 1:
             self.n_objectives = n_objectives
@@ -49,10 +60,12 @@ class Recorder:
         self.h.update(X.tobytes())
         if thresholds is None:
             self.h.update(b"none")
+            self.requests.append([X.tolist(), None])
             out = self.f(X)
         else:
             t = np.ascontiguousarray(thresholds, dtype=np.float64)
             self.h.update(t.tobytes())
+            self.requests.append([X.tolist(), [_f(v) for v in t]])
             out = self.f(X, thresholds=t)
         self.calls += 1
         return out
@@ -82,7 +95,7 @@ def _f(v):
     return None if v is None else (float(v) if math.isfinite(v) else repr(float(v)))
 
 
-def summarise(res, rec: Recorder | None, events) -> dict:
+def summarise(res, rec: Recorder | None, events, digest: bool = True) -> dict:
     out = {
         "optimizer": str(getattr(res.optimizer, "value", res.optimizer)),
         "evaluations": int(res.evaluations),
@@ -104,7 +117,10 @@ def summarise(res, rec: Recorder | None, events) -> dict:
         out["improvements"] = [[int(n), _f(v)] for n, v in res.improvements]
     if rec is not None:
         out["calls"] = rec.calls
-        out["requests_sha256"] = rec.digest()
+        if digest:
+            out["requests_sha256"] = rec.digest()
+        else:
+            out["requests"] = rec.requests
     if events is not None:
         out["events"] = [[e.generation, e.evaluations, _f(e.best), _f(e.median)] for e in events]
     return out
@@ -125,7 +141,7 @@ def _run(fn, objective, lower, upper, settings, seed, *, stop_at=None, names=Non
     return summarise(res, rec, events)
 
 
-def _steps_run(settings, objective, lower, upper, seed, *, stop_at=None, n_objectives=1):
+def _steps_run(settings, objective, lower, upper, seed, *, stop_at=None, n_objectives=1, digest=True):
     from agclab.tuning.base import accepts_thresholds
     from agclab.tuning.driver import drive
 
@@ -133,7 +149,7 @@ def _steps_run(settings, objective, lower, upper, seed, *, stop_at=None, n_objec
     rec = Recorder(objective, thresholds=n_objectives == 1, n_objectives=n_objectives)
     steps = settings.steps(lower, upper, seed=seed, callback=_callback(events, stop_at))
     res = drive(steps, rec, accepts_thresholds(rec))
-    return summarise(res, rec, events)
+    return summarise(res, rec, events, digest)
 
 
 def numpy_cases() -> dict:
@@ -230,12 +246,15 @@ def ask_tell_cases() -> dict:
     from agclab.tuning.adapters.pymoo import PymooSettings
 
     out["nevergrad-TwoPointsDE"] = _steps_run(NevergradSettings(pop_size=6, max_evaluations=40,
-                                                                optimizer="TwoPointsDE"), rastrigin, lo, hi, 2)
-    out["cma"] = _steps_run(CMASettings(pop_size=6, max_evaluations=40), rastrigin, lo, hi, 2)
+                                                                optimizer="TwoPointsDE"), rastrigin, lo, hi, 2,
+                                              digest=False)
+    out["cma"] = _steps_run(CMASettings(pop_size=6, max_evaluations=40), rastrigin, lo, hi, 2, digest=False)
     out["pymoo-GA"] = _steps_run(PymooSettings(pop_size=6, max_evaluations=40, algorithm="GA"),
-                                 rastrigin, lo, hi, 2)
+                                 rastrigin, lo, hi, 2, digest=False)
     out["pymoo-NSGA2"] = _steps_run(PymooSettings(pop_size=6, max_evaluations=40, algorithm="NSGA2",
-                                                  n_objectives=2), two_objectives, lo, hi, 2, n_objectives=2)
+                                                  n_objectives=2), two_objectives, lo, hi, 2, n_objectives=2,
+                                    digest=False)
+    assert set(out) >= LIBRARY_CASES
     return out
 
 

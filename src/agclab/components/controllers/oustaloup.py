@@ -61,6 +61,8 @@ stays branch-free.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import expr as E
@@ -68,6 +70,20 @@ from ..base import State
 
 __all__ = ["zeros_poles_gain", "residues", "coefficients", "chain_states", "chain", "check_band",
            "MAX_ORDER"]
+
+
+# The C library's pow, log and expm1, elementwise: numpy's float64 loops of these are the C
+# library's on most CPUs but SVML approximations on AVX-512 ones (NumPy allows them up to 4
+# ulp), and these coefficients feed results pinned to 1e-12 (tests/golden) and printed in
+# tables: with numpy's own loops a FOPID's ITAE moved by 1.4e-12 between two machines.
+# About 45 calls per candidate and operator.
+_pow = np.frompyfunc(math.pow, 2, 1)
+_expm1 = np.frompyfunc(math.expm1, 1, 1)
+
+
+def _libm(f, *args):
+    out = f(*args)
+    return np.asarray(out, dtype=float) if isinstance(out, np.ndarray) else np.float64(out)
 
 
 def zeros_poles_gain(alpha, order: int = 5, wb: float = 1e-3, wh: float = 1e3):
@@ -91,9 +107,9 @@ def zeros_poles_gain(alpha, order: int = 5, wb: float = 1e-3, wh: float = 1e3):
     n = 2 * order + 1
     k = np.arange(-order, order + 1, dtype=float).reshape((n,) + (1,) * a.ndim)
     r = wh / wb
-    z = wb * r ** ((k + order + 0.5 * (1.0 - a)) / n)
-    p = wb * r ** ((k + order + 0.5 * (1.0 + a)) / n)
-    K = np.power(wh, a)
+    z = wb * _libm(_pow, r, (k + order + 0.5 * (1.0 - a)) / n)
+    p = wb * _libm(_pow, r, (k + order + 0.5 * (1.0 + a)) / n)
+    K = _libm(_pow, wh, a)
     return z, p, K
 
 
@@ -108,15 +124,18 @@ def residues(alpha, order: int = 5, wb: float = 1e-3, wh: float = 1e3):
     a = np.asarray(alpha, dtype=float)
     n = 2 * order + 1
     _, p, K = zeros_poles_gain(a, order, wb, wh)
-    L = np.log(wh / wb) / n
+    L = _libm(np.frompyfunc(math.log, 1, 1), wh / wb) / n
+    # expm1((j - k - alpha) L) depends on j - k only: 4N + 1 rows, not (2N + 1)^2
+    em = {d: _libm(_expm1, (d - a) * L) for d in range(1 - n, n)}   # (z_j - p_k) / p_k
+    ep = {d: _libm(_expm1, d * L) for d in range(1 - n, n) if d}    # (p_j - p_k) / p_k
     c = []
     for k in range(n):
         num = np.ones_like(a)
         den = 1.0
         for j in range(n):
-            num = num * np.expm1((j - k - a) * L)      # (z_j - p_k) / p_k
+            num = num * em[j - k]
             if j != k:
-                den *= np.expm1((j - k) * L)           # (p_j - p_k) / p_k
+                den *= ep[j - k]
         c.append(K * num / den)
     return p, np.array(c), K
 
@@ -157,8 +176,8 @@ def coefficients(prefix: str, alpha, order: int, wb: float, wh: float, integral:
         out[f"{prefix}p{j}"] = p[j]
         out[f"{prefix}c{j}"] = c[j]
     # wb^0 = wh^0 = 1.0 and every c_k = 0 exactly at alpha = 0: the identity to the bit
-    out[f"{prefix}g"] = np.power(wb, a) if integral else K
-    out[f"{prefix}h"] = np.sum(c, axis=0) if integral else np.power(wb, a)
+    out[f"{prefix}g"] = _libm(_pow, wb, a) if integral else K
+    out[f"{prefix}h"] = np.sum(c, axis=0) if integral else _libm(_pow, wb, a)
     return out
 
 

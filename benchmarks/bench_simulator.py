@@ -29,6 +29,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import agclab as ag
+from agclab.kernel import BLOCK
 from agclab.builtin import paper_gains
 
 RULES = ag.compiled.DEFAULT_RULES
@@ -156,7 +157,7 @@ def main(argv=None):
     t0 = time.perf_counter()
     ag.simulate_population(cs, x0[None], load)
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"python {platform.python_version()}, block {ag.kernels.BLOCK}")
+          f"python {platform.python_version()}, block {BLOCK}")
     print(f"first call (compile or load from the disk cache): {time.perf_counter() - t0:.2f} s")
 
     rows = []

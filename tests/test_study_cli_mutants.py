@@ -456,7 +456,9 @@ def test_robustness_compiles_the_plant_and_controller_of_the_command(monkeypatch
     system = common.system_from_args(a)
     spec = common.controllers_from_args(a, system)
     plant, storage, sources = common.plant_from_args(a, system)
-    assert seen["compile"][1] == spec and seen["compile"][0].name == plant.name
+    # the plant itself (with its RFB in every area), not only its name
+    assert seen["compile"][1] == spec and seen["compile"][0] == plant
+    assert plant != system and seen["compile"][0].name == plant.name
     assert seen["compile"][2].keys() == {"facts", "storage", "sources"} and seen["compile"][2]["facts"] is True
     assert seen["compile"][2]["storage"] == storage and storage is not None
     assert seen["compile"][2]["sources"] == sources
@@ -575,14 +577,14 @@ def rob_out(monkeypatch):
     import agclab.plot_robustness as pr
     import agclab.robustness as rb
 
-    seen = {"units": [], "plots": [], "printed": []}
+    seen = {"units": [], "plots": [], "printed": [], "print_args": []}
     result = SimpleNamespace(to_dict=lambda units: seen["units"].append(units) or {"objective": "itae", "nominal": 0.5})
     monkeypatch.setattr(comp, "compile_system", lambda system, spec, **kw: SimpleNamespace(system=system))
     monkeypatch.setattr(rb, "robustness_study", lambda *a, **kw: result)
     monkeypatch.setattr(cr, "params_from_args", lambda *a: "x")
     monkeypatch.setattr(pr, "robustness_plot", lambda res, path: seen["plots"].append((res, path))
                         or matplotlib.figure.Figure())
-    monkeypatch.setattr(cr, "_print", lambda doc, args: seen["printed"].append(doc))
+    monkeypatch.setattr(cr, "_print", lambda doc, args: seen["printed"].append(doc) or seen["print_args"].append(args))
     seen["result"] = result
     return seen
 
@@ -605,4 +607,92 @@ def test_robustness_writes_and_prints_the_document(rob_out, tmp_path, capsys):
     assert rob_out["units"] == [Units.MW] and rob_out["printed"] == []
     assert cmd_robustness(parse("robustness", "--controller", "pi")) == 0
     assert rob_out["printed"] == [dict(doc, ipfc=False)] and capsys.readouterr().out == ""
+    assert [a.controller for a in rob_out["print_args"]] == ["pi"]   # the command's own options
     assert len(rob_out["plots"]) == 1 and rob_out["units"][1] in (None, Units.PU)
+
+
+def test_robustness_table_keeps_a_parameter_changed_once(capsys, monkeypatch):
+    """The first parameter of the one-at-a-time study, changed by one amount only, has its row
+    (the nominal row, the first of ``one_at_a_time``, is the only one left out)."""
+    from agclab.cli.robustness import _print
+
+    monkeypatch.setenv("COLUMNS", "200")
+    doc = _rob_doc()
+    doc["one_at_a_time"] = [doc["one_at_a_time"][0], doc["one_at_a_time"][3], *doc["one_at_a_time"][1:3]]
+    _print(doc, parse("robustness"))
+    lines = [ln.rstrip() for ln in capsys.readouterr().out.splitlines()]
+    assert lines[6] == "│ B         │       - │  0.8 │        - │"
+    assert lines[7] == "│ Tg        │ 0.61234 │    - │ unstable │"
+
+
+# --------------------------------------------------------------------------- help texts
+
+
+def _subparser(cmd):
+    import argparse
+
+    top = build_parser()
+    sub = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
+    return sub, sub.choices[cmd]
+
+
+@pytest.mark.parametrize("cmd, module", [("reproduce", "agclab.reproduce.study"),
+                                         ("catalogue-study", "agclab.catalogue.study"),
+                                         ("standards-study", "agclab.standards_study.study")])
+def test_quick_help_states_the_budget_the_study_runs(cmd, module):
+    """``--quick``, ``--runs``, ``--pop`` and ``--generations`` say in ``--help`` the quick
+    budget the study module runs (the CLI writes the numbers again so that building the
+    parser imports no study)."""
+    import importlib
+
+    b = importlib.import_module(module).QUICK_BUDGET
+    helps = {a.dest: a.help for a in _subparser(cmd)[1]._actions}
+    assert f"({b.runs} runs, NP {b.pop}, {b.generations} generations" in helps["quick"]
+    assert helps["runs"].endswith(f"(default 30, the paper's; quick {b.runs})")
+    assert helps["pop"].endswith(f"population size (default 50; quick {b.pop})")
+    assert helps["generations"].endswith(f"generations (default 100; quick {b.generations})")
+
+
+@pytest.mark.parametrize("cmd, module, fn", [("reproduce", "reproduce", "add_reproduce_parser"),
+                                             ("catalogue-study", "catalogue", "add_catalogue_parser"),
+                                             ("standards-study", "standards_study", "add_standards_study_parser"),
+                                             ("benchmark-optimizers", "benchmark", "add_benchmark_parser"),
+                                             ("robustness", "robustness", "add_robustness_parser")])
+def test_study_command_help_is_the_docstring_of_its_parser_function(cmd, module, fn):
+    """docs/architecture.md: a subcommand's one-line help (``agclab --help``) is the first
+    paragraph of its ``add_<name>_parser`` docstring, its description the others."""
+    import importlib
+    import inspect
+
+    doc = getattr(importlib.import_module(f"agclab.cli.{module}"), fn).__doc__
+    paras = [" ".join(t.split()) for t in inspect.cleandoc(doc).split("\n\n") if t.strip()]
+    assert len(paras) >= 2
+    sub, p = _subparser(cmd)
+    assert p.description == " ".join(paras[1:])
+    assert next(a.help for a in sub._choices_actions if a.dest == cmd) == paras[0]
+
+
+def test_robustness_json_is_strict(rob_out, tmp_path):
+    """docs/robustness.md: ``--json`` and ``robustness.json`` are strict JSON; a NaN in the
+    document (there should be none: non-finite values are null) is an error, never a bare
+    ``NaN`` token in the output."""
+    from agclab.cli.robustness import cmd_robustness
+
+    rob_out["result"].to_dict = lambda units: {"objective": "itae", "nominal": float("nan")}
+    with pytest.raises(ValueError, match="JSON compliant"):
+        cmd_robustness(parse("robustness", "--controller", "pi", "--json"))
+    with pytest.raises(ValueError, match="JSON compliant"):
+        cmd_robustness(parse("robustness", "--controller", "pi", "--out", tmp_path / "r"))
+
+
+def test_robustness_varies_line_is_not_wrapped(capsys, monkeypatch):
+    """The "varies:" line (a long list of parameters) is one line on a narrow terminal too
+    (``soft_wrap``), so that it can be read back and copied into ``--vary``."""
+    from agclab.cli.robustness import _print
+
+    monkeypatch.setenv("COLUMNS", "40")
+    _print(_rob_doc(), parse("robustness"))
+    lines = capsys.readouterr().out.splitlines()
+    varies = [ln for ln in lines if ln.startswith("varies:")]
+    assert varies == ["varies: Tg, B (4 plant entries; every parameter of the areas, the units present and the "
+                      "lines)"]

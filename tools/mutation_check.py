@@ -12,13 +12,16 @@ the work tree's (pass absolute paths or paths relative to the repository root). 
 ``NAME: killed`` (the tests failed), ``NAME: survived`` or ``NAME: rc=N``.  ``--warm``
 runs the tests once on the original code before the forks, as mutmut does, so that every
 fork inherits the imported modules and the kernels those tests loaded (a fork otherwise
-loads them again: seconds per mutant for a CLI test).
+loads them again: seconds per mutant for a CLI test).  ``--timeout S`` stops a mutant's
+tests after S seconds of wall time and prints ``NAME: timeout`` (a mutant that lets a
+refused option through and so starts a whole study).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -30,6 +33,8 @@ def main(argv: list[str]) -> int:
     ap.add_argument("names", help="a file of mutant names, one a line (from the run's survivors.txt)")
     ap.add_argument("tests", nargs="+", help="test files or node ids to run on each mutant")
     ap.add_argument("--warm", action="store_true", help="run the tests once on the original code first")
+    ap.add_argument("--timeout", type=float, default=None, metavar="S",
+                    help="stop a mutant's tests after S seconds of wall time (printed as timeout)")
     a = ap.parse_args(argv)
     run, names_file, tests = a.run, a.names, a.tests
     tests = [str(Path(t.split("::")[0]).resolve()) + ("::" + t.split("::", 1)[1] if "::" in t else "")
@@ -51,13 +56,17 @@ def main(argv: list[str]) -> int:
         pid = os.fork()
         if pid == 0:
             os.environ["MUTANT_UNDER_TEST"] = n
+            if a.timeout:
+                signal.setitimer(signal.ITIMER_REAL, a.timeout)   # SIGALRM ends the child
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, 1)
             os.dup2(devnull, 2)
             os._exit(int(pytest.main(["-x", "-q", "-p", "no:cacheprovider", "--rootdir", rootdir, *tests])))
         _, status = os.waitpid(pid, 0)
         rc = os.waitstatus_to_exitcode(status)
-        print(f"{n}: {'survived' if rc == 0 else 'killed' if rc == 1 else f'rc={rc}'}", flush=True)
+        verdict = ("survived" if rc == 0 else "killed" if rc == 1
+                   else "timeout" if rc == -signal.SIGALRM else f"rc={rc}")
+        print(f"{n}: {verdict}", flush=True)
     return 0
 
 

@@ -27,8 +27,10 @@ install-test: $(BIN)/python
 run: install
 	$(BIN)/agclab reproduce --quick
 
+# --durations: the 25 slowest tests (setup included) at the end of every run, so that a CI
+# log shows where the suite's time goes (issue 22: under 10 minutes on a fresh clone)
 test: install-test
-	$(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist $(PYTEST_DIST)
+	$(BIN)/python -m pytest -n $(PYTEST_WORKERS) --dist $(PYTEST_DIST) --durations=25
 
 # the suite against the newest versions the ranges allow (run it before `make lock`);
 # prints which versions differ from the lock

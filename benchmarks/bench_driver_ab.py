@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from abtree import add_before, check_before, load_average
 
 CHILD = r'''
 import json, sys, time
@@ -86,16 +87,12 @@ def _kernel_generation_s(rounds: int) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--before", required=True, type=Path, help="a checkout of the older tree (has src/agclab)")
+    add_before(ap)
     ap.add_argument("--rounds", type=int, default=7, help="before/after rounds (fresh processes)")
     ap.add_argument("--generations", type=int, default=400, help="generations per timed run")
     a = ap.parse_args(argv)
-    if not (a.before / "src" / "agclab").is_dir():
-        ap.error(f"--before {a.before}: no src/agclab there")
-    try:
-        loadavg = open("/proc/loadavg").read().split()[0]
-    except OSError:
-        loadavg = "?"
+    check_before(ap, a)
+    loadavg = load_average()
     here = Path(__file__).resolve().parents[1]
     print(f"before: {a.before}; after: {here}; {a.rounds} alternating rounds of {a.generations} generations, "
           f"NP = 50, D = 12, one thread; load average {loadavg}")

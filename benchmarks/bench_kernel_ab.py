@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from abtree import add_before, check_before, load_average
 
 GEN = r'''
 import sys
@@ -53,23 +54,19 @@ def _signature(src: str) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--before", required=True, type=Path, help="a checkout of the older tree (has src/agclab)")
+    add_before(ap)
     ap.add_argument("--kinds", nargs="+", default=["i", "pid", "fpid"], help="controllers (with IPFC)")
     ap.add_argument("--rounds", type=int, default=15, help="A-B rounds per controller")
     ap.add_argument("--population", type=int, default=400, help="candidates drawn (before the stable filter)")
     a = ap.parse_args(argv)
-    if not (a.before / "src" / "agclab").is_dir():
-        ap.error(f"--before {a.before}: no src/agclab there")
+    check_before(ap, a)
 
     from agclab import LoadKind, compile_system, controller_class, load_builtin, paper_load, simulate_population
     from agclab.kernel import get_kernels, import_source
     from agclab.objectives import Objective
     from agclab.tuning.problem import build_problem
 
-    try:
-        loadavg = open("/proc/loadavg").read().split()[0]
-    except OSError:
-        loadavg = "?"
+    loadavg = load_average()
     print(f"before: {a.before}; {a.rounds} alternating rounds per controller, one thread; load average {loadavg}")
     load = paper_load(LoadKind.STEP)
     env = dict(os.environ, PYTHONPATH=str(a.before / "src"))

@@ -30,7 +30,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-from abtree import add_before, check_before, load_average
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))   # abtree.py beside it, however this is run
+from abtree import add_before, check_before, load_average  # noqa: E402
 
 GEN = r'''
 import sys

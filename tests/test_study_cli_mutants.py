@@ -696,3 +696,42 @@ def test_robustness_varies_line_is_not_wrapped(capsys, monkeypatch):
     varies = [ln for ln in lines if ln.startswith("varies:")]
     assert varies == ["varies: Tg, B (4 plant entries; every parameter of the areas, the units present and the "
                       "lines)"]
+
+
+def test_robustness_on_the_areas_own_controllers(monkeypatch, tmp_path):
+    """Without ``--controller``: a built-in study that names no controller is refused with the
+    areas it lacks; a ``--config`` file whose areas have ``[areas.controller]`` tables runs
+    with those (no spec) and is labelled by them (``pi,i,pi``)."""
+    from pathlib import Path
+
+    import agclab
+    import agclab.cli.robustness as cr
+    import agclab.compiled as comp
+    import agclab.robustness as rb
+
+    with pytest.raises(OptionError, match=r"^--controller is required: the system 'seed-paper' names no "
+                                          r"controller for area1, area2, area3 "):
+        cr.cmd_robustness(parse("robustness"))
+
+    text = (Path(agclab.__file__).parent / "data" / "seed-paper.toml").read_text()
+    for i, kind in enumerate(("pi", "i", "pi")):            # a controller table after each area's R
+        head, sep, rest = text.partition(f'name = "area{i + 1}"')
+        text = head + sep + rest.replace("R = 2.4\n", f'R = 2.4\n  [areas.controller]\n  kind = "{kind}"\n', 1)
+    f = tmp_path / "own.toml"
+    f.write_text(text)
+    seen = {}
+
+    def compile_system(system, spec, **kw):
+        seen["spec"] = spec
+        return "cs"
+
+    def params(*a):
+        seen["label"] = a[3]
+        raise _Stop
+
+    monkeypatch.setattr(comp, "compile_system", compile_system)
+    monkeypatch.setattr(cr, "params_from_args", params)
+    monkeypatch.setattr(rb, "robustness_study", lambda *a, **kw: pytest.fail("no study"))
+    with pytest.raises(_Stop):
+        cr.cmd_robustness(parse("robustness", "--config", f))
+    assert seen == {"spec": None, "label": "pi,i,pi"}

@@ -127,19 +127,25 @@ def test_catalogue_hands_its_options_and_prints_one_line(monkeypatch, capsys, fo
                                        f"FOPID {phrase} FPID; report: c/report.html\n")
 
 
-def test_catalogue_defaults_are_the_documented_ones(monkeypatch):
-    import agclab.catalogue as cat
-    from agclab.cli.catalogue import cmd_catalogue
-
+def _handed(monkeypatch, module, runner, cmd, *argv):
+    """What ``cmd(parse(*argv))`` hands ``module.runner`` (replaced by a stand-in that stops there)."""
     seen = []
 
     def stand_in(o):
         seen.append(o)
         raise _Stop
 
-    monkeypatch.setattr(cat, "catalogue_study", stand_in)
+    monkeypatch.setattr(module, runner, stand_in)
     with pytest.raises(_Stop):
-        cmd_catalogue(parse("catalogue-study"))
+        cmd(parse(*argv))
+    return seen
+
+
+def test_catalogue_defaults_are_the_documented_ones(monkeypatch):
+    import agclab.catalogue as cat
+    from agclab.cli.catalogue import cmd_catalogue
+
+    seen = _handed(monkeypatch, cat, "catalogue_study", cmd_catalogue, "catalogue-study")
     # docs/catalogue-study.md: the paper's 50 s step, dt 0.01 s, alpha 0.05
     assert seen == [cat.CatalogueOptions(horizon=50.0, dt=0.01, alpha=0.05, **dict(_DEFAULTS, out="results/catalogue"))]
     assert seen[0] == cat.CatalogueOptions(tuning=TuningInputs())
@@ -194,15 +200,7 @@ def test_standards_study_defaults_are_the_documented_ones(monkeypatch):
     import agclab.standards_study as ss
     from agclab.cli.standards_study import cmd_standards_study
 
-    seen = []
-
-    def stand_in(o):
-        seen.append(o)
-        raise _Stop
-
-    monkeypatch.setattr(ss, "standards_study", stand_in)
-    with pytest.raises(_Stop):
-        cmd_standards_study(parse("standards-study"))
+    seen = _handed(monkeypatch, ss, "standards_study", cmd_standards_study, "standards-study")
     # docs/standards-study.md: an hour (3600 s), T_s 2 and 4 s, load seed 0, the Eastern
     # Interconnection's epsilon1 (None: the interconnection's), epsilon10 0.0073 Hz, alpha 0.05
     assert seen == [ss.StandardsStudyOptions(horizon=3600.0, dt=0.01, agc_periods=(2.0, 4.0), load_seed=0,

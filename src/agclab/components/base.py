@@ -37,7 +37,6 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any, Callable, ClassVar, Mapping
 
-
 from ..checks import check_number
 from ..errors import ComponentError, ConfigError
 from . import expr as E

@@ -12,10 +12,9 @@ from __future__ import annotations
 import re
 import time
 from pathlib import Path
-
-from agclab._io import atomic_write_text, make_out_dir
 from typing import Callable, Sequence
 
+from agclab._io import atomic_write_text, make_out_dir
 from agclab.report import Document, Table
 from agclab.report.bundle import write_bundle
 from agclab.studies.kit import utc

@@ -79,6 +79,7 @@ __all__ = ["zeros_poles_gain", "residues", "coefficients", "chain_states", "chai
 # About 45 calls per candidate and operator.
 _pow = np.frompyfunc(math.pow, 2, 1)
 _expm1 = np.frompyfunc(math.expm1, 1, 1)
+_log = np.frompyfunc(math.log, 1, 1)
 
 
 def _libm(f, *args):
@@ -124,7 +125,7 @@ def residues(alpha, order: int = 5, wb: float = 1e-3, wh: float = 1e3):
     a = np.asarray(alpha, dtype=float)
     n = 2 * order + 1
     _, p, K = zeros_poles_gain(a, order, wb, wh)
-    L = _libm(np.frompyfunc(math.log, 1, 1), wh / wb) / n
+    L = _libm(_log, wh / wb) / n
     # expm1((j - k - alpha) L) depends on j - k only: 4N + 1 rows, not (2N + 1)^2
     em = {d: _libm(_expm1, (d - a) * L) for d in range(1 - n, n)}   # (z_j - p_k) / p_k
     ep = {d: _libm(_expm1, d * L) for d in range(1 - n, n) if d}    # (p_j - p_k) / p_k

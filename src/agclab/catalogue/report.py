@@ -9,7 +9,8 @@ import numpy as np
 
 from agclab.catalogue.study import CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.studies.report import findings_section, placer, wall_text, write_study_report
+from agclab.studies.report import (budget_text, de_text, findings_section, placer, start_document, wall_text,
+                                   write_study_report)
 
 __all__ = ["build_report", "FIGURE_IDS", "TABLE_IDS", "COLORS"]
 
@@ -111,15 +112,13 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
 
 
 def _document(data, figs: dict[str, FigureRef]) -> Document:
-    R = data.results
-    S = R["settings"]
+    doc, R, S = start_document(data, "agclab catalogue-study: PID, FPID, FOPID, TID and RFB with IPFC on the "
+                                     "seed plant")
     cf = R["configurations"]
     info = R["run_info"]
-    doc = Document("agclab catalogue-study: PID, FPID, FOPID, TID and RFB with IPFC on the seed plant")
-    doc.p(f"Mode **{R['mode']}**: every configuration tuned by the paper's DE ({S['de']['strategy']}, "
-          f"F = {S['de']['F']}, CR = {S['de']['CR']}) with NP = {S['pop_size']} and {S['generations']} generations "
-          f"(the paper: 50 and 100), {S['runs']} independent runs each (the paper: 30), study seed {S['seed']}, "
-          f"objective ITAE = {S['objective_definition']} over {S['horizon_s']:g} s (RK4, dt = {S['dt_s']:g} s). "
+    doc.p(f"Mode **{R['mode']}**: every configuration tuned by the paper's DE ({de_text(S)}) with {budget_text(S)}, "
+          f"study seed {S['seed']}, objective ITAE = {S['objective_definition']} over {S['horizon_s']:g} s (RK4, "
+          f"dt = {S['dt_s']:g} s). "
           + wall_text(info) + f" agclab {R['agclab_version']}.")
     doc.p("Every statement below is computed from this study's numbers (agclab/catalogue/findings.py); a claim "
           f"'A beats B' holds when the Mann-Whitney U test of the runs' final ITAE, Holm-corrected over all "

@@ -11,9 +11,12 @@ from agclab.reproduce.study import CONFIGS, LOAD_KEYS, MAIN_KEYS, OBJECTIVE_KEYS
 from agclab.studies.kit import StudyData
 from agclab.studies.report import (  # noqa: F401 - SPEC_FILE, spec_text: names of this module too
     SPEC_FILE,
+    budget_text,
+    de_text,
     findings_section,
     placer,
     spec_text,
+    start_document,
     wall_text,
     write_study_report,
 )
@@ -228,14 +231,12 @@ def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
 
 
 def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
-    R = data.results
-    S = R["settings"]
+    doc, R, S = start_document(data, "agclab reproduce: Feleke et al. (2023), DE-based FPID + IPFC for three-area "
+                                     "AGC")
     cf = R["configurations"]
     rep = R["paper_reported"]
     t16 = rep["table16_itae"]
-    doc = Document("agclab reproduce: Feleke et al. (2023), DE-based FPID + IPFC for three-area AGC")
-    doc.p(f"Study `{R['study']}`, mode **{R['mode']}**: {S['runs']} independent runs per configuration, "
-          f"NP = {S['pop_size']}, {S['generations']} generations (the paper: 30, 50, 100), study seed {S['seed']}, "
+    doc.p(f"Study `{R['study']}`, mode **{R['mode']}**: {budget_text(S)}, study seed {S['seed']}, "
           f"agclab {R['agclab_version']}, structures `{S['structures']}`. " + wall_text(R["run_info"])
           + " The paper's printed values are shown beside agclab's "
           "(columns marked (paper)); they come from a model its text does not fully specify (spec section 8), "
@@ -402,7 +403,7 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     # --- settings
     doc.h(1, "Settings and reproducibility")
     rows = [["runs per configuration", S["runs"]], ["population NP (DE and PSO)", S["pop_size"]],
-            ["generations", S["generations"]], ["DE", f"{S['de']['strategy']}, F = {S['de']['F']}, CR = {S['de']['CR']}"],
+            ["generations", S["generations"]], ["DE", de_text(S)],
             ["PSO", f"{S['pso']['variant']}, w {S['pso']['w_start']} -> {S['pso']['w_end']}, c1 = {S['pso']['c1']}, "
                     f"c2 = {S['pso']['c2']}"],
             ["study seed", S["seed"]], ["random-load seed", S["load_seed"]], ["horizon (s)", S["horizon_s"]],

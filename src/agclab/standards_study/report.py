@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.studies.report import findings_section, write_study_report
+from agclab.studies.report import budget_text, de_text, findings_section, start_document, write_study_report
 from agclab.standards_study.configs import CONFIGS, ts_key
 
 __all__ = ["build_report", "figure_ids", "TABLE_IDS", "COLORS"]
@@ -118,16 +118,14 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
 
 
 def _document(data, figs: dict[str, FigureRef]) -> Document:
-    R = data.results
-    S = R["settings"]
+    doc, R, S = start_document(data, "agclab standards-study: does the ITAE ranking survive NERC's scores under "
+                                     "a sampled AGC?")
     info = R["run_info"]
     names = R["configurations"]
-    doc = Document("agclab standards-study: does the ITAE ranking survive NERC's scores under a sampled AGC?")
     doc.p(f"Mode **{R['mode']}**. On the seed plant (three reheat-thermal areas, Feleke et al. 2023), I, PI, PID "
-          "and FPID, each without and with the IPFC, were tuned by the paper's DE "
-          f"({S['de']['strategy']}, F = {S['de']['F']}, CR = {S['de']['CR']}, NP = {S['pop_size']}, "
-          f"{S['generations']} generations, {S['runs']} seeded runs each; the paper: 50, 100, 30) for ITAE on the "
-          f"paper's step ({S['step_horizon_s']:g} s, continuous AGC). Each run's best was then simulated on a "
+          f"and FPID, each without and with the IPFC, were tuned by the paper's DE ({de_text(S)}) with "
+          f"{budget_text(S)}, seeded, for ITAE on the paper's step ({S['step_horizon_s']:g} s, continuous AGC). "
+          "Each run's best was then simulated on a "
           f"seeded regulation disturbance ({S['regulation']}, load seed {S['load_seed']}, {S['horizon_s']:g} s) "
           f"with the AGC sampled every T_s = {', '.join(f'{v:g}' for v in S['agc_periods_s'])} s and scored by "
           "NERC BAL-001: CPS1 (the worst area decides), CPS2 against L10, BAAL. Then each configuration was tuned "

@@ -3,8 +3,9 @@
 :func:`write_study_report` draws a study's figures, writes its document as report.md and
 report.html (citations of the study specification linked, :func:`link_citations`) and its
 ``results.json`` with the stage times; :data:`VERDICTS` words a finding's ``holds``;
-:func:`wall_text` and :func:`placer` are the sentences and figure placement every study's
-report shares.
+:func:`start_document`, :func:`budget_text`, :func:`de_text`, :func:`wall_text` and
+:func:`placer` are the opening, the sentences and the figure placement every study's report
+shares.
 """
 
 from __future__ import annotations
@@ -19,12 +20,32 @@ from agclab.report import Document, Table
 from agclab.report.bundle import write_bundle
 from agclab.studies.kit import utc
 
-__all__ = ["VERDICTS", "wall_text", "SPEC_FILE", "cite_spec", "link_citations", "spec_text", "placer",
-           "findings_section", "write_study_report"]
+__all__ = ["VERDICTS", "start_document", "budget_text", "de_text", "wall_text", "SPEC_FILE", "cite_spec",
+           "link_citations", "spec_text", "placer", "findings_section", "write_study_report"]
 
 
 #: A finding's verdict in words, by its ``holds`` (None: the test could not decide).
 VERDICTS = {True: "holds", False: "does not hold", None: "undecided"}
+
+
+def start_document(data, title: str) -> tuple[Document, dict, dict]:
+    """A study report's document with its title, and the study's ``results`` and ``settings``
+    (``data`` a :class:`~agclab.studies.kit.StudyData`): ``doc, R, S = start_document(...)``."""
+    R = data.results
+    return Document(title), R, R["settings"]
+
+
+def de_text(settings: dict) -> str:
+    """The DE's settings of a study as a phrase: ``rand/1/bin, F = 0.5, CR = 0.9``."""
+    de = settings["de"]
+    return f"{de['strategy']}, F = {de['F']}, CR = {de['CR']}"
+
+
+def budget_text(settings: dict) -> str:
+    """A study's tuning budget beside the paper's, as a phrase: ``NP = 50, 100 generations and
+    30 independent runs per configuration (the paper: 50, 100 and 30)``."""
+    return (f"NP = {settings['pop_size']}, {settings['generations']} generations and {settings['runs']} "
+            "independent runs per configuration (the paper: 50, 100 and 30)")
 
 
 def wall_text(info: dict) -> str:

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 from .derivative import DerivativeMode
 from .. import expr as E
-from ..base import Controller, Option, Param, ParamKind, State
+from ..base import Controller, Param, ParamKind, State
 from . import oustaloup as O
 
 __all__ = ["FOPID"]
@@ -86,13 +86,8 @@ class FOPID(Controller):
                 why=_WHY.format(op="s^(1 - lam)", alpha="1 - lam", rng="[0, 1]"))
     mu = Param(1.0, "", "derivative order mu", ParamKind.TUNABLE, bounds=(0.0, 1.0), low=0.0, high=1.0,
                why=_WHY.format(op="s^(mu - 1)", alpha="mu - 1", rng="[-1, 0]"))
-    N = Param(100.0, "rad/s", "derivative filter bandwidth (filtered mode)", ParamKind.OPTION,
-              low=0.0, low_open=True)
-    wb = Param(1e-3, "rad/s", "lower edge of the Oustaloup band", ParamKind.OPTION, low=0.0, low_open=True)
-    wh = Param(1e3, "rad/s", "upper edge of the Oustaloup band", ParamKind.OPTION, low=0.0, low_open=True)
-    order = Option(5, "Oustaloup order N (2N + 1 first-order sections per fractional factor)", kind=int)
-    derivative = Option(DerivativeMode.FILTERED, "filtered N s/(s + N) ACE, or exact dACE/dt, under s^(mu - 1)",
-                        choices=DerivativeMode)
+    N, wb, wh, order, derivative = O.band_options(
+        " per fractional factor", "filtered N s/(s + N) ACE, or exact dACE/dt, under s^(mu - 1)")
 
     def validate(self):
         O.check_band(self.order, self.wb, self.wh)

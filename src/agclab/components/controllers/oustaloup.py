@@ -66,10 +66,11 @@ import math
 import numpy as np
 
 from .. import expr as E
-from ..base import State
+from ..base import Option, Param, ParamKind, State
+from .derivative import DerivativeMode
 
 __all__ = ["zeros_poles_gain", "residues", "coefficients", "chain_states", "chain", "check_band",
-           "MAX_ORDER"]
+           "band_options", "MAX_ORDER"]
 
 
 # The C library's pow, log and expm1, elementwise: numpy's float64 loops of these are the C
@@ -239,6 +240,35 @@ def chain(prefix: str, order: int, p, x, dx, v, dv=None, integral=None):
 
 #: the largest order accepted (2 * 15 + 1 = 31 sections per operator)
 MAX_ORDER = 15
+
+
+def band_options(sections: str, derivative: str) -> tuple[Param, Param, Param, Option, Option]:
+    """The options every Oustaloup-approximated controller declares, in this order.
+
+    ``N`` (rad/s, default 100: the derivative filter N s/(s + N)), the band ``wb``, ``wh``
+    (rad/s, default 1e-3 and 1e3), the ``order`` (default 5) and the ``derivative`` mode
+    (default filtered).  A controller unpacks them into its class body, so that the band and
+    its defaults are declared once for the FOPID and the TID (and a user's fractional
+    controller)::
+
+        N, wb, wh, order, derivative = oustaloup.band_options(
+            " per fractional factor", "filtered N s/(s + N) or exact dACE/dt")
+
+    and checks them with :func:`check_band` in its ``validate``.
+
+    Parameters
+    ----------
+    sections : str
+        What follows "2N + 1 first-order sections" in the ``order`` option's description.
+    derivative : str
+        The ``derivative`` option's description (what the fractional factors act on).
+    """
+    return (Param(100.0, "rad/s", "derivative filter bandwidth (filtered mode)", ParamKind.OPTION,
+                  low=0.0, low_open=True),
+            Param(1e-3, "rad/s", "lower edge of the Oustaloup band", ParamKind.OPTION, low=0.0, low_open=True),
+            Param(1e3, "rad/s", "upper edge of the Oustaloup band", ParamKind.OPTION, low=0.0, low_open=True),
+            Option(5, f"Oustaloup order N (2N + 1 first-order sections{sections})", kind=int),
+            Option(DerivativeMode.FILTERED, derivative, choices=DerivativeMode))
 
 
 def check_band(order, wb: float, wh: float) -> None:

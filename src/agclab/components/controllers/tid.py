@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from .derivative import DerivativeMode
 from .. import expr as E
-from ..base import Controller, Option, Param, ParamKind, State
+from ..base import Controller, Param, ParamKind, State
 from . import oustaloup as O
 
 __all__ = ["TID"]
@@ -68,13 +68,7 @@ class TID(Controller):
               low=1.0, low_open=True,
               why="the range where agclab's Oustaloup approximation of s^(-1/n) is documented to hold, "
                   "alpha = -1/n in (-1, 0) (docs/catalogue.md)")
-    N = Param(100.0, "rad/s", "derivative filter bandwidth (filtered mode)", ParamKind.OPTION,
-              low=0.0, low_open=True)
-    wb = Param(1e-3, "rad/s", "lower edge of the Oustaloup band", ParamKind.OPTION, low=0.0, low_open=True)
-    wh = Param(1e3, "rad/s", "upper edge of the Oustaloup band", ParamKind.OPTION, low=0.0, low_open=True)
-    order = Option(5, "Oustaloup order N (2N + 1 first-order sections)", kind=int)
-    derivative = Option(DerivativeMode.FILTERED, "filtered N s/(s + N) or exact dACE/dt",
-                        choices=DerivativeMode)
+    N, wb, wh, order, derivative = O.band_options("", "filtered N s/(s + N) or exact dACE/dt")
 
     def validate(self):
         O.check_band(self.order, self.wb, self.wh)

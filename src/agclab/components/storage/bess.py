@@ -12,7 +12,6 @@ Parameters, bounds and tests: docs/catalogue.md, "Energy storage".
 
 from __future__ import annotations
 
-from ..base import Param, ParamKind
 from .common import FirstOrderStorage
 
 __all__ = ["BESS"]
@@ -22,5 +21,3 @@ class BESS(FirstOrderStorage):
     """Battery energy storage: one lag from df (or ACE) to the power it injects."""
 
     kind_name = "bess"
-    T = Param(0.1, "s", "time constant of the battery's converter response", ParamKind.TUNABLE,
-              bounds=(0.01, 1.0), low=0.0, low_open=True)

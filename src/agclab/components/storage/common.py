@@ -34,8 +34,9 @@ class StorageInput(enum.Enum):
 class FirstOrderStorage(Storage):
     """``T dx/dt = -x - K e``, ``P = clip(x, -Pmax, Pmax)``; ``e = df`` or ``ACE``.
 
-    Subclasses (BESS, SMES, RFB, CES) set the defaults of ``K`` and ``T``, their bounds
-    and the literature they follow.  The lag is integrated by the kernel's RK4 like every
+    Subclasses (BESS, SMES, RFB, CES) name the device and the literature they follow; SMES
+    and CES, whose converters are faster, declare their own ``T`` (default and bounds),
+    BESS and RFB keep this one.  The lag is integrated by the kernel's RK4 like every
     other lag (stable for dt / T up to 2.78): the tuning bounds T >= 0.01 s keep dt / T <= 1
     at the default dt = 0.01 s; a faster device needs ``--substeps``.  (Written with
     :func:`~agclab.components.decay` it would be stable at any step, but the seed loop
@@ -45,7 +46,7 @@ class FirstOrderStorage(Storage):
 
     K = Param(0.3, "pu/Hz", "gain from the input (df: pu/Hz, ACE: pu/pu)", ParamKind.TUNABLE,
               bounds=(0.0, 1.0), low=0.0)
-    T = Param(0.1, "s", "time constant of the device's response", ParamKind.TUNABLE,
+    T = Param(0.1, "s", "time constant of the device's converter response", ParamKind.TUNABLE,
               bounds=(0.01, 1.0), low=0.0, low_open=True)
     Pmax = Param(0.0, "pu", "largest power either way, pu of the area's capacity (0: no limit)",
                  ParamKind.OPTION, low=0.0)

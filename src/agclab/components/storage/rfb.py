@@ -18,7 +18,6 @@ Parameters, bounds and tests: docs/catalogue.md, "Energy storage".
 
 from __future__ import annotations
 
-from ..base import Param, ParamKind
 from .common import FirstOrderStorage
 
 __all__ = ["RFB"]
@@ -28,5 +27,3 @@ class RFB(FirstOrderStorage):
     """Redox-flow battery: one lag K/(1 + sT) from df (or ACE) to the power it injects."""
 
     kind_name = "rfb"
-    T = Param(0.1, "s", "time constant of the battery's converter response", ParamKind.TUNABLE,
-              bounds=(0.01, 1.0), low=0.0, low_open=True)

@@ -11,6 +11,7 @@ import pytest
 from agclab import FPID, I, LoadKind, Objective, PI, PID, load_builtin, paper_load
 from agclab.compiled import compile_system
 from agclab.errors import AgclabError, ParameterError
+from agclab.kernel import get_kernels
 from agclab.simulate import simulate_population
 from agclab.tuning.problem import Aggregate, TuningProblem, build_problem
 
@@ -148,7 +149,14 @@ def test_pickle_and_describe(fpid):
     X = _pop(fpid, 5, seed=6)
     fpid(X)  # a used problem (its compiled system caches kernel modules) still pickles
     q = pickle.loads(pickle.dumps(fpid))
+    kernel = get_kernels(fpid.compiled, fpid.dt).sim_o0
+    compiled = len(kernel.signatures)
     assert np.array_equal(q(X), fpid(X))
+    # the unpickled problem's load arrays are read-only like the original's, so numba does not
+    # compile a second signature of the kernel for them (what a study pool's workers and Dask
+    # workers receive: 4-9 s of compile for FPID + IPFC, once per cache)
+    assert not q.load.times.flags.writeable and not q.load.values.flags.writeable
+    assert len(kernel.signatures) == compiled == 1
     d = fpid.describe()
     assert d["names"] == list(fpid.names) and d["objective"] == "itae" and d["horizon"] == H
     assert d["devices"] == ["ipfc1", "ipfc2", "ipfc3"] and d["controllers"] == ["fpid"]

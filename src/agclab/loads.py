@@ -117,6 +117,16 @@ class LoadScenario:
             a.setflags(write=False)
             object.__setattr__(self, name, a)
 
+    def __setstate__(self, state):
+        # unpickling (a study pool's or a Dask worker's copy of a problem) restores the fields
+        # without __post_init__, and numpy restores arrays writable: read-only again, as a new
+        # scenario's, because numba compiles one kernel signature per array flag (a writable
+        # load would compile the whole simulator a second time, 4-9 s for FPID + IPFC)
+        for name, v in state.items():
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
+            object.__setattr__(self, name, v)
+
     @property
     def n_areas(self) -> int:
         return self.values.shape[1]

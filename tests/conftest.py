@@ -100,60 +100,6 @@ def _test_at(t: float) -> str:
     return " or ".join(hits) if hits else "(between tests)"
 
 
-#: Seconds each of the heaviest test files took from an empty kernel cache (the sum of its
-#: tests' durations, setup included: ``pytest -n 2 --dist loadfile --durations=0`` at
-#: a5402d8 on the 2-core machine, 2026-12-24); the rest took under 8 s each.
-#: Under pytest-xdist's ``--dist loadfile`` (``make test``) the files are handed to the
-#: workers in this order, the heaviest first, and the others after them in the order they
-#: were collected: no long file starts last and leaves the other core idle at the end.
-#: xdist's own default instead sorts the files by their number of tests, which put
-#: test_doc_examples (16 tests, 146 s) near the end.  The order among the first five also
-#: keeps files that compile the same kernels apart in time (test_reference_solve_ivp and
-#: test_cli_sweep share 18 kernels, about 69 s of compiles: started together, as xdist's
-#: order did, both workers compiled three of them at once).  A file's place changes only
-#: when its tests run, never what they check.
-FILE_SECONDS = {
-    "test_golden.py": 259, "test_doc_examples.py": 146, "test_reference_solve_ivp.py": 140,
-    "test_catalogue_controllers.py": 149, "test_cli_sweep.py": 113, "test_sparse_recording.py": 92,
-    "test_stopping.py": 58, "test_sampled_agc.py": 53, "test_hardening.py": 46, "test_adapters.py": 41,
-    "test_storage.py": 35, "test_ext_facts.py": 30, "test_verdicts.py": 29, "test_renewables.py": 27,
-    "test_reproduce.py": 26, "test_catalogue_study.py": 23, "test_decay.py": 23,
-    "test_user_components.py": 22, "test_network.py": 20, "test_reference_control.py": 19,
-    "test_standards_study.py": 18, "test_pareto.py": 18, "test_ext_plants.py": 18,
-    "test_simulate_batch.py": 17, "test_adapters_optimise.py": 16, "test_fuzzy_data.py": 14,
-    "test_tuning_study.py": 11, "test_benchmark_optimizers.py": 11, "test_closed_form.py": 11,
-    "test_custom_optimizer.py": 10, "test_tuning_cli.py": 10, "test_tuning_problem.py": 9,
-    "test_report_browser.py": 9, "test_import_structure.py": 8, "test_consistency.py": 8,
-}
-#: the first five in this order (not by their seconds): see FILE_SECONDS
-FIRST = ("test_golden.py", "test_doc_examples.py", "test_reference_solve_ivp.py",
-         "test_catalogue_controllers.py", "test_cli_sweep.py")
-
-
-def _file_rank(name: str) -> tuple:
-    if name in FIRST:
-        return (0, FIRST.index(name))
-    return (1, -FILE_SECONDS.get(name, 0))
-
-
-def pytest_configure(config):
-    # --dist loadfile: the files go to the workers in the order of pytest_collection_modifyitems
-    # below, not re-sorted by their number of tests (xdist's default, --loadscope-reorder)
-    if getattr(config.option, "dist", "no") == "loadfile":
-        config.option.loadscopereorder = False
-
-
-def pytest_collection_modifyitems(session, config, items):
-    """The heaviest files first (FILE_SECONDS); the tests of a file keep their order."""
-    if getattr(config.option, "dist", "no") != "loadfile" and not os.environ.get("PYTEST_XDIST_WORKER"):
-        return
-    files = {}
-    for it in items:
-        files.setdefault(it.path, []).append(it)
-    order = sorted(files, key=lambda path: _file_rank(path.name))   # stable: the rest keep
-    items[:] = [it for path in order for it in files[path]]        # the collection order
-
-
 @pytest.hookimpl(tryfirst=True)
 def pytest_sessionfinish(session, exitstatus):
     try:

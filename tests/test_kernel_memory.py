@@ -52,8 +52,10 @@ def test_work_allocation_source():
     old = cg.WORK_OFFSET_BYTES
     try:
         cg.WORK_OFFSET_BYTES = 0
-        assert cg._work_alloc("nblk * 2560", "(nblk, 2560)") == "_zeros_aligned(nblk * 2560).reshape((nblk, 2560))"
-        assert cg._work_alloc("2560") == "_zeros_aligned(2560)"
+        # the size as an int64 even when it is a constant: one signature of _zeros_aligned
+        assert (cg._work_alloc("nblk * 2560", "(nblk, 2560)")
+                == "_zeros_aligned(np.int64(nblk * 2560)).reshape((nblk, 2560))")
+        assert cg._work_alloc("2560") == "_zeros_aligned(np.int64(2560))"
         cg.WORK_OFFSET_BYTES = None  # the kernels before the alignment: numpy's allocation
         assert cg._work_alloc("nblk * 2560", "(nblk, 2560)") == "np.zeros((nblk, 2560))"
         assert cg._work_alloc("2560") == "np.zeros(2560)"
@@ -62,7 +64,7 @@ def test_work_allocation_source():
         assert "_zeros_aligned" not in src and "WA = np.zeros((nblk, " in src
         cg.WORK_OFFSET_BYTES = 0
         src = cg.generate_source(cs, 0.01)
-        assert "def _zeros_aligned" in src and "WA = _zeros_aligned(nblk * " in src
+        assert "def _zeros_aligned" in src and "WA = _zeros_aligned(np.int64(nblk * " in src
         body = src.split("def sim_o0")[1].split("\ndef ")[0]
         assert "WA = np.zeros" not in body and "BUFA = np.zeros" not in body
         for bad in (4, 64, -8):

@@ -38,6 +38,7 @@ multiple of 2, 7 or 200; a multiple of 3, so that t = T is a row):
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -45,6 +46,7 @@ import pytest
 
 import agclab as ag
 import agclab.simulate as sim
+from agclab.kernel import generate_source, get_kernels
 
 DT = 0.01
 HORIZON = 20.07   # 2007 steps
@@ -121,6 +123,18 @@ def test_the_objectives_are_the_batched_kernel_s_to_the_bit(case):
         assert np.array_equal(pop.objectives[ok], every.objectives[ok])
     else:  # sim runs the fused step here, another arithmetic order: equal to rounding, as sim_rec
         np.testing.assert_allclose(pop.objectives[ok], every.objectives[ok], rtol=1e-9, atol=0)
+    # both kernels call the module's compiled helpers with int64 sizes and lane counts, so each
+    # has one signature (a constant is typed Literal[int] and compiled a second time, which cost
+    # the FOPID's sim_rec_sparse 6 s after its batched kernel).  In the source: no call passes a
+    # bare constant.  Compiled: at most one signature each (numba lists none for kernels loaded
+    # from its disk cache; CI starts from an empty one, where both kernels compile here)
+    src = generate_source(cs, DT)
+    assert not re.search(r"_zeros_aligned\((?!np\.int64\(|n\))", src)
+    assert not re.search(r"_lin_st(?:ep|age)\(W, \w+, (?!nl\)|np\.int64\()", src)
+    mod = get_kernels(cs, DT)
+    for helper in ("_zeros_aligned", "_lin_step", "_lin_stage"):
+        if hasattr(mod, helper):
+            assert len(getattr(mod, helper).signatures) <= 1, (helper, getattr(mod, helper).signatures)
 
 
 def test_sim_rec_agrees_to_rounding(case):

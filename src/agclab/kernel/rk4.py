@@ -381,7 +381,10 @@ def decay_update(em: Emitter, ind: str, lanes: str, loops: bool = False) -> list
     pass assigns it.  The linear blocks' states follow (``_lin_step``,
     :func:`agclab.kernel.linblock.lin_update`, which adds theirs to ``NRD``; with ``loops``,
     the loops of :func:`~agclab.kernel.linblock.lin_update_loop` instead, for ``sim_rec``)."""
-    blocks = (lin_update_loop(em, ind) if loops else [f"{ind}_lin_step(W, NRD, {lanes})"]) if em.blocks else []
+    # the lane count as an int64 even where it is the constant B (sim_rec_sparse): a literal
+    # would be typed Literal[int] and compile _lin_step a second time beside the batched kernels'
+    step = [f"{ind}_lin_step(W, NRD, np.int64({lanes}))"]
+    blocks = (lin_update_loop(em, ind) if loops else step) if em.blocks else []
     if not em.decays:
         return [f"{ind}for b in range({lanes}):", f"{ind}    NRD[b] = 0.0", *blocks] if em.blocks else []
     lines = [

@@ -81,7 +81,9 @@ def _work_alloc(n: str, shape: str | None = None) -> str:
         return f"np.zeros({shape or n})"
     if off not in (0, 8, 16, 24, 32, 40, 48, 56):
         raise ValueError(f"WORK_OFFSET_BYTES = {off!r}: use None or a multiple of 8 in [0, 56]")
-    return f"_zeros_aligned({n})" + (f".reshape({shape})" if shape else "")
+    # np.int64(): a constant size would be typed Literal[int] and compile a second signature
+    # of _zeros_aligned beside the batched kernels' run-time sizes
+    return f"_zeros_aligned(np.int64({n}))" + (f".reshape({shape})" if shape else "")
 
 
 _SEL_SOURCE = '''
@@ -305,7 +307,7 @@ def generate_source(cs, dt: float) -> str:
         # the trajectory kernel runs the blocks' loops (cheap to compile: the first
         # simulate compiles only it), sim_rec_sparse the batched kernels' functions (its
         # integration is sim's to the bit)
-        *(lin_pass_loop(em, f"{ind}    ") if not sparse else [f"{ind}    _lin_stage(W, st, B)"] if em.blocks else []),
+        *(lin_pass_loop(em, f"{ind}    ") if not sparse else [f"{ind}    _lin_stage(W, st, np.int64(B))"] if em.blocks else []),
         # sim_rec: the stage's signals sit in rows of W (stored unconditionally: a test
         # inside the loop would stop vectorisation); recorded steps copy them out here
         *([f"{ind}    if rec_now:", *copy_out(f"{ind}        ")] if rec else []),

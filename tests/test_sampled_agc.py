@@ -75,29 +75,32 @@ PLANT = ("df1", "df2", "df3", "ace1", "ace2", "ace3", "P12", "P23", "P13")
 #: Same source = same numba cache file = same numbers.  Re-pinned on purpose on 2026-12-24
 #: again, when every module gained ``sim_rec_sparse`` (the strided record,
 #: tests/test_sparse_recording.py): the previous source of each structure is a prefix of
-#: the new one (the new function is appended; no other line changed).
+#: the new one (the new function is appended; no other line changed).  Re-pinned on purpose
+#: on 2026-12-24 (seventh session): the work-array sizes and the linear blocks' lane count
+#: are passed as ``np.int64(...)``, so that numba compiles one signature of each helper; no
+#: other line changed, and the golden files hold at 1e-12.
 MAIN_BEFORE = {
-    ('seed-paper', 'i', False): "17a9df85cbffb0bae27915322a74812c607be67bb5c55b101ea68d3ce6814761",
-    ('seed-paper', 'i', True): "92927637cba06cd9c83b96439b54631a904db0e90d07d66bedb5f2fe0504be3e",
-    ('seed-paper', 'pi', False): "761d2d0ed3ea542d60d3fe36fb6bbf8f29f7c4b4fa2e9093f6e3d03f08595939",
-    ('seed-paper', 'pi', True): "948e583195f6cf8ccf50e499a3282b24c620bc1cbf3197cf1fcc17de4f3b2281",
-    ('seed-paper', 'pid', False): "418be0312fa17b6a8904afb5dc2d2b28b04e44e605df1f9c9bbeddad95255764",
-    ('seed-paper', 'pid', True): "4db665a4100fc840cd60e9c9e1b41ebfa2c6be5473f07724e9051a0e0678bcda",
-    ('seed-paper', 'fpid', False): "5fb0fe0977e8be1135343c220d784c55d39cfdb4f0d07e00ebbfd6c5d799b8bf",
-    ('seed-paper', 'fpid', True): "ece8bdab7de479946db3f538e7a9271fe6932a700d4c46db02aa0a0040f6f57b",
-    ('seed-paper-res', 'i', False): "f75c49a09a143e18637613dbedecda0c5e1187290339c390c2dc49b14db3553c",
-    ('seed-paper-res', 'i', True): "972df12a6bbdf9633b47b5b6cf344771a48ba37e45fdb0db30262ea41efc0b53",
-    ('seed-paper-res', 'pi', False): "65609aa5b7d88caea057ef2d143102b5b50484d63b3f572cd5d9e9a5ec3ae32a",
-    ('seed-paper-res', 'pi', True): "32e268810c6ab0329139e4e9e70306a687892960397cbf91514c546977513766",
-    ('seed-paper-res', 'pid', False): "5c218cb483c65fd82ab5dc445920f190aa7d735972ca9c900a10b6fbbeedfec0",
-    ('seed-paper-res', 'pid', True): "f08bd87ea68755b5c843a928ea063710ea301723e625b1a6b8317991eb1fc99e",
-    ('seed-paper-res', 'fpid', False): "087a12ff6c97a59e31632ad86e040929956d68a6dd41dbe77262dad0569300aa",
-    ('seed-paper-res', 'fpid', True): "980b871c3aaea01a4a5ceae0490c33497118b30dddff48c6757af67c7be3d11b",
-    ('two-area-nonreheat', 'i', False): "b3bb4cebef8a5b09e21d357da8b5e37709ddc83a0aa2f929ee506434554111ed",
-    ('two-area-nonreheat', 'pi', False): "460d8f465229b726ffb6fc4d9c3ec8030f306498a517df737856cf1383f01b1e",
-    ('two-area-nonreheat', 'pid', False): "7c9b54c70024f5504d4d2b11e6ee7634fb82bca51fa01b08b68351a67dda1dee",
-    ('two-area-nonreheat', 'fpid', False): "7c4a16c8accb96fcf2e7dcc8f198ce8e3c37c4425447d37e4f552844bcc8c71d",
-    ('seed-paper+delay', 'pi', True): "651e6de811cb30cc7f9981376d54acf4cfe5168a1eeac3f6c61aa9a085b6aabc",
+    ('seed-paper', 'i', False): "d8222f18bb3d5b1b348a5eeca8637a69043d502ecc85e73aa73191e377b86bf0",
+    ('seed-paper', 'i', True): "94b2997c2f492a440d8de78698768d4ddf49f6404371d8239d676b7dbdf1d986",
+    ('seed-paper', 'pi', False): "ce050502701482f9ef433898667fdcc8681217003287fb2dbdedbe1b42c7f2bb",
+    ('seed-paper', 'pi', True): "8f151217eab00e2eada4c24490d438edc6c020b13325f69cac5a6fff5dd8cd7e",
+    ('seed-paper', 'pid', False): "9ed17f6059137f9b7710a10af926a332ee7b3a69ba079c9dfe39f576212f795d",
+    ('seed-paper', 'pid', True): "0e89ed0a8efc19999481a1efe08ec921e2fc87ecba467e81f7a480a8aa8bdf86",
+    ('seed-paper', 'fpid', False): "72cb0e4b37b2f9c1f7b8f6e47dfc35a823505024b22279a27cba44e226c158c8",
+    ('seed-paper', 'fpid', True): "1dfc1ccf42f69e91c0570ceeb672a1e9332b01b101c1a8b1b70ac5cfa1418ab8",
+    ('seed-paper-res', 'i', False): "6a344290d448de3b4f77433c1bc944be533393f79ddaab10b5bfa4328cff95a5",
+    ('seed-paper-res', 'i', True): "0544ae5c3742f1d26ed822a9ffd59a162d5b7abfb8b81819ff9f3e66c5296705",
+    ('seed-paper-res', 'pi', False): "4d52c44895be41b7cd443548b16d34dc39edb0d3df07f95be459dc510888713e",
+    ('seed-paper-res', 'pi', True): "0b0459746a2a204ea5763d89f7b33dd16f577f336c8cb61df74c7f7912209f07",
+    ('seed-paper-res', 'pid', False): "d59bbdac9d8d31ccfcc94baeca5429f9a48a0d1fd2766a1d8aeccb8689f7c099",
+    ('seed-paper-res', 'pid', True): "b48e726e3427a17071987a6a2ddf54177fa93487597789d5ac5ecc1b10ec5429",
+    ('seed-paper-res', 'fpid', False): "767bbe1ad5411a12d0614a097308d9e5d3861e5a0c4c1c44ace9a550a31fd6a9",
+    ('seed-paper-res', 'fpid', True): "e1d9b9b2a937e7f169cdf55fed206b08754ce725c85b5e97beeefcc0e6cc0baa",
+    ('two-area-nonreheat', 'i', False): "c97e3c804e8280bad619401f24a11149635996344c42ac63a9fa3b451a64f1ab",
+    ('two-area-nonreheat', 'pi', False): "ac665eb809d9382eb45329cf0ba22b2257f9aca0deb76a1eae6f687204f0eaac",
+    ('two-area-nonreheat', 'pid', False): "e4571b72ff3a9b4853337bbe317bf542169d08057a7de59f3129fbad9786b72e",
+    ('two-area-nonreheat', 'fpid', False): "fdbdaf6c6836dd278b671ff17049279e7b53d044b2f80fa506e48e107cda22a7",
+    ('seed-paper+delay', 'pi', True): "761e15345682af668edf714a57080067278ee7ac18c86bd708407b57fd7e98ba",
 }
 
 

@@ -41,13 +41,14 @@ import numpy as np
 import pytest
 
 import agclab as ag
-from agclab import PI, controller_class
+from agclab import controller_class
 from agclab.compiled import compile_system
 from agclab.controllers import ControllerSpec
 from agclab.errors import ConfigError, ParameterError
 from agclab.kernel import flc_eval
 from agclab.simulate import simulate_population, simulate_trajectories
 from tests import sampled_reference as R
+from tests.golden.sources import continuous_hashes, continuous_structures, recorded_continuous_hashes
 
 ROOT = Path(__file__).resolve().parents[1]
 PL = (0.1, 0.01, 0.2)
@@ -70,67 +71,30 @@ PLANT = ("df1", "df2", "df3", "ace1", "ace2", "ace3", "P12", "P23", "P13")
 #: and update as loops): the numbers did not move (the golden files at 1e-12; FOPID + IPFC
 #: trajectories of 24 candidates bit-identical to the previous tree's), and a change of the
 #: generated source must again be deliberate, with this table re-pinned in the same commit
-#: (``PYTHONPATH=src python`` running exactly :func:`_structures` and printing each source's
-#: sha256; default environment: no AGCLAB_FUSE_MAX_OPS_PER_STATE or AGCLAB_ALIGN_STACK set).
+#: (default environment: no AGCLAB_FUSE_MAX_OPS_PER_STATE or AGCLAB_ALIGN_STACK set).
 #: Same source = same numba cache file = same numbers.  Re-pinned on purpose on 2026-12-24
 #: again, when every module gained ``sim_rec_sparse`` (the strided record,
 #: tests/test_sparse_recording.py): the previous source of each structure is a prefix of
 #: the new one (the new function is appended; no other line changed).  Re-pinned on purpose
 #: on 2026-12-24 (seventh session): the work-array sizes and the linear blocks' lane count
 #: are passed as ``np.int64(...)``, so that numba compiles one signature of each helper; no
-#: other line changed, and the golden files hold at 1e-12.
-MAIN_BEFORE = {
-    ('seed-paper', 'i', False): "d8222f18bb3d5b1b348a5eeca8637a69043d502ecc85e73aa73191e377b86bf0",
-    ('seed-paper', 'i', True): "94b2997c2f492a440d8de78698768d4ddf49f6404371d8239d676b7dbdf1d986",
-    ('seed-paper', 'pi', False): "ce050502701482f9ef433898667fdcc8681217003287fb2dbdedbe1b42c7f2bb",
-    ('seed-paper', 'pi', True): "8f151217eab00e2eada4c24490d438edc6c020b13325f69cac5a6fff5dd8cd7e",
-    ('seed-paper', 'pid', False): "9ed17f6059137f9b7710a10af926a332ee7b3a69ba079c9dfe39f576212f795d",
-    ('seed-paper', 'pid', True): "0e89ed0a8efc19999481a1efe08ec921e2fc87ecba467e81f7a480a8aa8bdf86",
-    ('seed-paper', 'fpid', False): "72cb0e4b37b2f9c1f7b8f6e47dfc35a823505024b22279a27cba44e226c158c8",
-    ('seed-paper', 'fpid', True): "1dfc1ccf42f69e91c0570ceeb672a1e9332b01b101c1a8b1b70ac5cfa1418ab8",
-    ('seed-paper-res', 'i', False): "6a344290d448de3b4f77433c1bc944be533393f79ddaab10b5bfa4328cff95a5",
-    ('seed-paper-res', 'i', True): "0544ae5c3742f1d26ed822a9ffd59a162d5b7abfb8b81819ff9f3e66c5296705",
-    ('seed-paper-res', 'pi', False): "4d52c44895be41b7cd443548b16d34dc39edb0d3df07f95be459dc510888713e",
-    ('seed-paper-res', 'pi', True): "0b0459746a2a204ea5763d89f7b33dd16f577f336c8cb61df74c7f7912209f07",
-    ('seed-paper-res', 'pid', False): "d59bbdac9d8d31ccfcc94baeca5429f9a48a0d1fd2766a1d8aeccb8689f7c099",
-    ('seed-paper-res', 'pid', True): "b48e726e3427a17071987a6a2ddf54177fa93487597789d5ac5ecc1b10ec5429",
-    ('seed-paper-res', 'fpid', False): "767bbe1ad5411a12d0614a097308d9e5d3861e5a0c4c1c44ace9a550a31fd6a9",
-    ('seed-paper-res', 'fpid', True): "e1d9b9b2a937e7f169cdf55fed206b08754ce725c85b5e97beeefcc0e6cc0baa",
-    ('two-area-nonreheat', 'i', False): "c97e3c804e8280bad619401f24a11149635996344c42ac63a9fa3b451a64f1ab",
-    ('two-area-nonreheat', 'pi', False): "ac665eb809d9382eb45329cf0ba22b2257f9aca0deb76a1eae6f687204f0eaac",
-    ('two-area-nonreheat', 'pid', False): "e4571b72ff3a9b4853337bbe317bf542169d08057a7de59f3129fbad9786b72e",
-    ('two-area-nonreheat', 'fpid', False): "fdbdaf6c6836dd278b671ff17049279e7b53d044b2f80fa506e48e107cda22a7",
-    ('seed-paper+delay', 'pi', True): "761e15345682af668edf714a57080067278ee7ac18c86bd708407b57fd7e98ba",
-}
-
-
-def _structures(agc_period: float = 0.0):
-    """(key, compiled system) of every structure pinned in :data:`MAIN_BEFORE`."""
-    from dataclasses import replace
-
-    for study in ("seed-paper", "seed-paper-res", "two-area-nonreheat"):
-        system = ag.load_builtin(study)
-        if agc_period:
-            system = system.replace(agc_period=agc_period)
-        for k in ("i", "pi", "pid", "fpid"):
-            for facts in ((False, True) if system.facts else (False,)):
-                yield (study, k, facts), compile_system(system, ControllerSpec(controller_class(k)), facts=facts)
-    system = ag.load_builtin("seed-paper")
-    system = system.replace(areas=tuple(replace(a, delay=0.05) for a in system.areas), agc_period=agc_period)
-    yield ("seed-paper+delay", "pi", True), compile_system(system, ControllerSpec(PI), facts=True)
+#: other line changed, and the golden files hold at 1e-12.  Since then the table is
+#: tests/golden/continuous_sources.json, written by ``python -m tests.golden.sources`` together
+#: with tests/golden/sources.json (one command re-pins both; the second had been missed once).
+MAIN_BEFORE = recorded_continuous_hashes()
 
 
 def test_continuous_kernel_source_is_byte_identical_to_main():
-    from agclab.kernel import generate_source
-
-    got = {key: hashlib.sha256(generate_source(cs, DT).encode()).hexdigest() for key, cs in _structures()}
-    assert got == MAIN_BEFORE
+    assert sorted(MAIN_BEFORE) == sorted(k for k, _ in continuous_structures()), \
+        "the structures changed: run `python -m tests.golden.sources`"
+    assert continuous_hashes() == MAIN_BEFORE, ("a continuous kernel's source moved: if on purpose, run "
+                                                "`python -m tests.golden.sources` and say why in the commit")
 
 
 def test_a_sampled_kernel_is_another_module():
     from agclab.kernel import generate_source
 
-    for key, cs in _structures(agc_period=2.0):
+    for key, cs in continuous_structures(agc_period=2.0):
         src = generate_source(cs, DT)
         assert hashlib.sha256(src.encode()).hexdigest() != MAIN_BEFORE[key]
         assert "agc_steps" in src and "h_area1_uc" in src

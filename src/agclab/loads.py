@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -41,6 +42,7 @@ __all__ = [
     "LoadInterpolation",
     "PAPER_STEP",
     "PAPER_SCENARIOS",
+    "ou_samples",
 ]
 
 #: The paper's default disturbance (its Table 5): steps at t = 0 in areas 1, 2, 3, pu.
@@ -173,6 +175,23 @@ def study_step(n_areas: int, own: Sequence[float] | None = None) -> tuple[float,
     if n_areas == 3:
         return tuple(PAPER_STEP)
     return (0.1,) + (0.0,) * (n_areas - 1)
+
+
+def ou_samples(rng: np.random.Generator, n: int, sigma: float, tau: float, step: float) -> np.ndarray:
+    """``n + 1`` exact samples of a zero-mean Ornstein-Uhlenbeck process, from 0.
+
+    ``z[k+1] = r z[k] + sigma sqrt(1 - r^2) eps_k`` with ``r = exp(-step / tau)`` and
+    ``eps_k`` the ``n`` draws of ``rng.standard_normal(n)``: the process's exact transition
+    over a grid of ``step`` s (stationary standard deviation ``sigma``, correlation time
+    ``tau`` s), what the regulation disturbance and the renewable series sample.
+    """
+    r = math.exp(-step / tau)
+    eps = rng.standard_normal(n)
+    out = np.zeros(n + 1)
+    c = sigma * math.sqrt(max(0.0, 1.0 - r * r))
+    for j in range(n):
+        out[j + 1] = r * out[j] + c * eps[j]
+    return out
 
 
 def random_load(n_areas: int, seed: int, low: Sequence[float] | float, high: Sequence[float] | float,

@@ -45,7 +45,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .errors import ConfigError, LoadError
-from .loads import LoadScenario
+from .loads import LoadScenario, ou_samples
 
 __all__ = ["RegulationSpec", "regulation_load", "REGULATION_KEYS"]
 
@@ -102,17 +102,6 @@ class RegulationSpec:
 REGULATION_KEYS = tuple(f.name for f in fields(RegulationSpec))
 
 
-def _ou(rng, n: int, sigma: float, tau: float, step: float) -> np.ndarray:
-    """n + 1 exact samples of a zero-mean OU process from 0 on a grid of ``step`` s."""
-    r = math.exp(-step / tau)
-    eps = rng.standard_normal(n)
-    out = np.zeros(n + 1)
-    c = sigma * math.sqrt(max(0.0, 1.0 - r * r))
-    for j in range(n):
-        out[j + 1] = r * out[j] + c * eps[j]
-    return out
-
-
 def regulation_load(n_areas: int, seed: int = 0, horizon: float = 3600.0,
                     spec: RegulationSpec | None = None) -> LoadScenario:
     """The seeded regulation disturbance of every area as a piecewise-linear scenario.
@@ -149,7 +138,8 @@ def regulation_load(n_areas: int, seed: int = 0, horizon: float = 3600.0,
     lam = h / spec.step_interval
     for i in range(n_areas):
         g_d, g_f, g_n, g_z = (np.random.default_rng(kids[4 * i + k]) for k in range(4))
-        cont[:, i] = _ou(g_d, n, spec.drift_sigma, spec.drift_tau, h) + _ou(g_f, n, spec.fast_sigma, spec.fast_tau, h)
+        cont[:, i] = (ou_samples(g_d, n, spec.drift_sigma, spec.drift_tau, h)
+                      + ou_samples(g_f, n, spec.fast_sigma, spec.fast_tau, h))
         # arrivals per grid interval, and the sizes of the arrivals in order (two streams:
         # a longer horizon extends both)
         counts = g_n.poisson(lam, size=n)

@@ -42,7 +42,7 @@ import numpy as np
 
 from .checks import check_number
 from .errors import ConfigError, LoadError
-from .loads import LoadScenario
+from .loads import LoadScenario, ou_samples
 
 __all__ = ["OUSeries", "TableSeries", "series_csv", "with_sources", "Samples"]
 
@@ -113,12 +113,7 @@ class OUSeries:
         """The series on ``[0, horizon]`` (its grid extends to the first point >= horizon)."""
         n = int(math.ceil(float(horizon) / self.step - 1e-9))
         n = max(n, 1)
-        r = math.exp(-self.step / self.tau)
-        eps = np.random.default_rng(self.seed).standard_normal(n)
-        s = self.sigma * math.sqrt(max(0.0, 1.0 - r * r))
-        z = np.zeros(n + 1)
-        for k in range(n):  # exact OU transition; n = horizon/step (500 for 50 s)
-            z[k + 1] = r * z[k] + s * eps[k]
+        z = ou_samples(np.random.default_rng(self.seed), n, self.sigma, self.tau, self.step)
         a = np.clip(self.mean + z, self.low, self.high)
         # whole multiples of the step, rounded so that 3 * 0.1 is 0.3 (a grid point)
         t = np.round(np.arange(n + 1) * self.step, 12)

@@ -9,7 +9,7 @@ import numpy as np
 
 from agclab.catalogue.study import CONFIGS, CONTROLLER_KEYS, STORAGE_KEYS
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.studies.report import (budget_text, de_text, findings_section, placer, start_document, wall_text,
+from agclab.studies.report import (findings_section, placer, opening, tuning_text,
                                    write_study_report)
 
 __all__ = ["build_report", "FIGURE_IDS", "TABLE_IDS", "COLORS"]
@@ -111,15 +111,11 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
     return figs
 
 
-def _document(data, figs: dict[str, FigureRef]) -> Document:
-    doc, R, S = start_document(data, "agclab catalogue-study: PID, FPID, FOPID, TID and RFB with IPFC on the "
-                                     "seed plant")
+def _document(doc: Document, R: dict, S: dict, figs: dict[str, FigureRef]) -> None:
     cf = R["configurations"]
     info = R["run_info"]
-    doc.p(f"Mode **{R['mode']}**: every configuration tuned by the paper's DE ({de_text(S)}) with {budget_text(S)}, "
-          f"study seed {S['seed']}, objective ITAE = {S['objective_definition']} over {S['horizon_s']:g} s (RK4, "
-          f"dt = {S['dt_s']:g} s). "
-          + wall_text(info) + f" agclab {R['agclab_version']}.")
+    opening(doc, R, f"Every configuration was tuned by {tuning_text(S)}, objective ITAE = "
+                    f"{S['objective_definition']} over {S['horizon_s']:g} s (RK4, dt = {S['dt_s']:g} s).")
     doc.p("Every statement below is computed from this study's numbers (agclab/catalogue/findings.py); a claim "
           f"'A beats B' holds when the Mann-Whitney U test of the runs' final ITAE, Holm-corrected over all "
           f"{len(R['comparisons'])} rank tests, is significant at alpha = {S['alpha']:g} and A's runs tend to end "
@@ -251,13 +247,14 @@ def _document(data, figs: dict[str, FigureRef]) -> Document:
     doc.p("Everything machine-readable is in `results.json` (schema: docs/catalogue-study.md) and `tables/*.csv`; "
           "each configuration's runs are in `runs/<configuration>/runs.jsonl` (resumable with `--resume`).")
     doc.code(info["command"])
-    return doc
 
 
 def build_report(data, out: str | Path | None = None) -> dict:
     """Write figures, tables, report.md, report.html and results.json into ``out``
     (default the study's ``--out``); returns the results document."""
-    return write_study_report(data, out, _figures_quiet, _document)
+    return write_study_report(data, out, _figures_quiet, _document,
+                              title="agclab catalogue-study: PID, FPID, FOPID, TID and RFB with IPFC on the "
+                                    "seed plant")
 
 
 def _figures_quiet(data, root: Path, formats) -> dict:

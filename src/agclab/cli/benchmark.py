@@ -9,7 +9,8 @@ import sys
 from agclab.errors import OptionError
 
 from .common import OBJECTIVE_CHOICES as _OBJECTIVES
-from .common import (add_loop_args, add_parallel_args, add_tuning_load_args, tuning_inputs_from_args)
+from .common import (add_loop_args, add_parallel_args, add_study_args, add_tuning_load_args,
+                     tuning_inputs_from_args)
 from .common import command_parser
 
 __all__ = ["add_benchmark_parser", "cmd_benchmark", "DEFAULT_OPTIMIZERS"]
@@ -31,15 +32,13 @@ def add_benchmark_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--optimizers", default=DEFAULT_OPTIMIZERS, metavar="A,B,...",
                    help=f"comma-separated optimiser labels as tune's --optimizer takes them (default "
                         f"{DEFAULT_OPTIMIZERS})")
-    p.add_argument("--runs", type=int, default=30, metavar="N", help="independent runs per optimiser (default 30)")
     p.add_argument("--max-evaluations", type=int, default=5050, metavar="E",
                    help="the evaluation budget of every run, counted exactly (default 5050)")
-    p.add_argument("--pop", type=int, default=50, metavar="NP",
-                   help="population / batch size of every optimiser that has one (default 50)")
-    p.add_argument("--seed", type=int, default=0, metavar="S",
-                   help="study seed; run k has the same derived seed for every optimiser (default 0)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--resume", action="store_true", help="continue an interrupted benchmark in DIR")
+    add_study_args(p, runs=30, runs_help="independent runs per optimiser (default 30)",
+                   pop=50, pop_help="population / batch size of every optimiser that has one (default 50)",
+                   seed_help="study seed; run k has the same derived seed for every optimiser (default 0)",
+                   out_required=True, out_help="output folder",
+                   resume_help="continue an interrupted benchmark in DIR")
     add_parallel_args(p)
     p.add_argument("--lockstep", type=int, default=1, metavar="K",
                    help="runs per lockstep group (default 1, so that each run's wall time is its own; "

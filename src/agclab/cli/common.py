@@ -11,6 +11,7 @@ import argparse
 import inspect
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,7 @@ __all__ = ["Parser", "one_line", "CONTROLLER_CHOICES", "TUNABLE_CONTROLLER_CHOIC
            "tuning_layers", "display_label", "add_facts_arg", "facts_note", "add_load_csv_mode_arg",
            "load_csv_from_args",
            "add_loop_args", "add_time_args", "add_interconnection_args", "add_parallel_args", "add_tuning_load_args",
-           "command_parser"]
+           "command_parser", "print_json", "print_result", "add_study_args"]
 
 
 def _choices(enum) -> tuple[str, ...]:
@@ -334,6 +335,41 @@ def add_parallel_args(p, workers_help: str = "local worker processes (default: o
     par.add_argument("--workers", type=int, default=None, metavar="N", help=workers_help)
     par.add_argument("--dask", default=None, metavar="ADDRESS|local",
                      help="run on a Dask scheduler, or 'local' for a LocalCluster")
+
+
+def add_study_args(p, *, runs: int | None, runs_help: str, pop: int | None, pop_help: str, seed_help: str,
+                   out_help: str, resume_help: str, generations: int | None = None,
+                   generations_help: str | None = None, out_default: str | None = None,
+                   out_required: bool = False) -> None:
+    """A study's budget and folder, spelt the same by every command that runs one: ``--runs
+    N``, ``--pop NP``, ``--generations G`` (with ``generations_help``), ``--seed S``, ``--out
+    DIR`` and ``--resume``; the defaults and the help are the command's own."""
+    p.add_argument("--runs", type=int, default=runs, metavar="N", help=runs_help)
+    p.add_argument("--pop", type=int, default=pop, metavar="NP", help=pop_help)
+    if generations_help is not None:
+        p.add_argument("--generations", type=int, default=generations, metavar="G", help=generations_help)
+    p.add_argument("--seed", type=int, default=0, metavar="S", help=seed_help)
+    p.add_argument("--out", default=out_default, required=out_required, metavar="DIR", help=out_help)
+    p.add_argument("--resume", action="store_true", help=resume_help)
+
+
+def print_json(doc) -> None:
+    """A command's ``--json`` output: ``doc`` as one line of strict JSON (no NaN or inf)."""
+    sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n")
+
+
+def print_result(doc: dict, as_json: bool, human) -> int:
+    """Print a command's result document and return the exit status (0).
+
+    With ``--json`` (``as_json``) the document as one line of strict JSON, without its keys
+    that start with ``_`` (in-memory extras such as trajectories); otherwise
+    ``human(doc)`` prints it for a person.
+    """
+    if as_json:
+        print_json({k: v for k, v in doc.items() if not k.startswith("_")})
+    else:
+        human(doc)
+    return 0
 
 
 def add_tuning_load_args(g) -> None:

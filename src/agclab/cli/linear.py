@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
-import sys
 
 from ..errors import OptionError
 from .common import (add_loop_args, controller_label, controllers_from_args, display_label, params_from_args,
                      plant_from_args, system_from_args)
-from .common import command_parser
+from .common import command_parser, print_json
 
 __all__ = ["add_linear_parser", "cmd_linear"]
 
@@ -54,7 +52,7 @@ def cmd_linear(args) -> int:
                                 "D": lm.D[0].tolist(), "states": list(lm.state_names),
                                 "inputs": list(lm.input_names), "outputs": list(lm.output_names)}})
     if args.json:
-        sys.stdout.write(json.dumps(_strict(doc), allow_nan=False) + "\n")
+        print_json(_strict(doc))
         return 0
     ld = doc["least_damped"]
     print(f"{system.name}: {display_label(label)}{' + FACTS' if args.ipfc else ''}: "

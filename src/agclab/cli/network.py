@@ -9,14 +9,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 from ..errors import NetworkError, OptionError
 from .common import add_controller_arg, add_params_args, display_label, finite_or_none
-from .common import command_parser
+from .common import command_parser, print_result
 
 __all__ = ["add_network_parser", "network_command", "cmd_network", "parse_step"]
 
@@ -490,11 +489,7 @@ def report_markdown(doc) -> str:
 
 
 def cmd_network(args) -> int:
-    doc = network_command(args)
-    doc.pop("_trajectories", None)
-    if args.json:
-        sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n")
-    else:
+    def human(doc):
         if "ranking" in doc:
             print(rank_markdown(doc))
         elif "reduced" in doc:
@@ -505,7 +500,10 @@ def cmd_network(args) -> int:
             what = ("<controller>_reduced.csv, <controller>_network.csv, network.json, <area>_ace.png, report.md"
                     if "ranking" in doc else "reduced.csv, network.csv, network.json, <area>.png, report.md")
             print(f"wrote {args.out}/{what}")
-    return 0
+
+    doc = network_command(args)
+    doc.pop("_trajectories", None)
+    return print_result(doc, args.json, human)
 
 
 def add_network_parser(sub) -> argparse.ArgumentParser:

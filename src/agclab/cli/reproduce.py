@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from .common import command_parser
+from .common import add_study_args, command_parser
 
 __all__ = ["add_reproduce_parser", "cmd_reproduce", "add_study_flags", "add_report_flags", "study_options"]
 
@@ -39,16 +39,11 @@ def add_study_flags(p, *, quick: tuple[int, int, int], out: str, runs_of: str = 
     r, n, g = quick
     p.add_argument("--quick", action="store_true",
                    help=f"small budget for a smoke run ({r} runs, NP {n}, {g} generations{quick_note}")
-    p.add_argument("--runs", type=int, default=None, metavar="N",
-                   help=f"independent runs {runs_of} (default 30, the paper's; quick {r})")
-    p.add_argument("--pop", type=int, default=None, metavar="NP",
-                   help=f"{algorithm} population size (default 50; quick {n})".lstrip())
-    p.add_argument("--generations", type=int, default=None, metavar="G",
-                   help=f"{algorithm} generations (default 100; quick {g})".lstrip())
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="study seed (default 0)")
-    p.add_argument("--out", default=out, metavar="DIR", help=f"output folder (default {out})")
-    p.add_argument("--resume", action="store_true",
-                   help="continue an interrupted study in --out, keeping its finished runs")
+    add_study_args(p, runs=None, runs_help=f"independent runs {runs_of} (default 30, the paper's; quick {r})",
+                   pop=None, pop_help=f"{algorithm} population size (default 50; quick {n})".lstrip(),
+                   generations=None, generations_help=f"{algorithm} generations (default 100; quick {g})".lstrip(),
+                   seed_help="study seed (default 0)", out_default=out, out_help=f"output folder (default {out})",
+                   resume_help="continue an interrupted study in --out, keeping its finished runs")
     par = p.add_mutually_exclusive_group()
     par.add_argument("--workers", type=int, default=None, metavar="W", help=workers_help)
     par.add_argument("--dask", default=None, metavar="ADDRESS|local",

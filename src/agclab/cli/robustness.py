@@ -5,13 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 
 from ..errors import OptionError
 from .common import (LOAD_CHOICES, OBJECTIVE_CHOICES, add_loop_args, add_time_args, add_units_arg, controller_label,
                      controllers_from_args, display_label, load_from_args, params_from_args, parse_band,
                      plant_from_args, system_from_args, units_from_args)
-from .common import command_parser
+from .common import command_parser, print_json
 
 __all__ = ["add_robustness_parser", "cmd_robustness"]
 
@@ -115,7 +114,7 @@ def cmd_robustness(args) -> int:
 
         plt.close(fig)
     if args.json:
-        sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n")
+        print_json(doc)
     else:
         _print(doc, args)
     return 0

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +12,7 @@ from ..errors import OptionError
 from .common import (LOAD_CHOICES, add_interconnection_args, add_load_csv_mode_arg, add_loop_args, add_time_args,
                      add_units_arg, controller_label, controllers_from_args, display_label, finite_or_none,
                      load_from_args, params_from_args, parse_band, plant_from_args, system_from_args, units_from_args)
-from .common import command_parser
+from .common import command_parser, print_result
 
 __all__ = ["add_simulate_parser", "simulate_command", "cmd_simulate"]
 
@@ -312,15 +311,14 @@ def _print_table(doc) -> None:
 
 
 def cmd_simulate(args) -> int:
-    doc = simulate_command(args)
-    doc.pop("_trajectory", None)
-    if args.json:
-        sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n")
-    else:
+    def human(doc):
         _print_table(doc)
         if args.out:
             print(f"wrote {args.out}/trajectories.csv, metrics.json, response.png/.svg")
-    return 0
+
+    doc = simulate_command(args)
+    doc.pop("_trajectory", None)
+    return print_result(doc, args.json, human)
 
 
 def add_simulate_parser(sub) -> argparse.ArgumentParser:

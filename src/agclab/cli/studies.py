@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from .common import command_parser
+
+from .common import command_parser, print_json
 
 __all__ = ["add_studies_parser", "cmd_studies"]
 
@@ -28,7 +27,7 @@ def cmd_studies(args) -> int:
 
     info = study_info()
     if args.json:
-        sys.stdout.write(json.dumps({"studies": info}, allow_nan=False) + "\n")
+        print_json({"studies": info})
         return 0
     width = max(len(s["name"]) for s in info)
     for s in info:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -15,10 +14,10 @@ __all__ = ["add_tune_parser", "add_compare_parser", "cmd_tune", "cmd_compare", "
            "settings_from_args", "parse_objectives"]
 
 from .common import OBJECTIVE_CHOICES as _OBJECTIVES
-from .common import (add_interconnection_args, add_loop_args, add_parallel_args, add_tuning_load_args,
+from .common import (add_interconnection_args, add_loop_args, add_parallel_args, add_study_args, add_tuning_load_args,
                      controllers_from_args, load_csv_from_args, plant_from_args, study_load, system_from_args,
                      tuning_layers)
-from .common import command_parser
+from .common import command_parser, print_json
 #: the standards objectives (agclab.tuning.standards: computed from a trajectory record)
 _STANDARDS = ("cps1",)
 _STRATEGIES = {"rand1bin": "RAND_1_BIN", "best1bin": "BEST_1_BIN",
@@ -59,18 +58,12 @@ def add_tune_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--knee-tol", type=float, default=1e-3, metavar="TOL",
                    help="with --objectives: the knee is chosen among the front points that are stable and end "
                         "with |df| (Hz) and |ACE| (pu) at most TOL at the horizon (default 1e-3)")
-    p.add_argument("--runs", type=int, default=30, metavar="N",
-                   help="independent runs (default 30, as the paper)")
-    p.add_argument("--pop", type=int, default=50, metavar="NP",
-                   help="population / swarm / batch size (default 50)")
-    p.add_argument("--generations", type=int, default=100, metavar="G",
-                   help="generations / iterations per run (default 100)")
-    p.add_argument("--seed", type=int, default=0, metavar="S",
-                   help="study seed; run seeds are derived from it (default 0)")
-    p.add_argument("--out", metavar="DIR",
-                   help="output folder for study.json, runs.jsonl, summary.json, best.json")
-    p.add_argument("--resume", action="store_true",
-                   help="keep the runs already in DIR/runs.jsonl and run only the missing ones")
+    add_study_args(p, runs=30, runs_help="independent runs (default 30, as the paper)",
+                   pop=50, pop_help="population / swarm / batch size (default 50)",
+                   generations=100, generations_help="generations / iterations per run (default 100)",
+                   seed_help="study seed; run seeds are derived from it (default 0)",
+                   out_help="output folder for study.json, runs.jsonl, summary.json, best.json",
+                   resume_help="keep the runs already in DIR/runs.jsonl and run only the missing ones")
     add_parallel_args(p)
     p.add_argument("--lockstep", type=int, metavar="K",
                    help="at most K runs per lockstep group, sharing one simulator call per "
@@ -415,7 +408,7 @@ def cmd_tune(args) -> int:
 
         save_pareto_plot(res, args.out)
     if args.json:
-        sys.stdout.write(json.dumps(d, allow_nan=False) + "\n")
+        print_json(d)
     elif m > 1:
         _print_pareto(d, res)
     else:
@@ -551,7 +544,7 @@ def cmd_compare(args) -> int:
     c = compare_dirs(args.dir_a, args.dir_b, alpha=args.alpha)
     d = c.to_dict()
     if args.json:
-        sys.stdout.write(json.dumps(d, allow_nan=False) + "\n")
+        print_json(d)
         return 0
     from rich.console import Console
     from rich.table import Table

@@ -88,35 +88,8 @@ class Expr:
     __hash__ = object.__hash__  # identity: the same object is the same sub-expression
 
     # -------------------------------------------------------------- arithmetic
-    def __add__(self, o):
-        if isinstance(o, Fold):
-            return NotImplemented
-        return _add(self, as_expr(o))
-
-    def __radd__(self, o):
-        return _add(as_expr(o), self)
-
-    def __sub__(self, o):
-        if isinstance(o, Fold):
-            return NotImplemented
-        return _sub(self, as_expr(o))
-
-    def __rsub__(self, o):
-        return _sub(as_expr(o), self)
-
-    def __mul__(self, o):
-        if isinstance(o, Fold):
-            return NotImplemented
-        return _mul(self, as_expr(o))
-
-    def __rmul__(self, o):
-        return _mul(as_expr(o), self)
-
-    def __truediv__(self, o):
-        return _div(self, as_expr(o))
-
-    def __rtruediv__(self, o):
-        return _div(as_expr(o), self)
+    # + - * / and their reflections are attached after the folding constructors they
+    # call (_add, _sub, _mul, _div), see _arithmetic below
 
     def __neg__(self):
         if self.op == "const":
@@ -241,6 +214,29 @@ def _div(a: Expr, b: Expr) -> Expr:
     if cb == 1.0:
         return a
     return Expr("/", (a, b))
+
+
+def _arithmetic(build, port_continues: bool):
+    """``Expr``'s operator and its reflection for the constructor ``build(a, b)``.
+
+    ``port_continues``: with a :class:`Fold` (a port) on the right, the port's own
+    reflected operator continues the sum term by term, so the forward operator steps
+    aside (``NotImplemented``)."""
+    def forward(self, o):
+        if port_continues and isinstance(o, Fold):
+            return NotImplemented
+        return build(self, as_expr(o))
+
+    def reflected(self, o):
+        return build(as_expr(o), self)
+
+    return forward, reflected
+
+
+Expr.__add__, Expr.__radd__ = _arithmetic(_add, True)
+Expr.__sub__, Expr.__rsub__ = _arithmetic(_sub, True)
+Expr.__mul__, Expr.__rmul__ = _arithmetic(_mul, True)
+Expr.__truediv__, Expr.__rtruediv__ = _arithmetic(_div, False)
 
 
 def minimum(a, b) -> Expr:

@@ -16,7 +16,6 @@ from agclab.studies.report import (  # noqa: F401 - SPEC_FILE, spec_text: names 
     findings_section,
     placer,
     spec_text,
-    start_document,
     wall_text,
     write_study_report,
 )
@@ -230,9 +229,7 @@ def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
 # --------------------------------------------------------------------------- document
 
 
-def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
-    doc, R, S = start_document(data, "agclab reproduce: Feleke et al. (2023), DE-based FPID + IPFC for three-area "
-                                     "AGC")
+def _document(doc: Document, R: dict, S: dict, figs: dict[str, FigureRef]) -> None:
     cf = R["configurations"]
     rep = R["paper_reported"]
     t16 = rep["table16_itae"]
@@ -416,11 +413,12 @@ def _document(data: StudyData, figs: dict[str, FigureRef]) -> Document:
     doc.p("Everything machine-readable is in `results.json` (schema: agclab's docs/report.md) and `tables/*.csv`; "
           "each configuration's runs are in `runs/<configuration>/runs.jsonl` (resumable with `--resume`).")
     doc.code(R["run_info"]["command"])
-    return doc
 
 
 def build_report(data: StudyData, out: str | Path | None = None) -> dict:
     """Write figures, tables, report.md, report.html and results.json into ``out``; returns results."""
-    return write_study_report(data, out, _figures, _document)
+    return write_study_report(data, out, _figures, _document,
+                              title="agclab reproduce: Feleke et al. (2023), DE-based FPID + IPFC for three-area "
+                                    "AGC")
 
 

@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from agclab.report import Document, FigureRef, Link, Table
-from agclab.studies.report import budget_text, de_text, findings_section, start_document, write_study_report
+from agclab.studies.report import (findings_section, opening, tuning_text,
+                                   write_study_report)
 from agclab.standards_study.configs import CONFIGS, ts_key
 
 __all__ = ["build_report", "figure_ids", "TABLE_IDS", "COLORS"]
@@ -117,21 +118,17 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
     return figs
 
 
-def _document(data, figs: dict[str, FigureRef]) -> Document:
-    doc, R, S = start_document(data, "agclab standards-study: does the ITAE ranking survive NERC's scores under "
-                                     "a sampled AGC?")
+def _document(doc: Document, R: dict, S: dict, figs: dict[str, FigureRef]) -> None:
     info = R["run_info"]
     names = R["configurations"]
-    doc.p(f"Mode **{R['mode']}**. On the seed plant (three reheat-thermal areas, Feleke et al. 2023), I, PI, PID "
-          f"and FPID, each without and with the IPFC, were tuned by the paper's DE ({de_text(S)}) with "
-          f"{budget_text(S)}, seeded, for ITAE on the paper's step ({S['step_horizon_s']:g} s, continuous AGC). "
+    opening(doc, R, "On the seed plant (three reheat-thermal areas, Feleke et al. 2023), I, PI, PID "
+          f"and FPID, each without and with the IPFC, were tuned for ITAE on the paper's step "
+          f"({S['step_horizon_s']:g} s, continuous AGC) by {tuning_text(S)}. "
           "Each run's best was then simulated on a "
           f"seeded regulation disturbance ({S['regulation']}, load seed {S['load_seed']}, {S['horizon_s']:g} s) "
           f"with the AGC sampled every T_s = {', '.join(f'{v:g}' for v in S['agc_periods_s'])} s and scored by "
           "NERC BAL-001: CPS1 (the worst area decides), CPS2 against L10, BAAL. Then each configuration was tuned "
-          "for CPS1 on that run at each T_s (the same DE budget) and scored the same way. "
-          f"Wall time {info['wall_s']:.0f} s; the tuning runs {info['runs_wall_s_sum']:.0f} s summed; "
-          f"agclab {R['agclab_version']}.")
+          "for CPS1 on that run at each T_s (the same DE budget) and scored the same way.")
     doc.p(f"**What the scores mean.** CPS1 is defined on a rolling 12-month window and CPS2 on a calendar month; "
           f"a {S['horizon_s']:g} s run gives the same formulas over {int(S['horizon_s'] // 60)} clock minutes, i.e. "
           "the score the area would have if the whole window behaved like this run (docs/standards.md, "
@@ -237,10 +234,11 @@ def _document(data, figs: dict[str, FigureRef]) -> Document:
     doc.p("Everything machine-readable is in `results.json` (docs/standards-study.md) and `tables/*.csv`; each "
           "tuning's runs are in `runs/<tuning>/runs.jsonl` (resumable with `--resume`).")
     doc.code(info["command"])
-    return doc
 
 
 def build_report(data, out: str | Path | None = None) -> dict[str, Any]:
     """Write figures, tables, report.md, report.html and results.json into ``out``
     (default the study's ``--out``); returns the results document."""
-    return write_study_report(data, out, _figures, _document)
+    return write_study_report(data, out, _figures, _document,
+                              title="agclab standards-study: does the ITAE ranking survive NERC's scores under "
+                                    "a sampled AGC?")

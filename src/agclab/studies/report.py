@@ -3,7 +3,7 @@
 :func:`write_study_report` draws a study's figures, writes its document as report.md and
 report.html (citations of the study specification linked, :func:`link_citations`) and its
 ``results.json`` with the stage times; :data:`VERDICTS` words a finding's ``holds``;
-:func:`start_document`, :func:`budget_text`, :func:`de_text`, :func:`wall_text` and
+:func:`opening`, :func:`budget_text`, :func:`de_text`, :func:`tuning_text`, :func:`wall_text` and
 :func:`placer` are the opening, the sentences and the figure placement every study's report
 shares.
 """
@@ -20,19 +20,12 @@ from agclab.report import Document, Table
 from agclab.report.bundle import write_bundle
 from agclab.studies.kit import utc
 
-__all__ = ["VERDICTS", "start_document", "budget_text", "de_text", "wall_text", "SPEC_FILE", "cite_spec",
+__all__ = ["VERDICTS", "opening", "budget_text", "de_text", "tuning_text", "wall_text", "SPEC_FILE", "cite_spec",
            "link_citations", "spec_text", "placer", "findings_section", "write_study_report"]
 
 
 #: A finding's verdict in words, by its ``holds`` (None: the test could not decide).
 VERDICTS = {True: "holds", False: "does not hold", None: "undecided"}
-
-
-def start_document(data, title: str) -> tuple[Document, dict, dict]:
-    """A study report's document with its title, and the study's ``results`` and ``settings``
-    (``data`` a :class:`~agclab.studies.kit.StudyData`): ``doc, R, S = start_document(...)``."""
-    R = data.results
-    return Document(title), R, R["settings"]
 
 
 def de_text(settings: dict) -> str:
@@ -46,6 +39,19 @@ def budget_text(settings: dict) -> str:
     30 independent runs per configuration (the paper: 50, 100 and 30)``."""
     return (f"NP = {settings['pop_size']}, {settings['generations']} generations and {settings['runs']} "
             "independent runs per configuration (the paper: 50, 100 and 30)")
+
+
+def opening(doc: Document, results: dict, method: str) -> None:
+    """A study report's first paragraph: its mode, ``method`` (one or more sentences: what
+    was tuned and how), the wall time (:func:`wall_text`) and agclab's version."""
+    doc.p(f"Mode **{results['mode']}**. {method} " + wall_text(results["run_info"])
+          + f" agclab {results['agclab_version']}.")
+
+
+def tuning_text(settings: dict) -> str:
+    """How a study's configurations were tuned, as a phrase: ``the paper's DE (rand1bin, F =
+    0.5, CR = 0.9) with NP = 50, ... (the paper: 50, 100 and 30), study seed 0``."""
+    return f"the paper's DE ({de_text(settings)}) with {budget_text(settings)}, study seed {settings['seed']}"
 
 
 def wall_text(info: dict) -> str:
@@ -129,11 +135,13 @@ def findings_section(doc: Document, findings: Sequence[dict], *, columns: Sequen
         doc.p(f"**{f['claim']}** — {verdict(f)}. {f['text']}")
 
 
-def write_study_report(data, out, figures, document) -> dict:
+def write_study_report(data, out, figures, document, title: str) -> dict:
     """Write a study's report into ``out`` (default the study's ``--out``); returns results.
 
-    ``figures(data, root, formats)`` draws the figures (a dict id -> :class:`FigureRef`),
-    ``document(data, figs)`` writes the :class:`Document`; the stage times, the wall time
+    ``figures(data, root, formats)`` draws the figures (a dict id -> :class:`FigureRef`);
+    ``document(doc, R, S, figs)`` writes the report's body into ``doc``, a
+    :class:`Document` titled ``title``, from the study's ``results`` ``R`` and their
+    ``settings`` ``S`` (its first paragraph usually :func:`opening`); the stage times, the wall time
     and the finishing time go into ``results.json`` (PNG always among the formats: the
     HTML shows it).
     """
@@ -153,7 +161,9 @@ def write_study_report(data, out, figures, document) -> dict:
     t_start = getattr(data, "_t_start", None)
     if t_start is not None:
         R["run_info"]["wall_s"] = time.perf_counter() - t_start
-    doc = link_citations(document(data, figs))
+    doc = Document(title)
+    document(doc, R, R["settings"], figs)
+    doc = link_citations(doc)
     atomic_write_text(root / SPEC_FILE, spec_text())  # what the citations link to
 
     def stamp(R):  # the report's own time and the finishing time, into results.json

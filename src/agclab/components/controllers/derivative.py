@@ -11,7 +11,7 @@ from enum import Enum
 
 from ..base import State
 
-__all__ = ["DerivativeMode", "FILTER_STATE", "derivative"]
+__all__ = ["DerivativeMode", "FILTER_STATE", "derivative", "ACE_INTEGRAL", "FILTERED_DERIVATIVE"]
 
 
 class DerivativeMode(Enum):
@@ -22,6 +22,13 @@ class DerivativeMode(Enum):
 
 #: The state of the derivative filter.
 FILTER_STATE = State("dfilt", "derivative filter state", "pu")
+
+#: The integral of ACE, the integral action of the PID family (I, PI, PID, PIDN, FOPID, TID).
+ACE_INTEGRAL = State("int", "integral of ACE", "pu s")
+
+#: The filtered derivative itself as the state (``dflt' = -N dflt + N dACE/dt``, a decay
+#: the kernel can take exactly): PIDN, and FOPID and TID in filtered mode.
+FILTERED_DERIVATIVE = State("dflt", "the filtered derivative N s/(s + N) ACE", "pu/s")
 
 
 def derivative(mode: DerivativeMode, p, x, u, dx):

@@ -34,9 +34,9 @@ lambda ``lam`` and ``mu`` (default bounds [0, 1]).  Options: ``order``, ``wb``, 
 
 from __future__ import annotations
 
-from .derivative import DerivativeMode
+from .derivative import ACE_INTEGRAL, FILTERED_DERIVATIVE, DerivativeMode
 from .. import expr as E
-from ..base import Controller, Param, ParamKind, State
+from ..base import Controller, Param, ParamKind
 from . import oustaloup as O
 
 __all__ = ["FOPID"]
@@ -93,11 +93,9 @@ class FOPID(Controller):
         O.check_band(self.order, self.wb, self.wh)
 
     def state_list(self):
-        s = (State("int", "integral of ACE", "pu s"),)
-        s += O.chain_states("i", self.order, "s^-1 s^(1 - lam), of ACE")
+        s = (ACE_INTEGRAL, *O.chain_states("i", self.order, "s^-1 s^(1 - lam), of ACE"))
         if self.derivative is DerivativeMode.FILTERED:
-            s += (State("dflt", "the filtered derivative N s/(s + N) ACE", "pu/s"),)
-            s += O.chain_states("d", self.order, "s^(mu - 1), of the filtered derivative")
+            s += (FILTERED_DERIVATIVE, *O.chain_states("d", self.order, "s^(mu - 1), of the filtered derivative"))
         else:
             s += O.chain_states("d", self.order, "s^(mu - 1), of dACE/dt", deviation=False)
         return s

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..base import Controller, Param, ParamKind, State
+from .derivative import ACE_INTEGRAL
+from ..base import Controller, Param, ParamKind
 
 __all__ = ["I"]
 
@@ -12,7 +13,7 @@ class I(Controller):  # noqa: E742 - the controller's name
 
     kind_name = "i"
     KI = Param(0.3, "1/s", "integral gain", ParamKind.TUNABLE, bounds=(0.0, 2.0))
-    states = (State("int", "integral of ACE", "pu s"),)
+    states = (ACE_INTEGRAL,)
 
     def equations(self, p, x, u, dx, y):
         dx.int = u.ace

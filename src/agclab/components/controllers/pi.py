@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..base import Controller, Param, ParamKind, State
+from .derivative import ACE_INTEGRAL
+from ..base import Controller, Param, ParamKind
 
 __all__ = ["PI"]
 
@@ -13,7 +14,7 @@ class PI(Controller):
     kind_name = "pi"
     KP = Param(0.2, "", "proportional gain", ParamKind.TUNABLE, bounds=(0.0, 2.0))
     KI = Param(0.3, "1/s", "integral gain", ParamKind.TUNABLE, bounds=(0.0, 2.0))
-    states = (State("int", "integral of ACE", "pu s"),)
+    states = (ACE_INTEGRAL,)
 
     def equations(self, p, x, u, dx, y):
         dx.int = u.ace

@@ -6,9 +6,8 @@ one (:mod:`agclab.components.controllers.derivative`).
 
 from __future__ import annotations
 
-from .derivative import DerivativeMode
-from ..base import Controller, Option, Param, ParamKind, State
-from .derivative import FILTER_STATE, derivative
+from ..base import Controller, Option, Param, ParamKind
+from .derivative import ACE_INTEGRAL, FILTER_STATE, DerivativeMode, derivative
 
 __all__ = ["PID"]
 
@@ -25,7 +24,7 @@ class PID(Controller):
                         choices=DerivativeMode)
 
     def state_list(self):
-        s = (State("int", "integral of ACE", "pu s"),)
+        s = (ACE_INTEGRAL,)
         return s + ((FILTER_STATE,) if self.derivative is DerivativeMode.FILTERED else ())
 
     def equations(self, p, x, u, dx, y):

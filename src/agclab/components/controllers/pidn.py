@@ -23,7 +23,8 @@ bounds [0, 2], and N (rad/s), default bounds [1, 200].
 from __future__ import annotations
 
 from .. import expr as E
-from ..base import Controller, Param, ParamKind, State
+from .derivative import ACE_INTEGRAL, FILTERED_DERIVATIVE
+from ..base import Controller, Param, ParamKind
 
 __all__ = ["PIDN"]
 
@@ -56,8 +57,7 @@ class PIDN(Controller):
     KD = Param(0.1, "s", "derivative gain", ParamKind.TUNABLE, bounds=(0.0, 2.0))
     N = Param(100.0, "rad/s", "derivative filter bandwidth", ParamKind.TUNABLE, bounds=(1.0, 200.0),
               low=0.0, low_open=True)
-    states = (State("int", "integral of ACE", "pu s"),
-              State("dflt", "the filtered derivative N s/(s + N) ACE", "pu/s"))
+    states = (ACE_INTEGRAL, FILTERED_DERIVATIVE)
 
     def equations(self, p, x, u, dx, y):
         dx.int = u.ace

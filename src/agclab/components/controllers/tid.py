@@ -24,9 +24,9 @@ Options: ``order``, ``wb``, ``wh``, ``N``, ``derivative``.
 
 from __future__ import annotations
 
-from .derivative import DerivativeMode
+from .derivative import ACE_INTEGRAL, FILTERED_DERIVATIVE, DerivativeMode
 from .. import expr as E
-from ..base import Controller, Param, ParamKind, State
+from ..base import Controller, Param, ParamKind
 from . import oustaloup as O
 
 __all__ = ["TID"]
@@ -74,10 +74,9 @@ class TID(Controller):
         O.check_band(self.order, self.wb, self.wh)
 
     def state_list(self):
-        s = (State("int", "integral of ACE", "pu s"),)
-        s += O.chain_states("t", self.order, "the tilt term s^(-1/n), on ACE")
+        s = (ACE_INTEGRAL, *O.chain_states("t", self.order, "the tilt term s^(-1/n), on ACE"))
         if self.derivative is DerivativeMode.FILTERED:
-            s += (State("dflt", "the filtered derivative N s/(s + N) ACE", "pu/s"),)
+            s += (FILTERED_DERIVATIVE,)
         return s
 
     def derived(self, p):

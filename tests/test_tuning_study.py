@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 import pytest
 
 from agclab import I, load_builtin
@@ -254,6 +255,38 @@ def test_processes_give_the_same_runs(problem, tmp_path):
     b = run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=9, workers=2, out=tmp_path)
     assert strip(a.records()) == strip(b.records())
     assert strip(lines(tmp_path)) == strip(a.records())
+
+
+def test_a_run_pool_serves_several_studies_with_the_same_runs_and_the_same_workers(problem, tmp_path):
+    """A :class:`RunPool` shared by two studies (as ``reproduce`` shares one over its eight
+    configurations): each study's records are the same as with its own processes, and the
+    second study runs on the processes the first one started (nothing is spawned again)."""
+    from agclab.tuning import RunPool
+
+    own = [strip(run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=s, workers=2).records()) for s in (3, 4)]
+    with RunPool(2, generations=False) as pool:
+        real, tasks = pool.executor, []
+
+        class Counting:  # the pool's executor, counting the tasks the studies give it
+            def submit(self, fn, *args, **kwargs):
+                tasks.append(fn)
+                return real.submit(fn, *args, **kwargs)
+
+        pool.executor = Counting()
+        first = strip(run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=3, pool=pool,
+                                out=tmp_path / "a").records())
+        workers = {p.pid for p in psutil.Process().children()}
+        second = strip(run_study(problem, Optimizer.DE, SETTINGS, runs=4, seed=4, pool=pool).records())
+        # the same processes (the two workers and multiprocessing's resource tracker)
+        assert {p.pid for p in psutil.Process().children()} == workers and len(workers) >= 2
+        pool.executor = real
+    assert len(tasks) == 4  # two lockstep groups of two runs per study, on the pool
+    assert [first, second] == own
+    assert strip(lines(tmp_path / "a")) == own[0]
+    with pytest.raises(TuningError, match="pool or dask"):
+        run_study(problem, Optimizer.DE, SETTINGS, runs=1, pool=pool, dask="local")
+    with pytest.raises(TuningError, match="workers"):
+        RunPool(0)
 
 
 @pytest.mark.parametrize("optimizer, settings", [

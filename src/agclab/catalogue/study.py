@@ -270,7 +270,7 @@ def run_catalogue(options: CatalogueOptions):
     import agclab
     from agclab.objectives import Objective
     from agclab.studies.kit import (Progress, config_seed, default_workers, environment, finish, open_out, tune,
-                                    tuned_doc, tuning_stage, utc)
+                                    tuned_doc, tuning_stage, utc, worker_pool)
     from agclab.tuning import DESettings, Optimizer
     from agclab.tuning.study import cpu_count
 
@@ -296,13 +296,13 @@ def run_catalogue(options: CatalogueOptions):
     tuning_wall: dict[str, float] = {}
     compile_s = 0.0
     resumed = 0
-    with tuning_stage(warmer, prog, "responses"):
+    with tuning_stage(warmer, prog, "responses"), worker_pool(o, workers, prog.enabled) as pool:
         for cfg in CONFIGS:
             t0 = time.perf_counter()
             problem = tuned_problems[cfg.key]
             problems[cfg.key] = problem
             cseed = config_seed(o.seed, cfg.key)
-            sr = tune(problem, Optimizer.DE, de, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
+            sr = tune(problem, Optimizer.DE, de, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label), pool)
             tuning_wall[cfg.key] = time.perf_counter() - t0
             prog.configuration_done("catalogue-study", cfg.label, len(tuning_wall), len(CONFIGS), sr.summary,
                                     tuning_wall[cfg.key])

@@ -47,6 +47,7 @@ from agclab.studies.kit import (
     tuned_doc,
     tuning_stage,
     utc,
+    worker_pool,
 )
 
 __all__ = ["Config", "CONFIGS", "MAIN_KEYS", "OBJECTIVE_KEYS", "ReproduceOptions", "StudyData",
@@ -289,14 +290,14 @@ def run_reproduce(options: ReproduceOptions) -> StudyData:
     configs: dict[str, Any] = {}
     studies: dict[str, Any] = {}
     resumed_runs = 0
-    with tuning_stage(warmer, prog, "trajectories"):
+    with tuning_stage(warmer, prog, "trajectories"), worker_pool(o, workers, prog.enabled) as pool:
         for cfg in CONFIGS:
             t0 = time.perf_counter()
             problem = tuned_problems[cfg.key]
             opt = Optimizer.DE if cfg.optimizer == "de" else Optimizer.PSO
             settings = de if opt is Optimizer.DE else pso
             cseed = config_seed(o.seed, cfg.key)
-            sr = tune(problem, opt, settings, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label))
+            sr = tune(problem, opt, settings, o, cseed, out, cfg.key, workers, prog.reporter(cfg.label), pool)
             resumed_runs += sr.resumed
             studies[cfg.key] = sr
             stage_wall["tuning"][cfg.key] = time.perf_counter() - t0

@@ -316,13 +316,14 @@ def _workers(o: StandardsStudyOptions) -> int | None:
     return 1 if o.pop * (o.generations + 1) * o.runs <= 20000 else cpu_count()
 
 
-def _tune(problem, de, o: StandardsStudyOptions, seed: int, out: Path, folder: str):
+def _tune(problem, de, o: StandardsStudyOptions, seed: int, out: Path, folder: str, pool=None):
     from agclab.tuning import Optimizer
     from agclab.tuning.study import StudyError, run_study
 
     try:
         return run_study(problem, Optimizer.DE, de, runs=o.runs, seed=seed, out=out / "runs" / folder,
-                         resume=o.resume, workers=None if o.dask else _workers(o), dask=o.dask)
+                         resume=o.resume, workers=None if (o.dask or pool) else _workers(o), dask=o.dask,
+                         pool=pool)
     except StudyError as exc:
         raise OptionError(f"{folder}: {exc}") from None
 
@@ -373,7 +374,7 @@ def run_standards(options: StandardsStudyOptions):
     import agclab
     from agclab.loads import LoadKind, paper_load
     from agclab.regulation import regulation_load
-    from agclab.studies.kit import StudyData, config_seed
+    from agclab.studies.kit import StudyData, config_seed, worker_pool
     from agclab.standards import bias_mw_per_01hz, l10
     from agclab.tuning import DESettings
     from agclab.tuning.bounds import TuningInputs, apply_to_studies
@@ -408,43 +409,45 @@ def run_standards(options: StandardsStudyOptions):
         cs = structs.compiled(cfg.controller, ts)
         return cs, np.array([cs.layout.vector({k: float(v) for k, v in p.items()}) for p in params_list])
 
-    # phase 1: ITAE on the step, continuous AGC
-    itae: dict[str, Any] = {}
-    itae_sr: dict[str, Any] = {}
-    for k, cfg in enumerate(CONFIGS):
-        t0 = time.perf_counter()
-        folder = phase_key("itae", cfg.key)
-        seed = config_seed(o.seed, folder)
-        sr = _tune(problems[folder], de, o, seed, out, folder)
-        resumed += sr.resumed
-        itae_sr[cfg.key] = sr
-        itae[cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=False)
-        stage["itae_tuning"][cfg.key] = time.perf_counter() - t0
-        b = itae[cfg.key]["best"]["objective"]
-        _say(show, f"ITAE-tuned {k + 1}/{len(CONFIGS)} {cfg.label}: "
-                   + (f"best ITAE {b:.6g}" if b is not None else "no stable run")
-                   + f", {stage['itae_tuning'][cfg.key]:.0f} s")
-
-    # phase 3 (tuned before the scoring so that an interrupted study resumes its runs): CPS1 at each Ts
-    cps1: dict[str, dict[str, Any]] = {}
-    cps1_sr: dict[str, dict[str, Any]] = {}
-    for ts in o.agc_periods:
-        tk = ts_key(ts)
-        cps1[tk], cps1_sr[tk] = {}, {}
-        stage["cps1_tuning"][tk] = {}
+    # one set of worker processes for every tuning of both phases (spawned once)
+    with worker_pool(o, _workers(o), False) as pool:
+        # phase 1: ITAE on the step, continuous AGC
+        itae: dict[str, Any] = {}
+        itae_sr: dict[str, Any] = {}
         for k, cfg in enumerate(CONFIGS):
             t0 = time.perf_counter()
-            folder = phase_key("cps1", cfg.key, ts)
+            folder = phase_key("itae", cfg.key)
             seed = config_seed(o.seed, folder)
-            sr = _tune(problems[folder], de, o, seed, out, folder)
+            sr = _tune(problems[folder], de, o, seed, out, folder, pool)
             resumed += sr.resumed
-            cps1_sr[tk][cfg.key] = sr
-            cps1[tk][cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=True)
-            stage["cps1_tuning"][tk][cfg.key] = time.perf_counter() - t0
-            b = cps1[tk][cfg.key]["best"].get("cps1")
-            _say(show, f"CPS1-tuned at Ts = {ts:g} s {k + 1}/{len(CONFIGS)} {cfg.label}: "
-                       + (f"best CPS1 {b:.6g} %" if b is not None else "no run's best is stable by its verdict")
-                       + f", {stage['cps1_tuning'][tk][cfg.key]:.0f} s")
+            itae_sr[cfg.key] = sr
+            itae[cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=False)
+            stage["itae_tuning"][cfg.key] = time.perf_counter() - t0
+            b = itae[cfg.key]["best"]["objective"]
+            _say(show, f"ITAE-tuned {k + 1}/{len(CONFIGS)} {cfg.label}: "
+                       + (f"best ITAE {b:.6g}" if b is not None else "no stable run")
+                       + f", {stage['itae_tuning'][cfg.key]:.0f} s")
+
+        # phase 3 (tuned before the scoring so that an interrupted study resumes its runs): CPS1 at each Ts
+        cps1: dict[str, dict[str, Any]] = {}
+        cps1_sr: dict[str, dict[str, Any]] = {}
+        for ts in o.agc_periods:
+            tk = ts_key(ts)
+            cps1[tk], cps1_sr[tk] = {}, {}
+            stage["cps1_tuning"][tk] = {}
+            for k, cfg in enumerate(CONFIGS):
+                t0 = time.perf_counter()
+                folder = phase_key("cps1", cfg.key, ts)
+                seed = config_seed(o.seed, folder)
+                sr = _tune(problems[folder], de, o, seed, out, folder, pool)
+                resumed += sr.resumed
+                cps1_sr[tk][cfg.key] = sr
+                cps1[tk][cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=True)
+                stage["cps1_tuning"][tk][cfg.key] = time.perf_counter() - t0
+                b = cps1[tk][cfg.key]["best"].get("cps1")
+                _say(show, f"CPS1-tuned at Ts = {ts:g} s {k + 1}/{len(CONFIGS)} {cfg.label}: "
+                           + (f"best CPS1 {b:.6g} %" if b is not None else "no run's best is stable by its verdict")
+                           + f", {stage['cps1_tuning'][tk][cfg.key]:.0f} s")
 
     # phase 2 and the scores of phase 3: every run's best on the regulation hour, sampled
     t0 = time.perf_counter()

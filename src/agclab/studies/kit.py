@@ -49,11 +49,11 @@ from agclab.metrics import trajectory_metrics
 from agclab.objectives import Objective
 from agclab.simulate import check_time, simulate_trajectories
 from agclab.tuning.bounds import request_args
-from agclab.tuning.study import Reporter, StudyError, cpu_count, run_study
+from agclab.tuning.study import Reporter, RunPool, StudyError, cpu_count, run_study
 from agclab.verdict import loop_verdicts
 
 __all__ = ["Budget", "PAPER_BUDGET", "StudyOptions", "check_int", "resolve_budget", "config_seed", "utc", "num", "Progress", "StudyData", "evaluate", "modal", "convergence", "check_out",
-           "require_study_memory", "open_out", "default_workers", "tune", "tuned_doc", "abort", "environment",
+           "require_study_memory", "open_out", "default_workers", "worker_pool", "tune", "tuned_doc", "abort", "environment",
            "finish"]
 
 
@@ -383,12 +383,27 @@ def default_workers(o) -> int | None:
     return workers
 
 
-def tune(problem, opt, settings, o, seed: int, out: Path, key: str, workers, reporter):
+@contextmanager
+def worker_pool(o, workers: int | None, generations: bool):
+    """The worker processes every configuration of a study runs on (a
+    :class:`~agclab.tuning.study.RunPool`, spawned once; ``generations``: with the queue of
+    per-generation progress), or None where the runs stay in this process (``workers`` 1)
+    or go to Dask."""
+    if o.dask is not None or (workers or cpu_count()) <= 1:
+        yield None
+        return
+    with RunPool(workers or cpu_count(), generations=generations) as pool:
+        yield pool
+
+
+def tune(problem, opt, settings, o, seed: int, out: Path, key: str, workers, reporter, pool=None):
     """One configuration's seeded runs (:func:`agclab.tuning.study.run_study`) in
-    ``out/runs/<key>``; a study error becomes an :class:`OptionError` naming the key."""
+    ``out/runs/<key>``, on ``pool``'s workers when given (:func:`worker_pool`); a study
+    error becomes an :class:`OptionError` naming the key."""
     try:
         return run_study(problem, opt, settings, runs=o.runs, seed=seed, out=out / "runs" / key,
-                         resume=o.resume, workers=None if o.dask else workers, dask=o.dask, reporter=reporter)
+                         resume=o.resume, workers=None if (o.dask or pool) else workers, dask=o.dask,
+                         reporter=reporter, pool=pool)
     except StudyError as exc:
         raise OptionError(f"{key}: {exc}") from None
 

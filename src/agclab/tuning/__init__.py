@@ -45,7 +45,7 @@ from agclab.tuning.optimizer import (
     settings_from_dict,
 )
 from agclab.tuning.problem import Aggregate, TuningProblem, build_problem
-from agclab.tuning.study import StudyError, StudyResult, Summary, derive_seeds, load_study, run_study
+from agclab.tuning.study import RunPool, StudyError, StudyResult, Summary, derive_seeds, load_study, run_study
 from agclab.tuning.compare import Comparison, compare_dirs, compare_values
 from agclab.tuning.pareto import ParetoArchive, ParetoRunResult, knee_index, non_dominated
 from agclab.tuning.study_result import ParetoStudyResult
@@ -91,6 +91,7 @@ __all__ = [
     "derive_seeds",
     "load_study",
     "run_study",
+    "RunPool",
     "Comparison",
     "compare_dirs",
     "compare_values",

@@ -36,7 +36,9 @@ Backends
 --------
 ``workers = 1`` runs in this process with all of the machine's cores for the
 simulator's threads.  ``workers > 1`` (default: one per core) uses a pool of spawned
-processes, each with ``cores // workers`` simulator threads.  Either way the runs go in
+processes, each with ``cores // workers`` simulator threads; a :class:`RunPool` keeps
+such processes for several studies (a multi-configuration study spawns them once, not once
+per configuration).  Either way the runs go in
 lockstep groups (``lockstep``, :mod:`agclab.tuning.lockstep`): the runs of a group share
 one simulator call per generation.  ``dask = ADDRESS`` submits
 each run as a task to a ``distributed`` scheduler; ``dask = "local"`` starts a
@@ -86,6 +88,7 @@ __all__ = [
     "StudyResult",
     "derive_seeds",
     "run_study",
+    "RunPool",
     "load_study",
     "read_runs",
     "cpu_count",
@@ -367,6 +370,7 @@ def run_study(
     reporter: Reporter | None = None,
     lockstep: int | None = None,
     knee_tol: float = 1e-3,
+    pool: "RunPool | None" = None,
 ) -> StudyResult:
     """Run (or resume) a multi-run study.
 
@@ -402,6 +406,10 @@ def run_study(
         Several objectives: the knee is chosen among the front points that are stable and
         end with max |df_i| (Hz) and max |ACE_i| (pu) at most this at the horizon
         (default 1e-3; :meth:`~agclab.tuning.problem.TuningProblem.settle_checks`).
+    pool : RunPool, optional
+        Worker processes to run on instead of spawning ``workers`` new ones (their number
+        is the pool's; not with ``dask``).  The pool outlives the study: a study of
+        several configurations passes the same pool to each.
     lockstep : int, optional
         At most this many runs per lockstep group (default :data:`LOCKSTEP`; 1 = one run
         at a time).  The runs of a group evaluate their generations in one simulator call
@@ -448,6 +456,10 @@ def run_study(
         raise TuningError(f"workers: {workers!r}; need an integer >= 1")
     if workers is not None and dask is not None:
         raise TuningError("choose either workers or dask, not both")
+    if pool is not None and dask is not None:
+        raise TuningError("choose either a worker pool or dask, not both")
+    if pool is not None:
+        workers = pool.workers
     if lockstep is not None and (not isinstance(lockstep, (int, np.integer)) or lockstep < 1):
         raise TuningError(f"lockstep: {lockstep!r}; need an integer >= 1 (runs per group)")
     from agclab._resources import require_study_memory
@@ -515,12 +527,16 @@ def run_study(
                 cores = cpu_count()
                 w = min(cores if workers is None else int(workers), len(pending))
                 size = LOCKSTEP if lockstep is None else int(lockstep)
-                if w <= 1:
+                if w <= 1 and pool is None:
                     q = _DirectQueue(reporter) if reporter.wants_generations else None
                     _run_groups(problem, settings, seeds, pending, size, finished, q)
+                elif pool is not None:
+                    _run_tasks(pool, problem, settings, seeds, pending, max(1, cores // pool.workers),
+                               finished, reporter, size)
                 else:
-                    _run_processes(problem, settings, seeds, pending, w,
-                                   max(1, cores // w), finished, reporter, size)
+                    with RunPool(w, generations=reporter.wants_generations) as own:
+                        _run_tasks(own, problem, settings, seeds, pending, max(1, cores // w),
+                                   finished, reporter, size)
     except BaseException:
         if unsaved[0]:  # Ctrl-C or SIGTERM arrived while runs.jsonl was being written
             _write_runs(folder / "runs.jsonl", records)
@@ -676,21 +692,78 @@ def _run_groups(problem, settings, seeds, pending, size: int, finished, queue) -
                      use_thresholds=use_thr)
 
 
-def _run_processes(problem, settings, seeds, pending, workers, threads, finished,
-                   reporter: Reporter, size: int = 1) -> None:
-    import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+class RunPool:
+    """Spawned worker processes for the runs of one or more studies.
 
-    from agclab._procs import manager as _manager
-    from agclab._procs import watch_parent
+    :func:`run_study` with ``workers > 1`` spawns its processes and stops them at the end;
+    a command that runs several studies one after another (``agclab reproduce``: eight
+    configurations) opens one pool for all of them instead, so that each worker starts
+    Python, imports agclab and loads each kernel once, not once per configuration (about
+    1 s of wall time per configuration on two cores, docs/benchmarks.md).
 
-    ctx = mp.get_context("spawn")  # numba's thread pools are not fork-safe
-    # the workers and the progress manager exit when this process dies, even by kill -9
-    manager = _manager(ctx) if reporter.wants_generations else None
-    q = manager.Queue() if manager is not None else None
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=watch_parent,
-                             initargs=(os.getpid(),))
-    clean = False
+    Use it as a context manager: leaving the block normally waits for the workers to
+    exit; leaving it by an exception (Ctrl-C, SIGTERM, a failed run) terminates them
+    without waiting.  The workers exit when this process dies, even by ``kill -9``.
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes (>= 1).
+    generations : bool
+        Also start the queue that carries per-generation progress from the workers to a
+        :class:`Reporter` (a manager process); without it only finished runs are reported.
+    """
+
+    def __init__(self, workers: int, generations: bool = True):
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        from agclab._procs import manager as _manager
+        from agclab._procs import watch_parent
+
+        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+            raise TuningError(f"workers: {workers!r}; need an integer >= 1")
+        self.workers = int(workers)
+        ctx = mp.get_context("spawn")  # numba's thread pools are not fork-safe
+        self._manager = _manager(ctx) if generations else None
+        self.queue = self._manager.Queue() if self._manager is not None else None
+        self.executor = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx, initializer=watch_parent,
+                                            initargs=(os.getpid(),))
+
+    def close(self, terminate: bool = False) -> None:
+        """Stop the workers: wait for them to exit, or (``terminate``) kill them at once."""
+        try:
+            if terminate:
+                procs = list((getattr(self.executor, "_processes", None) or {}).values())
+                self.executor.shutdown(wait=False, cancel_futures=True)
+                for pr in procs:
+                    try:
+                        pr.terminate()
+                    except Exception:  # pragma: no cover
+                        pass
+            else:
+                self.executor.shutdown(wait=True)
+        finally:
+            if self._manager is not None:
+                self._manager.shutdown()
+                self._manager = None
+
+    def __enter__(self) -> "RunPool":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.close(terminate=exc_type is not None)
+
+
+def _run_tasks(pool: RunPool, problem, settings, seeds, pending, threads, finished,
+               reporter: Reporter, size: int = 1) -> None:
+    """Run the pending runs as lockstep-group tasks on ``pool``'s workers.  On an error or an
+    interrupt, the runs that had finished are passed on and the exception goes on to whoever
+    owns the pool, which stops the workers (:meth:`RunPool.close`; a future cancelled here
+    while its task is already queued to a worker would break the executor's own thread)."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    q = pool.queue if reporter.wants_generations else None
     futs: dict = {}
     written: set[int] = set()
 
@@ -698,13 +771,13 @@ def _run_processes(problem, settings, seeds, pending, workers, threads, finished
         finished(rec)
         written.add(int(rec["run"]))
 
+    clean = False
     try:
         # each task is a lockstep group (one run when size = 1); a group's runs are
         # written together when it finishes
-        groups = _worker_groups(pending, size, workers)
-        for g in groups:
-            futs[ex.submit(run_group_task, problem, settings, [seeds[k] for k in g],
-                           g, threads, q)] = g[0]
+        for g in _worker_groups(pending, size, pool.workers):
+            futs[pool.executor.submit(run_group_task, problem, settings, [seeds[k] for k in g],
+                                      g, threads, q)] = g[0]
         todo = set(futs)
         while todo:
             ready, todo = wait(todo, timeout=0.1, return_when=FIRST_COMPLETED)
@@ -714,21 +787,8 @@ def _run_processes(problem, settings, seeds, pending, workers, threads, finished
                     done(rec)
         clean = True
     finally:
-        if clean:
-            ex.shutdown(wait=True)
-        else:  # interrupted or a run failed: do not wait for the runs still going
-            try:
-                _harvest(futs, written, done)
-            finally:
-                procs = list(getattr(ex, "_processes", {}).values())
-                ex.shutdown(wait=False, cancel_futures=True)
-                for pr in procs:
-                    try:
-                        pr.terminate()
-                    except Exception:  # pragma: no cover
-                        pass
-        if manager is not None:
-            manager.shutdown()
+        if not clean:  # interrupted or a run failed: do not wait for the runs still going
+            _harvest(futs, written, done)
 
 
 def _harvest(futs: Mapping, written: set[int], done) -> None:

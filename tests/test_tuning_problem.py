@@ -157,6 +157,11 @@ def test_pickle_and_describe(fpid):
     # workers receive: 4-9 s of compile for FPID + IPFC, once per cache)
     assert not q.load.times.flags.writeable and not q.load.values.flags.writeable
     assert len(kernel.signatures) == compiled == 1
+    # and the problem's own read-only arrays, and its layout's, stay read-only (as a new one's)
+    for a in (q.lower, q.upper, q.base, q.compiled.layout.lower, q.compiled.layout.upper,
+              q.compiled.layout.default):
+        assert not a.flags.writeable
+    assert np.array_equal(q.lower, fpid.lower) and np.array_equal(q.base, fpid.base)
     d = fpid.describe()
     assert d["names"] == list(fpid.names) and d["objective"] == "itae" and d["horizon"] == H
     assert d["devices"] == ["ipfc1", "ipfc2", "ipfc3"] and d["controllers"] == ["fpid"]

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import ConfigError, OptionError
 
-__all__ = ["check_number", "check_positive", "check_finite", "parse_choice"]
+__all__ = ["check_number", "check_positive", "check_finite", "parse_choice", "restore_frozen"]
 
 E = TypeVar("E", bound=Enum)
 
@@ -64,3 +64,19 @@ def parse_choice(cls: type[E], text: Any, noun: str) -> E:
     except ValueError:
         allowed = ", ".join(str(m.value) for m in cls)
         raise OptionError(f"unknown {noun} {text!r}; allowed: {allowed}") from None
+
+
+def restore_frozen(obj: Any, state: dict, read_only: tuple[str, ...]) -> None:
+    """Unpickle a frozen dataclass: set its fields from ``state``, the arrays named in
+    ``read_only`` read-only again.
+
+    numpy restores every array writable, and pickle restores the fields without
+    ``__post_init__``, which made them read-only.  A class whose instances keep read-only
+    arrays calls this from ``__setstate__``, so that an unpickled copy (a study pool's or a
+    Dask worker's) keeps the instance's promise; for arrays a kernel reads it also keeps
+    numba from compiling a second signature for writable ones.
+    """
+    for name, v in state.items():
+        if name in read_only and isinstance(v, np.ndarray):
+            v.setflags(write=False)
+        object.__setattr__(obj, name, v)

@@ -7,6 +7,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .checks import restore_frozen
 from .errors import ParameterError
 
 __all__ = ["DecisionLayout", "as_population"]
@@ -52,6 +53,9 @@ class DecisionLayout:
             a = np.asarray(getattr(self, f), dtype=float).copy()
             a.setflags(write=False)
             object.__setattr__(self, f, a)
+
+    def __setstate__(self, state):
+        restore_frozen(self, state, ("lower", "upper", "default"))  # read-only after unpickling too
 
     @property
     def size(self) -> int:

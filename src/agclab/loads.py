@@ -28,7 +28,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .checks import parse_choice
+from .checks import parse_choice, restore_frozen
 from .errors import LoadError
 
 __all__ = [
@@ -120,14 +120,11 @@ class LoadScenario:
             object.__setattr__(self, name, a)
 
     def __setstate__(self, state):
-        # unpickling (a study pool's or a Dask worker's copy of a problem) restores the fields
-        # without __post_init__, and numpy restores arrays writable: read-only again, as a new
-        # scenario's, because numba compiles one kernel signature per array flag (a writable
-        # load would compile the whole simulator a second time, 4-9 s for FPID + IPFC)
-        for name, v in state.items():
-            if isinstance(v, np.ndarray):
-                v.setflags(write=False)
-            object.__setattr__(self, name, v)
+        # read-only again after unpickling (a study pool's or a Dask worker's copy of a
+        # problem), as a new scenario's: numba compiles one kernel signature per array flag,
+        # and a writable load would compile the whole simulator a second time (4-9 s for
+        # FPID + IPFC)
+        restore_frozen(self, state, ("times", "values", "slopes"))
 
     @property
     def n_areas(self) -> int:

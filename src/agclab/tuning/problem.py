@@ -48,6 +48,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from agclab.checks import restore_frozen
 from agclab.components import signals
 from agclab.errors import ParameterError
 from agclab.layout import as_population
@@ -276,6 +277,10 @@ class TuningProblem:
             object.__setattr__(cs2, "_kernels", {})
             state["compiled"] = cs2
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # the bounds and the base vector read-only after unpickling too, as __post_init__ made them
+        restore_frozen(self, state, ("lower", "upper", "base"))
 
     # ------------------------------------------------------------------ shape
     @property

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -48,14 +48,16 @@ class DecisionLayout:
     upper: np.ndarray
     default: np.ndarray
 
+    _READ_ONLY: ClassVar[tuple[str, ...]] = ("lower", "upper", "default")
+
     def __post_init__(self):
-        for f in ("lower", "upper", "default"):
+        for f in self._READ_ONLY:
             a = np.asarray(getattr(self, f), dtype=float).copy()
             a.setflags(write=False)
             object.__setattr__(self, f, a)
 
     def __setstate__(self, state):
-        restore_frozen(self, state, ("lower", "upper", "default"))  # read-only after unpickling too
+        restore_frozen(self, state, self._READ_ONLY)  # read-only after unpickling too
 
     @property
     def size(self) -> int:

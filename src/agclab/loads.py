@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
-from typing import Sequence
+from typing import ClassVar, Sequence
 
 import numpy as np
 
@@ -103,6 +103,9 @@ class LoadScenario:
     slopes: np.ndarray
     label: str = "load"
 
+    #: the arrays a scenario keeps read-only (numba reads them; see __setstate__)
+    _READ_ONLY: ClassVar[tuple[str, ...]] = ("times", "values", "slopes")
+
     def __post_init__(self):
         t = np.ascontiguousarray(self.times, dtype=float).reshape(-1)
         v = np.ascontiguousarray(self.values, dtype=float)
@@ -115,7 +118,7 @@ class LoadScenario:
             raise LoadError("load times and values must be finite")
         if np.any(np.diff(t) <= 0):
             raise LoadError("load segment times must be strictly increasing")
-        for name, a in (("times", t), ("values", v), ("slopes", m)):
+        for name, a in zip(self._READ_ONLY, (t, v, m)):
             a.setflags(write=False)
             object.__setattr__(self, name, a)
 
@@ -124,7 +127,7 @@ class LoadScenario:
         # problem), as a new scenario's: numba compiles one kernel signature per array flag,
         # and a writable load would compile the whole simulator a second time (4-9 s for
         # FPID + IPFC)
-        restore_frozen(self, state, ("times", "values", "slopes"))
+        restore_frozen(self, state, self._READ_ONLY)
 
     @property
     def n_areas(self) -> int:

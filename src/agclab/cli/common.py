@@ -31,7 +31,7 @@ __all__ = ["Parser", "one_line", "CONTROLLER_CHOICES", "TUNABLE_CONTROLLER_CHOIC
            "tuning_layers", "display_label", "add_facts_arg", "facts_note", "add_load_csv_mode_arg",
            "load_csv_from_args",
            "add_loop_args", "add_time_args", "add_interconnection_args", "add_parallel_args", "add_tuning_load_args",
-           "command_parser", "print_json", "print_result", "add_study_args"]
+           "command_parser", "public", "print_json", "print_result", "add_study_args"]
 
 
 def _choices(enum) -> tuple[str, ...]:
@@ -353,6 +353,12 @@ def add_study_args(p, *, runs: int | None, runs_help: str, pop: int | None, pop_
     p.add_argument("--resume", action="store_true", help=resume_help)
 
 
+def public(doc: dict) -> dict:
+    """A result document without its in-memory extras (keys that start with ``_``, such as
+    trajectories): what a command prints with ``--json`` and writes as its JSON file."""
+    return {k: v for k, v in doc.items() if not k.startswith("_")}
+
+
 def print_json(doc) -> None:
     """A command's ``--json`` output: ``doc`` as one line of strict JSON (no NaN or inf)."""
     sys.stdout.write(json.dumps(doc, allow_nan=False) + "\n")
@@ -361,12 +367,11 @@ def print_json(doc) -> None:
 def print_result(doc: dict, as_json: bool, human) -> int:
     """Print a command's result document and return the exit status (0).
 
-    With ``--json`` (``as_json``) the document as one line of strict JSON, without its keys
-    that start with ``_`` (in-memory extras such as trajectories); otherwise
-    ``human(doc)`` prints it for a person.
+    With ``--json`` (``as_json``) the document as one line of strict JSON, without its
+    in-memory extras (:func:`public`); otherwise ``human(doc)`` prints it for a person.
     """
     if as_json:
-        print_json({k: v for k, v in doc.items() if not k.startswith("_")})
+        print_json(public(doc))
     else:
         human(doc)
     return 0

@@ -15,7 +15,7 @@ from typing import Any
 
 from ..errors import NetworkError, OptionError
 from .common import add_controller_arg, add_params_args, display_label, finite_or_none
-from .common import command_parser, print_result
+from .common import command_parser, print_result, public
 
 __all__ = ["add_network_parser", "network_command", "cmd_network", "parse_step"]
 
@@ -339,8 +339,7 @@ def _write_rank_out(out: Path, doc, trajs, names) -> None:
         for model in ("reduced", "network"):
             if tr[model] is not None:
                 _csv(out / f"{_safe(ctrl)}_{model}.csv", tr[model], names)
-    atomic_write_text(out / "network.json", json.dumps({k: v for k, v in doc.items() if not k.startswith("_")},
-                                                       indent=2, allow_nan=False) + "\n")
+    atomic_write_text(out / "network.json", json.dumps(public(doc), indent=2, allow_nan=False) + "\n")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -420,8 +419,7 @@ def _write_out(out: Path, doc, red, net, names) -> None:
     make_out_dir(out)
     _csv(out / "reduced.csv", red, names)
     _csv(out / "network.csv", net, names)
-    atomic_write_text(out / "network.json", json.dumps({k: v for k, v in doc.items() if not k.startswith("_")},
-                                                       indent=2, allow_nan=False) + "\n")
+    atomic_write_text(out / "network.json", json.dumps(public(doc), indent=2, allow_nan=False) + "\n")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -501,9 +499,7 @@ def cmd_network(args) -> int:
                     if "ranking" in doc else "reduced.csv, network.csv, network.json, <area>.png, report.md")
             print(f"wrote {args.out}/{what}")
 
-    doc = network_command(args)
-    doc.pop("_trajectories", None)
-    return print_result(doc, args.json, human)
+    return print_result(network_command(args), args.json, human)
 
 
 def add_network_parser(sub) -> argparse.ArgumentParser:

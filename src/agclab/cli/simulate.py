@@ -12,7 +12,7 @@ from ..errors import OptionError
 from .common import (LOAD_CHOICES, add_interconnection_args, add_load_csv_mode_arg, add_loop_args, add_time_args,
                      add_units_arg, controller_label, controllers_from_args, display_label, finite_or_none,
                      load_from_args, params_from_args, parse_band, plant_from_args, system_from_args, units_from_args)
-from .common import command_parser, print_result
+from .common import command_parser, print_result, public
 
 __all__ = ["add_simulate_parser", "simulate_command", "cmd_simulate"]
 
@@ -242,8 +242,7 @@ def _write_out(out: Path, tr, doc, units) -> None:
 
     make_out_dir(out)
     tr.to_csv(out / "trajectories.csv", 0, units)
-    atomic_write_text(out / "metrics.json", json.dumps({k: v for k, v in doc.items() if not k.startswith("_")},
-                                                      indent=2, allow_nan=False) + "\n")
+    atomic_write_text(out / "metrics.json", json.dumps(public(doc), indent=2, allow_nan=False) + "\n")
     from ..plotting import response_plot
 
     groups = ("df", "tie", "ace") + tuple(g for g in ("storage", "sources") if tr.meta.get(g))
@@ -316,9 +315,7 @@ def cmd_simulate(args) -> int:
         if args.out:
             print(f"wrote {args.out}/trajectories.csv, metrics.json, response.png/.svg")
 
-    doc = simulate_command(args)
-    doc.pop("_trajectory", None)
-    return print_result(doc, args.json, human)
+    return print_result(simulate_command(args), args.json, human)
 
 
 def add_simulate_parser(sub) -> argparse.ArgumentParser:

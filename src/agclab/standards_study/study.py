@@ -45,7 +45,8 @@ import numpy as np
 
 from agclab.components import signals
 from agclab.errors import OptionError
-from agclab.studies.kit import PAPER_BUDGET, Budget, StudyOptions, check_int, flag_if_changed, num
+from agclab.studies.kit import (PAPER_BUDGET, Budget, StudyOptions, check_int, default_workers, flag_if_changed,
+                               num)
 from agclab.standards_study.configs import CONFIGS, TUNED, Config, phase_key, ts_key
 
 __all__ = ["StandardsStudyOptions", "run_standards", "score_vectors", "problem_of", "SCHEMA_ID", "QUICK", "FULL",
@@ -306,23 +307,13 @@ def _open_out(o: StandardsStudyOptions) -> Path:
     return open_out(o, _require_memory)
 
 
-def _workers(o: StandardsStudyOptions) -> int | None:
-    """``--workers``, or: in-process runs (the simulator's threads use every core) for small
-    budgets, one process per core for large ones."""
-    from agclab.tuning.study import cpu_count
-
-    if o.workers is not None or o.dask is not None:
-        return o.workers
-    return 1 if o.pop * (o.generations + 1) * o.runs <= 20000 else cpu_count()
-
-
 def _tune(problem, de, o: StandardsStudyOptions, seed: int, out: Path, folder: str, pool=None):
     from agclab.tuning import Optimizer
     from agclab.tuning.study import StudyError, run_study
 
     try:
         return run_study(problem, Optimizer.DE, de, runs=o.runs, seed=seed, out=out / "runs" / folder,
-                         resume=o.resume, workers=None if (o.dask or pool) else _workers(o), dask=o.dask,
+                         resume=o.resume, workers=None if o.dask else default_workers(o), dask=o.dask,
                          pool=pool)
     except StudyError as exc:
         raise OptionError(f"{folder}: {exc}") from None
@@ -410,7 +401,7 @@ def run_standards(options: StandardsStudyOptions):
         return cs, np.array([cs.layout.vector({k: float(v) for k, v in p.items()}) for p in params_list])
 
     # one set of worker processes for every tuning of both phases (spawned once)
-    with worker_pool(o, _workers(o), False) as pool:
+    with worker_pool(o, default_workers(o), False) as pool:
         # phase 1: ITAE on the step, continuous AGC
         itae: dict[str, Any] = {}
         itae_sr: dict[str, Any] = {}
@@ -528,7 +519,7 @@ def run_standards(options: StandardsStudyOptions):
                                      + sum(d["wall_s"] for t in cps1.values() for d in t.values())),
             "compile_s_sum": float(sum(d["compile_s"] for d in itae.values())
                                    + sum(d["compile_s"] for t in cps1.values() for d in t.values())),
-            "workers": None if o.dask else _workers(o), "dask": o.dask,
+            "workers": default_workers(o), "dask": o.dask,
             "command": "agclab standards-study " + " ".join(shlex.quote(a) for a in _argv_of(o)),
         },
     }

@@ -389,10 +389,11 @@ def worker_pool(o, workers: int | None, generations: bool):
     :class:`~agclab.tuning.study.RunPool`, spawned once; ``generations``: with the queue of
     per-generation progress), or None where the runs stay in this process (``workers`` 1)
     or go to Dask."""
-    if o.dask is not None or (workers or cpu_count()) <= 1:
+    n = workers or cpu_count()
+    if o.dask is not None or n <= 1:
         yield None
         return
-    with RunPool(workers or cpu_count(), generations=generations) as pool:
+    with RunPool(n, generations=generations) as pool:
         yield pool
 
 
@@ -402,7 +403,7 @@ def tune(problem, opt, settings, o, seed: int, out: Path, key: str, workers, rep
     error becomes an :class:`OptionError` naming the key."""
     try:
         return run_study(problem, opt, settings, runs=o.runs, seed=seed, out=out / "runs" / key,
-                         resume=o.resume, workers=None if (o.dask or pool) else workers, dask=o.dask,
+                         resume=o.resume, workers=None if o.dask else workers, dask=o.dask,
                          reporter=reporter, pool=pool)
     except StudyError as exc:
         raise OptionError(f"{key}: {exc}") from None

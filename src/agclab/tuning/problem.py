@@ -44,7 +44,7 @@ import enum
 import hashlib
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -156,6 +156,8 @@ class TuningProblem:
     upper: np.ndarray = field(init=False)
     columns: np.ndarray = field(init=False)
     base: np.ndarray = field(init=False)
+    #: the derived arrays kept read-only (here and after unpickling, __setstate__)
+    _READ_ONLY: ClassVar[tuple[str, ...]] = ("lower", "upper", "base")
 
     def __post_init__(self) -> None:
         Objective = _objective_enum()
@@ -252,14 +254,12 @@ class TuningProblem:
                     )
                 if not (isinstance(v, (int, float)) and math.isfinite(float(v))):
                     raise TuningError(f"plants[{k}]: {n!r} = {v!r}; need a finite number")
-        for a in (lo, hi, base):
+        for name, a in zip(self._READ_ONLY, (lo, hi, base)):
             a.setflags(write=False)
+            object.__setattr__(self, name, a)
         object.__setattr__(self, "plants", plants)
         object.__setattr__(self, "names", names)
-        object.__setattr__(self, "lower", lo)
-        object.__setattr__(self, "upper", hi)
         object.__setattr__(self, "columns", cols_a)
-        object.__setattr__(self, "base", base)
         # validate time grid early (raises ParameterError)
         from agclab.simulate import check_time
 
@@ -280,7 +280,7 @@ class TuningProblem:
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         # the bounds and the base vector read-only after unpickling too, as __post_init__ made them
-        restore_frozen(self, state, ("lower", "upper", "base"))
+        restore_frozen(self, state, self._READ_ONLY)
 
     # ------------------------------------------------------------------ shape
     @property

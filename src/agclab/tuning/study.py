@@ -51,6 +51,7 @@ import json
 import math
 import os
 import time
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -530,12 +531,10 @@ def run_study(
                 if w <= 1 and pool is None:
                     q = _DirectQueue(reporter) if reporter.wants_generations else None
                     _run_groups(problem, settings, seeds, pending, size, finished, q)
-                elif pool is not None:
-                    _run_tasks(pool, problem, settings, seeds, pending, max(1, cores // pool.workers),
-                               finished, reporter, size)
-                else:
-                    with RunPool(w, generations=reporter.wants_generations) as own:
-                        _run_tasks(own, problem, settings, seeds, pending, max(1, cores // w),
+                else:  # on the given pool, or on this study's own
+                    with nullcontext(pool) if pool is not None else \
+                            RunPool(w, generations=reporter.wants_generations) as runner:
+                        _run_tasks(runner, problem, settings, seeds, pending, max(1, cores // runner.workers),
                                    finished, reporter, size)
     except BaseException:
         if unsaved[0]:  # Ctrl-C or SIGTERM arrived while runs.jsonl was being written

@@ -2,6 +2,11 @@
 
     python benchmarks/bench_catalogue.py [--pop 2000] [--rounds 7] [--controllers fopid,tid,pidn,fpid3]
     python benchmarks/bench_catalogue.py --quick        # P = 400, 3 rounds
+    python benchmarks/bench_catalogue.py --controllers fopid,fopid:order=2,tid:order=2
+
+A controller may carry options (``kind:name=value``, several joined by ``+``: see
+:func:`parse_kind`): the Oustaloup ``order`` is how a user trades the fractional operator's
+accuracy for speed (docs/catalogue.md).
 
 Every controller runs with the IPFC on the seed-paper plant (spec sections 1-4), the step
 load, 50 s at dt = 0.01 s (5000 RK4 steps), on one thread (``threads=1``), through
@@ -41,6 +46,21 @@ def population(cs, load, P: int, seed: int = 0) -> tuple[np.ndarray, float]:
     return np.tile(ok, (reps, 1))[:P], ok.shape[0] / X.shape[0]
 
 
+def parse_kind(text: str):
+    """``"fopid"`` or ``"fopid:order=2"`` (options ``name=value`` joined by ``+``) -> the
+    controller spec and its label."""
+    kind, _, opts = text.partition(":")
+    options = {}
+    for item in filter(None, opts.split("+")):
+        name, _, value = item.partition("=")
+        try:
+            options[name] = int(value)
+        except ValueError:
+            options[name] = float(value)
+    cls = ag.controller_class(kind)
+    return (ag.ControllerSpec(cls, options=options) if options else cls), text
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pop", type=int, default=2000)
@@ -56,7 +76,8 @@ def main(argv=None) -> int:
     load = ag.paper_load(ag.LoadKind.STEP)
     runs = {}
     for k in kinds:
-        cs = ag.compile_system(seed, ag.controller_class(k), facts=True)
+        spec, _ = parse_kind(k)
+        cs = ag.compile_system(seed, spec, facts=True)
         X, frac = population(cs, load, a.pop)
         ag.simulate_population(cs, X[:8], load, threads=1)        # compile / load the kernel
         runs[k] = (cs, X, frac)
@@ -72,12 +93,13 @@ def main(argv=None) -> int:
     base = float(np.median(times[BASE]))
     print(f"seed-paper + IPFC, step load, 50 s at dt = 0.01, P = {a.pop}, one thread, "
           f"{a.rounds} alternating rounds (medians)")
-    print(f"{'controller':<12}{'states':>7}{'params':>7}{'stable draws':>14}{'median s':>10}"
+    w = max(12, max(len(k) for k in kinds) + 8)
+    print(f"{'controller':<{w}}{'states':>7}{'params':>7}{'stable draws':>14}{'median s':>10}"
           f"{'sims/s/core':>13}{'speed vs fpid':>15}")
     for k in kinds:
         cs, X, frac = runs[k]
         m = float(np.median(times[k]))
-        print(f"{k + ' + ipfc':<12}{len(cs.state_names):>7}{cs.layout.size:>7}{frac:>14.2f}{m:>10.3f}"
+        print(f"{k + ' + ipfc':<{w}}{len(cs.state_names):>7}{cs.layout.size:>7}{frac:>14.2f}{m:>10.3f}"
               f"{a.pop / m:>13.0f}{base / m:>15.3f}   (range {min(times[k]):.3f}-{max(times[k]):.3f} s)")
     return 0
 

@@ -77,3 +77,54 @@ def test_report_figures_from_synthetic_data(tmp_path):
     for k, f in enumerate((f1, f2, f3, f4, f5, f6)):
         pl.save_figure(f, tmp_path / f"f{k}", formats=("png",))
         assert (tmp_path / f"f{k}.png").stat().st_size > 5000
+
+
+def _figure_set(n):
+    """``n`` small, different figures (a line of slope k each)."""
+    t = np.linspace(0.0, 10.0, 400)
+    return [pl.overlay_plot(t, [{"y": k * np.sin(t), "label": f"k = {k}", "color": "C0"}], ylabel="Δf (Hz)",
+                            title=f"figure {k}") for k in range(1, n + 1)]
+
+
+def _files(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_save_figures_on_two_processes_writes_the_bytes_one_process_writes(tmp_path):
+    """save_figures with a forked child (every second figure) gives the same files, byte for
+    byte, as saving them all here; and an SVG is the same bytes in another process (the
+    element ids are hashed with a fixed salt, not a random one)."""
+    figs = _figure_set(5)
+    one, two = tmp_path / "one", tmp_path / "two"
+    pl.save_figures([(f, one / f"fig{i}") for i, f in enumerate(figs)], processes=1)
+    pl.save_figures([(f, two / f"fig{i}") for i, f in enumerate(figs)], processes=2)
+    a, b = _files(one), _files(two)
+    assert sorted(a) == [f"fig{i}.{x}" for i in range(5) for x in ("png", "svg")]
+    assert a == b
+
+
+def test_save_figures_saves_a_failed_childs_share_itself(tmp_path, monkeypatch):
+    """If the child cannot save its figures (here it exits 1 at once), this process saves
+    them: every figure is written, and the same as saved here."""
+    import os
+
+    monkeypatch.setattr(pl, "_save_in_child", lambda *a: os._exit(1))
+    figs = _figure_set(4)
+    pl.save_figures([(f, tmp_path / "two" / f"fig{i}") for i, f in enumerate(figs)], processes=2)
+    pl.save_figures([(f, tmp_path / "one" / f"fig{i}") for i, f in enumerate(figs)], processes=1)
+    assert _files(tmp_path / "two") == _files(tmp_path / "one")
+    assert len(_files(tmp_path / "two")) == 8
+
+
+def test_figure_set_keeps_the_order_and_the_references(tmp_path):
+    """FigureSet.add keeps each figure's id, title and caption in the order added; save
+    writes figures/<id>.png and .svg under the root and returns the references."""
+    fs = pl.FigureSet(tmp_path, ("png", "svg"))
+    for i, f in enumerate(_figure_set(4)):
+        fs.add(f"f{i}", f"Figure {i}", f"caption {i}", f)
+    refs = fs.save()
+    assert list(refs) == ["f0", "f1", "f2", "f3"]
+    assert [(r.title, r.caption, r.png, r.svg) for r in refs.values()] == [
+        (f"Figure {i}", f"caption {i}", f"figures/f{i}.png", f"figures/f{i}.svg") for i in range(4)]
+    assert sorted(p.name for p in (tmp_path / "figures").iterdir()) == sorted(
+        f"f{i}.{x}" for i in range(4) for x in ("png", "svg"))

@@ -2,7 +2,8 @@
 
 Every function returns a :class:`matplotlib.figure.Figure` (built without pyplot's
 global state, so it is safe in worker processes and tests) and, given ``path``, also
-saves it.  :func:`save_figure` writes PNG and SVG side by side.
+saves it.  :func:`save_figure` writes PNG and SVG side by side; :func:`save_figures` (and a
+report's :class:`FigureSet`) saves many, on two cores where there are two.
 
 Colours: one colour per controller throughout a report (:data:`CONTROLLER_COLORS`,
 keyed by the reproduce study's configuration keys); signals of one controller are told
@@ -11,6 +12,8 @@ apart by line style (area 1 solid, area 2 dashed, area 3 dotted).
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -28,6 +31,8 @@ __all__ = [
     "color_for",
     "signal_label",
     "save_figure",
+    "save_figures",
+    "FigureSet",
     "response_plot",
     "overlay_plot",
     "convergence_plot",
@@ -101,8 +106,12 @@ def signal_label(name: str) -> str:
 def save_figure(fig, base: str | Path, formats: Sequence[str] = ("png", "svg"), dpi: int = 110) -> list[Path]:
     """Save ``fig`` as ``base.png``, ``base.svg`` ...; returns the paths written.
 
-    SVG files carry no date, so the same figure gives the same file.
+    The files carry no date or software version, and the SVG's element ids are hashed
+    with a fixed salt (matplotlib's ``svg.hashsalt``, else a random one per element), so
+    the same figure gives the same bytes in any process.
     """
+    import matplotlib
+
     from ._io import atomic_path, make_out_dir
 
     base = Path(base)
@@ -111,10 +120,113 @@ def save_figure(fig, base: str | Path, formats: Sequence[str] = ("png", "svg"), 
     for fmt in formats:
         p = base.with_suffix("." + fmt)
         kw = {"metadata": {"Date": None}} if fmt == "svg" else {"metadata": {"Software": None}} if fmt == "png" else {}
-        with atomic_path(p) as tmp:  # never a half-written figure
+        with atomic_path(p) as tmp, matplotlib.rc_context({"svg.hashsalt": "agclab"}):  # never a half-written figure
             fig.savefig(tmp, format=fmt, dpi=dpi, bbox_inches="tight", **kw)
         out.append(p)
     return out
+
+
+def _figure_processes(n: int) -> int:
+    """Processes :func:`save_figures` uses by default for ``n`` figures: 2 on Linux with two
+    cores or more and at least 4 figures, else 1."""
+    if n < 4 or not sys.platform.startswith("linux"):
+        return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def _save_in_child(items, formats, dpi) -> None:
+    """A forked child's share of :func:`save_figures`; exits 0 when every file is written."""
+    import signal
+
+    try:  # the parent's stop signals and their wake-up pipe are the parent's, not this child's
+        signal.set_wakeup_fd(-1)
+        for s_ in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(s_, signal.SIG_DFL)
+    except (ValueError, OSError):  # pragma: no cover - not the main thread
+        pass
+    try:
+        for fig, base in items:
+            save_figure(fig, base, formats=formats, dpi=dpi)
+    except BaseException:  # the parent saves this share again (atomic files: none half-written)
+        os._exit(1)
+    os._exit(0)
+
+
+def save_figures(items: Sequence[tuple], formats: Sequence[str] = ("png", "svg"), dpi: int = 110,
+                 processes: int | None = None) -> None:
+    """Save many figures, ``items`` a sequence of ``(fig, base)`` as :func:`save_figure` takes.
+
+    Saving is most of a report's figure time (drawing each figure for its tight bounding box
+    and again for each format), and it is independent per figure: with ``processes = 2``
+    (the default on Linux with two cores or more and at least 4 figures) a forked child
+    saves every second figure while this process saves the others.  The child inherits the
+    built figures (nothing is pickled), exits with its parent (:func:`agclab._procs.run_child`)
+    and writes the same bytes this process would; if it fails, this process saves its share
+    too, so every figure is written either way.
+
+    Parameters
+    ----------
+    items : sequence of (Figure, path)
+    formats : sequence of str
+    dpi : int
+    processes : int, optional
+        1 saves everything here; 2 splits the figures with one forked child.
+    """
+    items = list(items)
+    n = _figure_processes(len(items)) if processes is None else max(1, int(processes))
+    if n < 2 or len(items) < 2:
+        for fig, base in items:
+            save_figure(fig, base, formats=formats, dpi=dpi)
+        return
+    import multiprocessing as mp
+
+    from ._procs import run_child
+
+    mine, theirs = items[0::2], items[1::2]
+    child = mp.get_context("fork").Process(
+        target=run_child, args=(os.getpid(), _save_in_child, theirs, tuple(formats), dpi), daemon=True)
+    child.start()
+    try:
+        for fig, base in mine:
+            save_figure(fig, base, formats=formats, dpi=dpi)
+    except BaseException:
+        child.kill()
+        child.join()
+        raise
+    child.join()
+    if child.exitcode != 0:
+        for fig, base in theirs:
+            save_figure(fig, base, formats=formats, dpi=dpi)
+
+
+class FigureSet:
+    """The figures of a report, added as they are built and saved together.
+
+    ``add(fid, title, caption, fig)`` keeps the figure for ``<root>/figures/<fid>.<format>``;
+    :meth:`save` writes them all (:func:`save_figures`) and returns the report's
+    :class:`~agclab.report.doc.FigureRef` by id, in the order they were added.
+    """
+
+    def __init__(self, root: str | Path, formats: Sequence[str] = ("png", "svg")):
+        from .report.doc import FigureRef
+
+        self._ref = FigureRef
+        self.root = Path(root)
+        self.formats = tuple(formats)
+        self.items: list[tuple] = []
+        self.refs: dict = {}
+
+    def add(self, fid: str, title: str, caption: str, fig) -> None:
+        self.items.append((fig, self.root / "figures" / fid))
+        self.refs[fid] = self._ref(fid, title, caption)
+
+    def save(self, processes: int | None = None) -> dict:
+        save_figures(self.items, self.formats, processes=processes)
+        return dict(self.refs)
 
 
 def _finish(fig, path):

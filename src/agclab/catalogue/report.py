@@ -40,11 +40,8 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
     cf = R["configurations"]
     tr = data.traces
     n = R["settings"]["runs"]
-    figs: dict[str, FigureRef] = {}
-
-    def add(fid, title, caption, fig):
-        pl.save_figure(fig, root / "figures" / fid, formats=formats)
-        figs[fid] = FigureRef(fid, title, caption)
+    figs = pl.FigureSet(root, formats)  # saved together at the end, on two cores
+    add = figs.add
 
     def short(k):
         from agclab.catalogue.study import CONFIG_BY_KEY
@@ -108,7 +105,7 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
             "style: area or line.",
             pl.response_plot(tr[c.key], labels=[""], colors=[COLORS[c.key]], groups=groups,
                              title=cf[c.key]["label"]))
-    return figs
+    return figs.save()
 
 
 def _document(doc: Document, R: dict, S: dict, figs: dict[str, FigureRef]) -> None:

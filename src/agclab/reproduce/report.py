@@ -98,24 +98,15 @@ def _paper_gain_names(rep, controller) -> dict:
 # --------------------------------------------------------------------------- figures
 
 
-def _save(fig, root: Path, fid: str, formats) -> None:
-    from agclab.plotting import save_figure
-
-    save_figure(fig, root / "figures" / fid, formats=formats)
-
-
 def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
     from agclab import plotting as pl
 
     R = data.results
     cf = R["configurations"]
     tr = data.traces
-    figs: dict[str, FigureRef] = {}
+    figs = pl.FigureSet(root, formats)  # saved together at the end, on two cores
+    add = figs.add
     present = [k for k in MAIN_KEYS if k in tr]
-
-    def add(fid, title, caption, fig):
-        _save(fig, root, fid, formats)
-        figs[fid] = FigureRef(fid, title, caption)
 
     # Figures 5-10: step responses of the four tuned controllers
     sig_fig = [("fig05_df1", "df1"), ("fig06_df2", "df2"), ("fig07_df3", "df3"), ("fig08_ace1", "ace1"),
@@ -223,7 +214,7 @@ def _figures(data: StudyData, root: Path, formats) -> dict[str, FigureRef]:
         "Δf settles at -(ΣPL)/(Σβ) = -0.2431 Hz and ACE_i at -PL_i (spec section 1).",
         pl.response_plot(tr["none"], labels=["no control"], colors=[_color("none")]))
     import matplotlib.pyplot as _  # noqa: F401  (figures were built without pyplot; nothing to close)
-    return figs
+    return figs.save()
 
 
 # --------------------------------------------------------------------------- document

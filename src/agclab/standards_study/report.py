@@ -36,11 +36,8 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
     R = data.results
     S = R["settings"]
     names = R["configurations"]
-    figs: dict[str, FigureRef] = {}
-
-    def add(fid, title, caption, fig):
-        pl.save_figure(fig, root / "figures" / fid, formats=formats)
-        figs[fid] = FigureRef(fid, title, caption)
+    figs = pl.FigureSet(root, formats)  # saved together at the end, on two cores
+    add = figs.add
 
     for ts in S["agc_periods_s"]:
         tk = ts_key(ts)
@@ -115,7 +112,7 @@ def _figures(data, root: Path, formats) -> dict[str, FigureRef]:
             l10 = max(S["l10_mw"].values())
         add(f"l10_{tk}", f"10-minute average ACE against L10 at T_s = {ts:g} s", cap,
             pl.l10_plot(groups, l10=l10, title=f"|10-minute ACE| vs L10, T_s = {ts:g} s"))
-    return figs
+    return figs.save()
 
 
 def _document(doc: Document, R: dict, S: dict, figs: dict[str, FigureRef]) -> None:

@@ -57,7 +57,7 @@ def _figures(R: dict, root: Path, formats: Sequence[str]) -> dict[str, FigureRef
     from agclab import plotting as pl
 
     obj = R["problem"].get("objective", "objective").upper()
-    figs: dict[str, FigureRef] = {}
+    figs = pl.FigureSet(root, formats)  # saved together at the end, on two cores
     ev = R["curve_evaluations"]
     series, samples, walls = [], [], []
     for i, o in enumerate(R["optimizers"]):
@@ -70,10 +70,7 @@ def _figures(R: dict, root: Path, formats: Sequence[str]) -> dict[str, FigureRef
                         "values": [_inf(r["objective"]) for r in o["runs"]]})
         walls.append({"label": o["label"], "color": col, "values": [r["wall_s"] for r in o["runs"]]})
 
-    def add(fid, title, caption, fig):
-        pl.save_figure(fig, root / "figures" / fid, formats=formats)
-        figs[fid] = FigureRef(fid, title, caption)
-
+    add = figs.add
     n = R["runs"]
     conv = pl.convergence_plot(series, ylabel=f"best {obj} so far", xlabel="evaluations",
                                title=f"Best-so-far {obj}: median and IQR over {n} runs, "
@@ -95,7 +92,7 @@ def _figures(R: dict, root: Path, formats: Sequence[str]) -> dict[str, FigureRef
         "Each run's wall time (s), simulator included; with lockstep groups (--lockstep > 1) a run's "
         "time is its group's.",
         pl.runs_boxplot(walls, ylabel="wall time per run (s)", log=False, title="Wall time per run"))
-    return figs
+    return figs.save()
 
 
 def _test_verdict(t: dict, differ: str) -> str:

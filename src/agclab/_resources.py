@@ -1,5 +1,8 @@
 """What a request needs against what the machine has: refuse before any work starts.
 
+The machine's cores: :func:`usable_cores`, the one count the simulator's threads, a study's
+worker processes and a report's figure processes start from.
+
 Memory is estimated from the shapes of the arrays a request allocates (trajectories
 ``N x n_signals x P`` doubles, coefficient matrices, Monte Carlo samples, a study's run
 histories) and compared with the memory this process may still use: the machine's
@@ -21,7 +24,15 @@ from pathlib import Path
 from .errors import ResourceError
 
 __all__ = ["FRACTION", "available_memory", "memory_budget", "require_memory", "fmt_bytes",
-           "parse_bytes", "DOUBLE"]
+           "parse_bytes", "DOUBLE", "usable_cores"]
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity on Linux, else the machine's count)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return max(1, os.cpu_count() or 1)
+
 
 #: Bytes of one float64.
 DOUBLE = 8

@@ -19,6 +19,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from .report.doc import FigureRef
 from .units import Units
 
 __all__ = [
@@ -129,13 +130,11 @@ def save_figure(fig, base: str | Path, formats: Sequence[str] = ("png", "svg"), 
 def _figure_processes(n: int) -> int:
     """Processes :func:`save_figures` uses by default for ``n`` figures: 2 on Linux with two
     cores or more and at least 4 figures, else 1."""
+    from ._resources import usable_cores
+
     if n < 4 or not sys.platform.startswith("linux"):
         return 1
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        cores = os.cpu_count() or 1
-    return 2 if cores >= 2 else 1
+    return 2 if usable_cores() >= 2 else 1
 
 
 def _save_in_child(items, formats, dpi) -> None:
@@ -212,9 +211,6 @@ class FigureSet:
     """
 
     def __init__(self, root: str | Path, formats: Sequence[str] = ("png", "svg")):
-        from .report.doc import FigureRef
-
-        self._ref = FigureRef
         self.root = Path(root)
         self.formats = tuple(formats)
         self.items: list[tuple] = []
@@ -222,7 +218,7 @@ class FigureSet:
 
     def add(self, fid: str, title: str, caption: str, fig) -> None:
         self.items.append((fig, self.root / "figures" / fid))
-        self.refs[fid] = self._ref(fid, title, caption)
+        self.refs[fid] = FigureRef(fid, title, caption)
 
     def save(self, processes: int | None = None) -> dict:
         save_figures(self.items, self.formats, processes=processes)

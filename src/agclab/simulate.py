@@ -17,6 +17,7 @@ import numpy as np
 
 from .kernel import BLOCK, SUB_BLOCK, Status, get_kernels
 from .compiled import CompiledSystem
+from ._resources import usable_cores
 from .errors import ParameterError
 from .loads import LoadScenario
 from .objectives import N_OBJECTIVES, Objective
@@ -169,11 +170,8 @@ def _announce_compile(cs: CompiledSystem, kernel) -> None:
 
 
 def default_threads() -> int:
-    """Cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
+    """Cores this process may run on (:func:`agclab._resources.usable_cores`)."""
+    return usable_cores()
 
 
 def _chunks(P: int, threads: int | None) -> list[tuple[int, int]]:

@@ -307,18 +307,6 @@ def _open_out(o: StandardsStudyOptions) -> Path:
     return open_out(o, _require_memory)
 
 
-def _tune(problem, de, o: StandardsStudyOptions, seed: int, out: Path, folder: str, pool=None):
-    from agclab.tuning import Optimizer
-    from agclab.tuning.study import StudyError, run_study
-
-    try:
-        return run_study(problem, Optimizer.DE, de, runs=o.runs, seed=seed, out=out / "runs" / folder,
-                         resume=o.resume, workers=None if o.dask else default_workers(o), dask=o.dask,
-                         pool=pool)
-    except StudyError as exc:
-        raise OptionError(f"{folder}: {exc}") from None
-
-
 def _tuning_doc(problem, sr, seed: int, folder: str, cps1: bool) -> dict:
     """A tuning's entry in ``results.json`` (``cps1``: the objective is -CPS1 and the
     readable ``"cps1"`` values are given beside it)."""
@@ -365,9 +353,9 @@ def run_standards(options: StandardsStudyOptions):
     import agclab
     from agclab.loads import LoadKind, paper_load
     from agclab.regulation import regulation_load
-    from agclab.studies.kit import StudyData, config_seed, worker_pool
+    from agclab.studies.kit import StudyData, config_seed, tune, worker_pool
     from agclab.standards import bias_mw_per_01hz, l10
-    from agclab.tuning import DESettings
+    from agclab.tuning import DESettings, Optimizer
     from agclab.tuning.bounds import TuningInputs, apply_to_studies
     from agclab.tuning.study import cpu_count
 
@@ -401,7 +389,8 @@ def run_standards(options: StandardsStudyOptions):
         return cs, np.array([cs.layout.vector({k: float(v) for k, v in p.items()}) for p in params_list])
 
     # one set of worker processes for every tuning of both phases (spawned once)
-    with worker_pool(o, default_workers(o), False) as pool:
+    workers = default_workers(o)
+    with worker_pool(o, workers, False) as pool:
         # phase 1: ITAE on the step, continuous AGC
         itae: dict[str, Any] = {}
         itae_sr: dict[str, Any] = {}
@@ -409,7 +398,7 @@ def run_standards(options: StandardsStudyOptions):
             t0 = time.perf_counter()
             folder = phase_key("itae", cfg.key)
             seed = config_seed(o.seed, folder)
-            sr = _tune(problems[folder], de, o, seed, out, folder, pool)
+            sr = tune(problems[folder], Optimizer.DE, de, o, seed, out, folder, workers, None, pool)
             resumed += sr.resumed
             itae_sr[cfg.key] = sr
             itae[cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=False)
@@ -430,7 +419,7 @@ def run_standards(options: StandardsStudyOptions):
                 t0 = time.perf_counter()
                 folder = phase_key("cps1", cfg.key, ts)
                 seed = config_seed(o.seed, folder)
-                sr = _tune(problems[folder], de, o, seed, out, folder, pool)
+                sr = tune(problems[folder], Optimizer.DE, de, o, seed, out, folder, workers, None, pool)
                 resumed += sr.resumed
                 cps1_sr[tk][cfg.key] = sr
                 cps1[tk][cfg.key] = _tuning_doc(problems[folder], sr, seed, folder, cps1=True)
@@ -519,7 +508,7 @@ def run_standards(options: StandardsStudyOptions):
                                      + sum(d["wall_s"] for t in cps1.values() for d in t.values())),
             "compile_s_sum": float(sum(d["compile_s"] for d in itae.values())
                                    + sum(d["compile_s"] for t in cps1.values() for d in t.values())),
-            "workers": default_workers(o), "dask": o.dask,
+            "workers": workers, "dask": o.dask,
             "command": "agclab standards-study " + " ".join(shlex.quote(a) for a in _argv_of(o)),
         },
     }

@@ -97,11 +97,10 @@ __all__ = [
 
 
 def cpu_count() -> int:
-    """Cores this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    """Cores this process may use (:func:`agclab._resources.usable_cores`)."""
+    from agclab._resources import usable_cores
+
+    return usable_cores()
 
 
 def derive_seeds(study_seed: int, runs: int) -> tuple[int, ...]:
